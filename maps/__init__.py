@@ -1,0 +1,1 @@
+"""mjxbot's built-in maps (installed as the package ``mjxbot.builtin_maps``)."""
