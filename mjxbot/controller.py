@@ -220,7 +220,7 @@ def _follow(gains, params, state, obs, draws, readings, side, variant):
     return jax.tree.map(lambda a, b: jnp.where(obstacle, a, b), blocked, state)
 
 
-def _wander(params, state, obs, readings, distance_travelled):
+def _wander(params, state, obs, readings, distance_squared):
     dtype = state.delta_heading_deg.dtype
     state = state._replace(speed_mm_s=jnp.int32(params.full_speed_mm_s),
                            delta_heading_deg=jnp.zeros((), dtype))
@@ -231,7 +231,7 @@ def _wander(params, state, obs, readings, distance_travelled):
                       [OBSTACLE_INFRONT, FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT],
                       WANDER).astype(jnp.int32)
     obstacle_left = jnp.where(obstacle, readings.left < readings.right, state.obstacle_left)
-    turn = (mode == WANDER) & (distance_travelled > state.wander_distance_mm)
+    turn = (mode == WANDER) & (distance_squared > state.wander_distance_mm**2)
     return state._replace(
         mode=jnp.where(turn, TURN_RANDOMLY, mode).astype(jnp.int32),
         started_random_ms=jnp.where(turn, obs.time_ms, state.started_random_ms),
@@ -267,10 +267,12 @@ def transition(gains: Gains, params: FsmParams, state: FsmState, obs: Observatio
     Deterministic given ``draws``; `step` draws them from a key.
     """
     readings = read_sectors(obs.sonar_mm, params)
-    distance_travelled = jnp.hypot(state.start_wander_x_mm - obs.x_mm,
-                                   state.start_wander_y_mm - obs.y_mm)
+    # distanceBetween(...) > wanderDistance, compared squared: sqrt in float32 can round
+    # an exact Pythagorean distance up past the (whole-mm) wander distance.
+    dx, dy = state.start_wander_x_mm - obs.x_mm, state.start_wander_y_mm - obs.y_mm
+    distance_squared = dx * dx + dy * dy
     branches = [None] * 5
-    branches[WANDER] = _wander(params, state, obs, readings, distance_travelled)
+    branches[WANDER] = _wander(params, state, obs, readings, distance_squared)
     branches[FOLLOW_WALL_LEFT] = _follow(gains, params, state, obs, draws, readings, 0,
                                          variant)
     branches[FOLLOW_WALL_RIGHT] = _follow(gains, params, state, obs, draws, readings, 1,

@@ -114,15 +114,19 @@ def polygon_segment_distance(polygon, a, b):
     return jnp.where(best > 0.0, gap, best)
 
 
-def footprint_clearances(polygon, walls: Walls, half_thickness: float):
-    """Signed distance from the footprint polygon to each wall's surface (inf: padding)."""
+def footprint_clearances(outline, walls: Walls, half_thickness: float):
+    """Signed distance from the robot to each wall's surface (inf for padding).
+
+    ``outline`` is a stack of convex polygons (P, V, 2) whose union is the robot.
+    """
     a, b = walls.segments[:, :2], walls.segments[:, 2:]
-    dist = jax.vmap(polygon_segment_distance, in_axes=(None, 0, 0))(polygon, a, b)
+    per_polygon = jax.vmap(polygon_segment_distance, in_axes=(None, 0, 0))
+    dist = jnp.min(jax.vmap(per_polygon, in_axes=(0, None, None))(outline, a, b), axis=0)
     return jnp.where(walls.mask, dist - half_thickness, jnp.inf)
 
 
 def transform(points, x, y, th):
-    """Robot-frame points (N, 2) to the world, for a robot at (x, y, th)."""
+    """Robot-frame points (..., 2) to the world, for a robot at (x, y, th)."""
     c, s = jnp.cos(th), jnp.sin(th)
     rot = jnp.array([[c, -s], [s, c]])
     return points @ rot.T + jnp.array([x, y])

@@ -46,7 +46,7 @@ class PhysicsConfig:
     """MuJoCo settings; the defaults are what the agreement and tunnelling tests check."""
 
     timestep: float = 0.02
-    iterations: int = 1
+    iterations: int = 3
     ls_iterations: int = 4
     contact_walls: int = 4
 
@@ -61,8 +61,11 @@ class PhysicsConfig:
         if abs(self.substeps * self.timestep - CONTROL_PERIOD_S) > 1e-9:
             raise InputError(f"physics timestep {self.timestep} s does not divide the "
                              f"{CONTROL_PERIOD_S} s control period")
-        if self.iterations < 1 or self.ls_iterations < 1:
-            raise InputError("solver iterations and ls_iterations must be at least 1")
+        if self.iterations < 2:
+            raise InputError(f"solver iterations {self.iterations}: at least 2 are needed "
+                             "for the robot to stay stable while pushing into a corner")
+        if self.ls_iterations < 1:
+            raise InputError("solver ls_iterations must be at least 1")
         if not 1 <= self.contact_walls <= 32:
             raise InputError(f"contact_walls {self.contact_walls} is outside 1..32")
 
@@ -73,13 +76,12 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
     hz = BODY_HALF_HEIGHT_M
     off = units.mm_to_m(pb.BODY_OFFSET_X_MM)
     boxes = [tuple(units.mm_to_m(v) for v in half) for half in pb.collision_boxes_mm()]
-    areas = [hx * hy for hx, hy in boxes]
-    masses = [pb.MASS_KG * a / sum(areas) for a in areas]
     chassis = "\n".join(
-        f'      <geom name="chassis{i}" type="box" size="{hx:.5f} {hy:.5f} {hz:.4f}" '
-        f'pos="{off:.5f} 0 {BODY_CENTRE_Z_M:.4f}" mass="{mass:.4f}" material="body" '
+        f'      <geom name="chassis{i}" type="box" size="{hx:.9f} {hy:.9f} {hz:.4f}" '
+        f'pos="{off:.9f} 0 {BODY_CENTRE_Z_M:.4f}" material="body" '
         'contype="1" conaffinity="2" condim="1"/>'
-        for i, ((hx, hy), mass) in enumerate(zip(boxes, masses)))
+        for i, (hx, hy) in enumerate(boxes))
+    inertia = yaw_inertia()
     sonars = "\n".join(
         f'      <site name="sonar{i}" pos="{units.mm_to_m(x):.4f} {units.mm_to_m(y):.4f} '
         f'{BODY_CENTRE_Z_M:.4f}" euler="0 0 {th:g}" size="0.01" rgba="0 0.4 1 1"/>'
@@ -91,7 +93,7 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
         'conaffinity="1" condim="1"/>'
         for i in range(physics.contact_walls))
     kv = pb.MASS_KG / DRIVE_TIME_CONSTANT_S
-    kv_turn = _yaw_inertia(boxes, masses) / DRIVE_TIME_CONSTANT_S
+    kv_turn = inertia / DRIVE_TIME_CONSTANT_S
     f, t = DRIVE_FORCE_LIMIT_N, TURN_TORQUE_LIMIT_NM
     # Contact stiffness: the shortest time constant MuJoCo keeps stable (2 timesteps).
     solref = 2.0 * physics.timestep
@@ -119,6 +121,8 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <joint name="heading" type="hinge" axis="0 0 1"/>
+      <inertial pos="0 0 {BODY_CENTRE_Z_M:.4f}" mass="{pb.MASS_KG:g}"
+                diaginertia="{inertia:.6f} {inertia:.6f} {inertia:.6f}"/>
 {chassis}
       <site name="drive" pos="0 0 {BODY_CENTRE_Z_M:.4f}" size="0.02"/>
 {sonars}
@@ -136,8 +140,10 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
 """
 
 
-def _yaw_inertia(boxes, masses) -> float:
-    return sum(m * (4 * hx * hx + 4 * hy * hy) / 12.0 for (hx, hy), m in zip(boxes, masses))
+def yaw_inertia() -> float:
+    """The inertia about the turning axis of a uniform 513 x 425 mm slab (kg m^2)."""
+    length, width = units.mm_to_m(pb.LENGTH_MM), units.mm_to_m(pb.WIDTH_MM)
+    return pb.MASS_KG * (length**2 + width**2) / 12.0
 
 
 class Robot(NamedTuple):
@@ -171,10 +177,13 @@ def neighbourhood(walls: geometry.Walls, clearances, n_slots: int):
     Returns the geometry and how many walls were within reach (if more than the slots,
     the nearest ones win and the excess is reported as an overflow).
     """
-    _, nearest = jax.lax.top_k(-clearances, n_slots)
+    missing = max(0, n_slots - clearances.shape[0])  # fewer walls than slots: pad
+    padded = jnp.concatenate([clearances, jnp.full(missing, jnp.inf, clearances.dtype)])
+    _, nearest = jax.lax.top_k(-padded, n_slots)
+    used = jnp.isfinite(padded[nearest])
+    nearest = jnp.minimum(nearest, clearances.shape[0] - 1)
     boxes = geometry.wall_boxes(geometry.Walls(walls.segments[nearest],
                                                walls.mask[nearest]), WALL_HALF_THICKNESS_M)
-    used = jnp.isfinite(clearances[nearest])
     parked = PARKED_SLOT_M + 10.0 * jnp.arange(n_slots)
     cx = jnp.where(used, boxes.centre[:, 0], parked)
     cy = jnp.where(used, boxes.centre[:, 1], PARKED_SLOT_M)

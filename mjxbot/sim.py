@@ -198,33 +198,65 @@ def physics_mjx(mx, slots_ids, data, act: Actuation, substeps: int, unroll: int 
     return data, Readout(data.qpos, data.qvel, touched)
 
 
-def rollout_one(cfg: SimConfig, mx, slot_ids, scn: world.Scenario, gains: controller.Gains,
-                key: jax.Array, n_cycles, unroll: int = 1):
-    """``n_cycles`` cycles of one robot in MJX; returns (metrics, final pose)."""
-    carry, readout = init(cfg, scn, key)
-    data = mjx.make_data(mx).replace(qpos=readout.qpos)
+class BatchState(NamedTuple):
+    """A batch of robots between calls of `advance` (leading axis: robots)."""
 
-    def body(_, state):
-        carry, readout, data = state
-        carry, act, _ = cycle(cfg, scn, gains, carry, readout)
-        data, readout = physics_mjx(mx, slot_ids, data, act, cfg.physics.substeps, unroll)
-        return carry, readout, data
-
-    carry, readout, data = jax.lax.fori_loop(0, n_cycles, body, (carry, readout, data))
-    return finish(cfg, carry, readout), readout.qpos
+    carry: Carry
+    readout: Readout
+    data: object  # mjx.Data
 
 
-@functools.partial(jax.jit, static_argnames=("cfg", "unroll"))
-def simulate(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
-             gains: controller.Gains, keys, n_cycles, unroll: int = 1):
-    """A batch of robots, each on ``scenarios[map_index[b]]`` with ``gains[b]``.
+def _robot_scenarios(scenarios: world.Scenario, map_index) -> world.Scenario:
+    return jax.tree.map(lambda a: a[map_index], scenarios)
 
-    Gains, maps, keys and the number of cycles are traced: changing them never
-    recompiles. Returns per-robot metrics and final poses, each with a leading batch axis.
+
+@functools.partial(jax.jit, static_argnames=("cfg",))
+def start(cfg: SimConfig, mx, scenarios: world.Scenario, map_index, keys) -> BatchState:
+    """Robots at their start poses (drawn from their keys), standing still."""
+    scn = _robot_scenarios(scenarios, map_index)
+    carry, readout = jax.vmap(functools.partial(init, cfg))(scn, keys)
+    data0 = mjx.make_data(mx)
+    data = jax.vmap(lambda q: data0.replace(qpos=q))(readout.qpos)
+    return BatchState(carry, readout, data)
+
+
+@functools.partial(jax.jit, static_argnames=("cfg", "unroll"), donate_argnames=("state",))
+def advance(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
+            gains: controller.Gains, state: BatchState, n_cycles, unroll: int = 1
+            ) -> BatchState:
+    """``n_cycles`` more control cycles for every robot of the batch.
+
+    Gains, maps and the number of cycles are traced: changing them never recompiles.
     """
-    scn = jax.tree.map(lambda a: a[map_index], scenarios)
-    one = functools.partial(rollout_one, cfg, mx, slot_ids, unroll=unroll)
-    return jax.vmap(one, in_axes=(0, 0, 0, None))(scn, gains, keys, n_cycles)
+    scn = _robot_scenarios(scenarios, map_index)
+
+    def one(scn, gains, carry, readout, data):
+        def body(_, s):
+            carry, readout, data = s
+            carry, act, _ = cycle(cfg, scn, gains, carry, readout)
+            data, readout = physics_mjx(mx, slot_ids, data, act, cfg.physics.substeps,
+                                        unroll)
+            return carry, readout, data
+
+        return jax.lax.fori_loop(0, n_cycles, body, (carry, readout, data))
+
+    return BatchState(*jax.vmap(one)(scn, gains, *state))
+
+
+@functools.partial(jax.jit, static_argnames=("cfg",))
+def results(cfg: SimConfig, state: BatchState) -> dict:
+    """Per-robot metrics of a batch, with its final poses under ``"pose"``."""
+    out = jax.vmap(functools.partial(finish, cfg))(state.carry, state.readout)
+    return {**out, "pose": state.readout.qpos}
+
+
+def simulate(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
+             gains: controller.Gains, keys, n_cycles: int, unroll: int = 1) -> dict:
+    """Start, run ``n_cycles`` and score a batch in one go (see `advance`)."""
+    state = start(cfg, mx, scenarios, map_index, keys)
+    state = advance(cfg, mx, slot_ids, scenarios, map_index, gains, state, n_cycles,
+                    unroll)
+    return results(cfg, state)
 
 
 class Batch(NamedTuple):

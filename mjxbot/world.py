@@ -16,15 +16,12 @@ import numpy as np
 from mjxbot import geometry, units
 from mjxbot import peoplebot as pb
 from mjxbot.errors import InputError
-from mjxbot.maps import MAX_WALLS, Map
+from mjxbot.maps import MAX_STARTS, MAX_WALLS, Map
 
 WALL_HALF_THICKNESS_M = 0.010  # MobileSim rasterises lines into 20 mm cells
-FREE_CELL_M = 0.1
-# A free cell's centre is this far beyond the robot's turning radius from every wall, so
-# that any heading at any point of the cell is clear.
-FREE_MARGIN_M = 0.08
+FREE_CELL_M = 0.1  # free-space grid cell; coarser for maps over 40 m across
+MAX_FREE_GRID = 400  # cells along the longer side at most
 MAX_FREE_POINTS = 1024
-MAX_STARTS = 16
 MIN_PADDED_WALLS = 16
 START_MODES = ("free", "map")
 
@@ -37,16 +34,27 @@ class Scenario(NamedTuple):
     n_starts: jnp.ndarray  # int32
     free_points: jnp.ndarray  # (P, 2) m
     n_free: jnp.ndarray  # int32
+    free_cell: jnp.ndarray  # size of a free-space cell, m
     bounds: jnp.ndarray  # (4,) x_min, y_min, x_max, y_max of the walls, m
 
 
 def footprint_m() -> np.ndarray:
-    return units.mm_to_m(pb.footprint_polygon_mm())
+    """The robot's physical outline: the two collision boxes' corners, (2, 4, 2) in m.
+
+    Against a straight wall the pair behaves exactly like the PeopleBot's octagon (their
+    convex hull); only a convex corner, such as a wall's end, can reach up to 76 mm into
+    one of the octagon's chamfers before it touches.
+    """
+    boxes = []
+    for hx, hy in pb.collision_boxes_mm():
+        corners = np.array([(hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)])  # ccw
+        boxes.append(units.mm_to_m(corners + np.array([pb.BODY_OFFSET_X_MM, 0.0])))
+    return np.stack(boxes)
 
 
 def turning_radius_m() -> float:
-    """Distance from the rotation centre to the farthest footprint vertex."""
-    return float(np.linalg.norm(footprint_m(), axis=1).max())
+    """Distance from the rotation centre to the farthest point of the robot."""
+    return float(np.linalg.norm(footprint_m(), axis=-1).max())
 
 
 def padded_wall_count(n: int) -> int:
@@ -59,14 +67,25 @@ def padded_wall_count(n: int) -> int:
     return size
 
 
+def padded_walls(walls_mm: np.ndarray) -> geometry.Walls:
+    """A map's walls (mm) as padded, masked arrays (m)."""
+    n = len(walls_mm)
+    segments = np.zeros((padded_wall_count(n), 4), np.float32)
+    segments[:n] = units.mm_to_m(walls_mm)
+    return geometry.Walls(segments, np.arange(len(segments)) < n)
+
+
+@jax.jit
+def _start_clearance(walls: geometry.Walls, pose):
+    outline = geometry.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
+    return jnp.min(geometry.footprint_clearances(outline, walls, WALL_HALF_THICKNESS_M))
+
+
 def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:
     """Gap between the robot placed at a pose and the nearest wall (negative: overlap)."""
-    walls = geometry.Walls(jnp.asarray(units.mm_to_m(m.walls_mm)),
-                           jnp.ones(len(m.walls_mm), bool))
-    polygon = geometry.transform(jnp.asarray(footprint_m()), units.mm_to_m(x_mm),
-                                 units.mm_to_m(y_mm), units.deg_to_rad(th_deg))
-    gaps = geometry.footprint_clearances(polygon, walls, WALL_HALF_THICKNESS_M)
-    return float(units.m_to_mm(jnp.min(gaps)))
+    pose = jnp.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)],
+                     jnp.float32)
+    return float(units.m_to_mm(_start_clearance(padded_walls(m.walls_mm), pose)))
 
 
 def _wall_distance_grid(walls_m: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -82,17 +101,27 @@ def _wall_distance_grid(walls_m: np.ndarray, points: np.ndarray) -> np.ndarray:
     return best - WALL_HALF_THICKNESS_M
 
 
-def free_space(m: Map) -> np.ndarray:
-    """Centres (P, 2) of the grid cells the robot can reach from the map's starts (m)."""
+def free_cell_m(m: Map) -> float:
+    x0, y0, x1, y1 = m.bounds_mm
+    return max(FREE_CELL_M, units.mm_to_m(max(x1 - x0, y1 - y0)) / MAX_FREE_GRID)
+
+
+def free_space_mm(m: Map) -> np.ndarray:
+    """Centres (P, 2) of the grid cells the robot can reach from the map's starts (mm).
+
+    A cell is free when its centre is clear of every wall by the robot's turning radius
+    plus three quarters of a cell, so any heading anywhere in the cell is clear.
+    """
+    cell = free_cell_m(m)
     walls = units.mm_to_m(m.walls_mm)
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
-    xs = np.arange(x0 + FREE_CELL_M / 2, x1, FREE_CELL_M)
-    ys = np.arange(y0 + FREE_CELL_M / 2, y1, FREE_CELL_M)
+    xs = np.arange(x0 + cell / 2, x1, cell)
+    ys = np.arange(y0 + cell / 2, y1, cell)
     if len(xs) == 0 or len(ys) == 0:
         raise InputError("the map has no free space (its walls span no area)", m.source)
     grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
     clear = _wall_distance_grid(walls, grid.reshape(-1, 2)).reshape(grid.shape[:2])
-    free = clear > turning_radius_m() + FREE_MARGIN_M
+    free = clear > turning_radius_m() + 0.75 * cell
     starts = units.mm_to_m(m.starts[:, :2])
     near = np.zeros_like(free)
     for sx, sy in starts:
@@ -111,23 +140,22 @@ def free_space(m: Map) -> np.ndarray:
         if (grown == reached).all():
             break
         reached = grown
-    return grid[reached]
+    return units.m_to_mm(grid[reached])
 
 
 def scenario(m: Map, n_walls: int) -> Scenario:
     """A map padded to ``n_walls`` walls, as NumPy arrays (SI)."""
-    walls = units.mm_to_m(m.walls_mm)
-    if len(walls) > n_walls:
-        raise InputError(f"the map has {len(walls)} walls, more than the padded size "
+    if len(m.walls_mm) > n_walls:
+        raise InputError(f"the map has {len(m.walls_mm)} walls, more than the padded size "
                          f"{n_walls}", m.source)
     segments = np.zeros((n_walls, 4), np.float32)
-    segments[: len(walls)] = walls
-    mask = np.arange(n_walls) < len(walls)
+    segments[: len(m.walls_mm)] = units.mm_to_m(m.walls_mm)
+    mask = np.arange(n_walls) < len(m.walls_mm)
     starts = np.zeros((MAX_STARTS, 3), np.float32)
     chosen = m.starts[:MAX_STARTS]
     starts[: len(chosen), :2] = units.mm_to_m(chosen[:, :2])
     starts[: len(chosen), 2] = units.deg_to_rad(chosen[:, 2])
-    free = free_space(m)
+    free = units.mm_to_m(m.free_mm)
     if len(free) > MAX_FREE_POINTS:
         pick = np.random.default_rng(0).choice(len(free), MAX_FREE_POINTS, replace=False)
         free = free[np.sort(pick)]
@@ -138,6 +166,7 @@ def scenario(m: Map, n_walls: int) -> Scenario:
         walls=geometry.Walls(segments, mask),
         starts=starts, n_starts=np.int32(len(chosen)),
         free_points=points, n_free=np.int32(len(free)),
+        free_cell=np.float32(free_cell_m(m)),
         bounds=np.array([x0, y0, x1, y1], np.float32),
     )
 
@@ -156,8 +185,7 @@ def sample_start(scn: Scenario, key: jax.Array, mode: str = "free") -> jnp.ndarr
         index = jax.random.randint(k_index, (), 0, scn.n_starts)
         return scn.starts[index]
     index = jax.random.randint(k_index, (), 0, scn.n_free)
-    jitter = jax.random.uniform(k_jitter, (2,), minval=-FREE_CELL_M / 2,
-                                maxval=FREE_CELL_M / 2)
+    jitter = scn.free_cell * jax.random.uniform(k_jitter, (2,), minval=-0.5, maxval=0.5)
     heading = jax.random.uniform(k_heading, (), minval=-jnp.pi, maxval=jnp.pi)
     xy = scn.free_points[index] + jitter
     return jnp.concatenate([xy, heading[None]])

@@ -1,0 +1,79 @@
+"""Batch evaluation: gain sets x maps x robots in one MJX batch, run in chunks of cycles."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbot import controller, robot, sim, world
+from mjxbot.errors import InputError
+from mjxbot.maps import Map
+
+# Chunks of cycles per call of `sim.advance`: small enough for a live progress bar, large
+# enough that the calls' overhead does not show.
+CHUNKS = 20
+
+
+def n_cycles(seconds: float) -> int:
+    cycles = round(seconds / sim.PERIOD_S)
+    if cycles < 1 or abs(cycles * sim.PERIOD_S - seconds) > 1e-6:
+        raise InputError(f"--seconds {seconds:g} must be a positive multiple of "
+                         f"{sim.PERIOD_S:g} s (the control period)")
+    return cycles
+
+
+class Evaluator:
+    """A compiled batch for fixed maps, robots per map and settings; gains vary freely."""
+
+    def __init__(self, maps: list[Map], cfg: sim.SimConfig, n_robots: int):
+        cfg.physics.validate()
+        if n_robots < 1:
+            raise InputError(f"--robots must be at least 1, got {n_robots}")
+        self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
+        self.robot = robot.build(cfg.physics)
+        self.mx = sim.put_model(self.robot)
+        self.slot_ids = jnp.asarray(self.robot.slot_geoms)
+        self.scenarios = jax.tree.map(jnp.asarray, world.stack(maps))
+
+    def run(self, gain_sets: controller.Gains, seconds: float, seed: int,
+            progress: Callable[[int, int, float], None] | None = None) -> dict:
+        """Per-robot metrics with leading axes (gain set, map, robot), as NumPy.
+
+        ``gain_sets`` holds (G,) arrays. The keys depend on the seed, map and robot only,
+        so every gain set meets the same start poses and random draws.
+        ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk.
+        """
+        total = n_cycles(seconds)
+        gain_sets = jax.tree.map(lambda a: jnp.atleast_1d(jnp.asarray(a, jnp.float32)),
+                                 gain_sets)
+        n_sets = int(gain_sets.p.shape[0])
+        batch = sim.plan(self.n_robots, len(self.maps), n_sets, seed)
+        gains = sim.gather_gains(gain_sets, batch.gain_index)
+        map_index = jnp.asarray(batch.map_index)
+        state = sim.start(self.cfg, self.mx, self.scenarios, map_index, batch.keys)
+        chunk = max(1, -(-total // CHUNKS))
+        done, began = 0, time.perf_counter()
+        while done < total:
+            step = min(chunk, total - done)
+            state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
+                                gains, state, step)
+            done += step
+            if progress is not None:
+                jax.block_until_ready(state.readout.qpos)
+                progress(done, total, time.perf_counter() - began)
+        out = jax.device_get(sim.results(self.cfg, state))
+        shape = (n_sets, len(self.maps), self.n_robots)
+        return {k: np.asarray(v).reshape(shape + np.shape(v)[1:]) for k, v in out.items()}
+
+    @property
+    def batch_size(self) -> int:
+        return self.n_robots * len(self.maps)
+
+
+def gain_sets_of(gains: list[controller.Gains]) -> controller.Gains:
+    """A list of gain sets as one `Gains` of (G,) arrays."""
+    return controller.Gains(*(np.array(v, np.float32) for v in zip(*gains)))

@@ -1,0 +1,120 @@
+"""The gains file: tuned PID gains and how they were obtained (versioned JSON).
+
+Required fields: ``schema`` ("mjxbot-gains"), ``schema_version``, ``controller`` (a
+controller variant) and ``gains`` with finite numbers ``p``, ``i``, ``d``, ``i_min``,
+``i_max`` in the seed's units (degrees of heading change per cycle per mm of error).
+Everything else is a record of provenance (setpoint, FSM parameters, maps, seeds,
+optimiser, metrics, software, device, date, command). Files are written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import warnings
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from mjxbot import controller
+from mjxbot.errors import InputError
+
+SCHEMA = "mjxbot-gains"
+SCHEMA_VERSION = 1
+GAIN_FIELDS = ("p", "i", "d", "i_min", "i_max")
+# Gains beyond these make no physical sense for a 100 ms heading loop on mm errors.
+GAIN_BOUNDS = {"p": (0.0, 10.0), "i": (0.0, 10.0), "d": (0.0, 100.0),
+               "i_min": (-1e6, 0.0), "i_max": (0.0, 1e6)}
+UNITS = {
+    "p": "deg of heading change per cycle per mm of error",
+    "i": "deg of heading change per cycle per mm of accumulated error",
+    "d": "deg of heading change per cycle per mm of change in the reading",
+    "i_min": "mm (integrator clamp)",
+    "i_max": "mm (integrator clamp)",
+}
+KNOWN_FIELDS = {"schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
+                "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
+                "created", "command"}
+
+
+class GainsFile(NamedTuple):
+    gains: controller.Gains
+    variant: str
+    record: dict[str, Any]
+
+
+def resolve(spec: str) -> GainsFile:
+    """``"seed"`` (the report's hand-tuned gains) or the path of a gains file."""
+    if spec == "seed":
+        return GainsFile(controller.SEED_GAINS, "seed", {})
+    return load(spec)
+
+
+def load(path: str | Path) -> GainsFile:
+    """Reads and validates a gains file; any problem raises a one-line `InputError`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such gains file (use 'seed' for the report's gains)",
+                         path) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"cannot read the gains file: {err}", path) from None
+    try:
+        record = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InputError(f"not valid JSON: {err.msg}", path, err.lineno) from None
+    if not isinstance(record, dict):
+        raise InputError("a gains file is a JSON object", path)
+    if record.get("schema") != SCHEMA:
+        raise InputError(f"'schema' must be \"{SCHEMA}\" (is this a gains file?)", path)
+    version = record.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise InputError(f"unsupported schema_version {version!r} (this mjxbot reads "
+                         f"{SCHEMA_VERSION})", path)
+    variant = record.get("controller")
+    if variant not in controller.VARIANTS:
+        raise InputError(f"'controller' must be one of {', '.join(controller.VARIANTS)}, "
+                         f"got {variant!r}", path)
+    values = record.get("gains")
+    if not isinstance(values, dict):
+        raise InputError("missing 'gains' object with " + ", ".join(GAIN_FIELDS), path)
+    gains = {}
+    for name in GAIN_FIELDS:
+        value = values.get(name)
+        if value is None:
+            raise InputError(f"gains.{name} is missing", path)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"gains.{name} must be a number, got {value!r}", path)
+        if not math.isfinite(value):
+            raise InputError(f"gains.{name} is not finite ({value})", path)
+        low, high = GAIN_BOUNDS[name]
+        if not low <= value <= high:
+            raise InputError(f"gains.{name} = {value} is outside [{low:g}, {high:g}]", path)
+        gains[name] = float(value)
+    if gains["i_min"] > gains["i_max"]:
+        raise InputError("gains.i_min is greater than gains.i_max", path)
+    unknown = sorted(set(record) - KNOWN_FIELDS) + sorted(
+        f"gains.{k}" for k in set(values) - set(GAIN_FIELDS))
+    if unknown:
+        warnings.warn(f"{path}: ignoring unknown field(s) {', '.join(unknown)}",
+                      stacklevel=2)
+    return GainsFile(controller.Gains(**gains), variant, record)
+
+
+def write_json_atomic(path: str | Path, payload: dict) -> None:
+    """Writes JSON to a temporary file beside ``path`` and renames it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(payload, f, indent=2)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,166 @@
+// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp)
+// uses, for the cycle-by-cycle comparison in tests/test_seed_faithful.py. Written for these
+// tests from the documented semantics (/work/shared/reference/aria-mobilesim.md §1); it is
+// not ARIA. Units are ARIA's: mm, degrees, ms.
+#ifndef MJXBOT_TESTS_ARIA_STUB_H
+#define MJXBOT_TESTS_ARIA_STUB_H
+
+#include <cmath>
+#include <cstdio>  // the seed calls printf without including it
+
+// The seed declares `boolean obstacleLeft` (a Windows typedef that ARIA pulled in).
+typedef bool boolean;
+
+// ArMath's angle helpers.
+class ArMath {
+public:
+    // The angle in (-180, 180]: 180 stays 180 and -180 becomes 180.
+    static double fixAngle(double angle) {
+        angle = std::fmod(angle, 360.0);  // exact, in (-360, 360)
+        if (angle > 180.0) {
+            angle -= 360.0;
+        } else if (angle <= -180.0) {
+            angle += 360.0;
+        }
+        return angle;
+    }
+
+    // Whether `angle` lies strictly inside the counter-clockwise sector from `startAngle` to
+    // `endAngle`; the sector wraps through +-180 when start > end, and is empty when equal.
+    static bool angleBetween(double angle, double startAngle, double endAngle) {
+        angle = fixAngle(angle);
+        startAngle = fixAngle(startAngle);
+        endAngle = fixAngle(endAngle);
+        if (startAngle < endAngle) {
+            return angle > startAngle && angle < endAngle;
+        }
+        if (startAngle > endAngle) {
+            return angle > startAngle || angle < endAngle;
+        }
+        return false;
+    }
+};
+
+// ArTime on a clock that the harness sets (ms), instead of the wall clock.
+class ArTime {
+public:
+    static long long &harnessNowMs() {
+        static long long now = 0;
+        return now;
+    }
+    ArTime() { setToNow(); }
+    void setToNow() { myMs = harnessNowMs(); }
+    long long mSecSince() const { return harnessNowMs() - myMs; }
+    long long getMSec() const { return myMs; }
+
+private:
+    long long myMs;
+};
+
+// The robot: the latest range of each of the PeopleBot-SH's 32 sonars and the odometric pose.
+class ArRobot {
+public:
+    static const int NUM_SONAR = 32;
+
+    ArRobot() : myX(0), myY(0), myTh(0) {
+        // Mounting headings `th` of the SonarUnit table of peoplebot-sh.p (deg, robot frame,
+        // counter-clockwise from forward) = mjxbot.peoplebot.SONAR_TABLE[:, 2].
+        static const double kSonarTh[NUM_SONAR] = {
+            90, 50, 30, 10, -10, -30, -50, -90,
+            -90, -130, -150, -170, 170, 150, 130, 90,
+            90, 50, 30, 10, -10, -30, -50, -90,
+            -90, -130, -150, -170, 170, 150, 130, 90,
+        };
+        for (int i = 0; i < NUM_SONAR; i++) {
+            mySonarTh[i] = kSonarTh[i];
+            mySonarRange[i] = 5000;  // ArSensorReading's initial range
+        }
+    }
+
+    int getNumSonar() const { return NUM_SONAR; }
+    double getSonarTh(int num) const { return mySonarTh[num]; }
+    int getSonarRange(int num) const { return mySonarRange[num]; }
+    void setSonarRange(int num, int range) { mySonarRange[num] = range; }
+
+    // The range of the closest sonar mounted strictly inside the sector (the lowest index
+    // wins ties), or -1 if no sonar is mounted inside it.
+    int getClosestSonarRange(double startAngle, double endAngle) const {
+        int closest = -1;
+        for (int i = 0; i < NUM_SONAR; i++) {
+            if (!ArMath::angleBetween(mySonarTh[i], startAngle, endAngle)) {
+                continue;
+            }
+            if (closest == -1 || mySonarRange[i] < mySonarRange[closest]) {
+                closest = i;
+            }
+        }
+        return closest == -1 ? -1 : mySonarRange[closest];
+    }
+
+    double getX() const { return myX; }
+    double getY() const { return myY; }
+    double getTh() const { return myTh; }
+    void setPose(double x, double y, double th) {
+        myX = x;
+        myY = y;
+        myTh = th;
+    }
+
+private:
+    double mySonarTh[NUM_SONAR];
+    int mySonarRange[NUM_SONAR];
+    double myX, myY, myTh;
+};
+
+// What an action asks of the robot this cycle.
+class ArActionDesired {
+public:
+    static constexpr double NO_STRENGTH = 0.0;
+    static constexpr double MIN_STRENGTH = .000001;
+    static constexpr double MAX_STRENGTH = 1.0;
+
+    ArActionDesired() { reset(); }
+    void reset() {
+        myVel = 0;
+        myVelStrength = NO_STRENGTH;
+        myDeltaHeading = 0;
+        myDeltaHeadingStrength = NO_STRENGTH;
+    }
+    void setVel(double vel, double strength = MAX_STRENGTH) {
+        myVel = vel;
+        myVelStrength = strength;
+    }
+    void setDeltaHeading(double deltaHeading, double strength = MAX_STRENGTH) {
+        myDeltaHeading = deltaHeading;
+        myDeltaHeadingStrength = strength;
+    }
+    double getVel() const { return myVel; }
+    double getVelStrength() const { return myVelStrength; }
+    double getDeltaHeading() const { return myDeltaHeading; }
+    double getDeltaHeadingStrength() const { return myDeltaHeadingStrength; }
+
+private:
+    double myVel, myVelStrength, myDeltaHeading, myDeltaHeadingStrength;
+};
+
+// The base class of actions: a name, and the robot it is attached to.
+class ArAction {
+public:
+    explicit ArAction(const char *name, const char *description = "")
+        : myRobot(NULL), myName(name), myDescription(description) {}
+    virtual ~ArAction() {}
+    virtual ArActionDesired *fire(ArActionDesired currentDesired) = 0;
+    virtual void setRobot(ArRobot *robot) { myRobot = robot; }
+    ArRobot *getRobot() const { return myRobot; }
+    const char *getName() const { return myName; }
+    const char *getDescription() const { return myDescription; }
+
+protected:
+    ArRobot *myRobot;
+
+private:
+    const char *myName;
+    const char *myDescription;
+};
+
+#endif  // MJXBOT_TESTS_ARIA_STUB_H

@@ -1,0 +1,67 @@
+"""ARIA's angle helpers, sonar sectors and state reflector."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjxbot import aria
+from mjxbot.peoplebot import SONAR_TABLE
+
+TH = jnp.asarray(SONAR_TABLE[:, 2])
+
+
+@pytest.mark.parametrize("angle, wrapped", [
+    (0, 0), (180, 180), (-180, 180), (190, -170), (-190, 170), (360, 0), (540, 180),
+    (-540, 180), (1606, 166), (-359.5, 0.5), (179.5, 179.5)])
+def test_fix_angle_wraps_into_half_open_interval(angle, wrapped):
+    assert float(aria.fix_angle(jnp.float32(angle))) == pytest.approx(wrapped, abs=1e-4)
+
+
+def sector(start, end):
+    return sorted(np.flatnonzero(np.asarray(aria.angle_between(TH, start, end))).tolist())
+
+
+@pytest.mark.parametrize("start, end, sonars", [
+    # The PeopleBot-SH sonars each sector selects (strict bounds, wrap when start > end).
+    ((-20), 20, [3, 4, 19, 20]),
+    (80, 100, [0, 15, 16, 31]),
+    (-100, -80, [7, 8, 23, 24]),
+    (-90, 90, [1, 2, 3, 4, 5, 6, 17, 18, 19, 20, 21, 22]),
+    (20, 100, [0, 1, 2, 15, 16, 17, 18, 31]),
+    (-100, -20, [5, 6, 7, 8, 21, 22, 23, 24]),
+    (-20, 100, [0, 1, 2, 3, 4, 15, 16, 17, 18, 19, 20, 31]),
+    (-100, 20, [3, 4, 5, 6, 7, 8, 19, 20, 21, 22, 23, 24]),
+    (45, 135, [0, 1, 14, 15, 16, 17, 30, 31]),
+    (-10, 10, []), (90, 90, []), (170, -170, []), (-180, 180, []),
+])
+def test_sectors_select_the_aria_sonars(start, end, sonars):
+    assert sector(start, end) == sonars
+
+
+def test_wrapping_sector_is_everything_but_the_front():
+    assert sector(20, -20) == [i for i in range(32) if i not in (3, 4, 19, 20)]
+
+
+def test_closest_sonar_range_minimum_in_sector_and_minus_one_when_empty():
+    ranges = jnp.full(32, 5000.0).at[2].set(800.0).at[18].set(700.0).at[5].set(300.0)
+    assert float(aria.closest_sonar_range(ranges, TH, -20, 100)) == 700.0
+    assert float(aria.closest_sonar_range(ranges, TH, -100, 20)) == 300.0
+    assert float(aria.closest_sonar_range(ranges, TH, -10, 10)) == -1.0
+
+
+def test_reflect_targets_heading_plus_delta_in_whole_degrees():
+    cmd = aria.reflect(jnp.int32(500), jnp.float32(12.4), jnp.float32(170.3))
+    assert int(cmd.vel_mm_s) == 500 and not bool(cmd.rot_stopped)
+    assert int(cmd.heading_deg) == -177  # 182.7 wraps to -177.3, rounds to -177
+
+
+@pytest.mark.parametrize("delta, stopped", [(0.49, True), (-0.49, True), (0.5, False),
+                                            (-0.5, False), (0.0, True), (30.0, False)])
+def test_reflect_stops_rotation_for_deltas_under_half_a_degree(delta, stopped):
+    cmd = aria.reflect(jnp.int32(0), jnp.float32(delta), jnp.float32(10.0))
+    assert bool(cmd.rot_stopped) == stopped
+
+
+def test_round_half_away_from_zero_like_c():
+    x = jnp.array([0.5, 1.5, 2.5, -0.5, -2.5, 2.49])
+    assert np.asarray(aria.round_half_away(x)).tolist() == [1, 2, 3, -1, -3, 2]
