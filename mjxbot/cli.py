@@ -11,7 +11,10 @@ import sys
 import warnings
 from collections.abc import Sequence
 
+from mjxbot.config import PhysicsConfig
 from mjxbot.errors import EXIT_INTERRUPTED, EXIT_USAGE, InputError
+
+PHYSICS = PhysicsConfig()
 
 EPILOG_REPLAY = """example:
   mjxbot replay --map map1 --gains seed --seconds 600 --seed 0 --plot map1.png
@@ -84,14 +87,19 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.0,
                    help="uniform sonar noise, peak to peak (MobileSim: 0.5; default 0)")
     physics = p.add_argument_group("physics (advanced)")
-    physics.add_argument("--timestep", type=positive_float, default=0.02,
-                         help="MuJoCo timestep in s (default 0.02: 5 steps per cycle)")
-    physics.add_argument("--iterations", type=positive_int, default=1,
-                         help="solver iterations (default 1)")
-    physics.add_argument("--ls-iterations", type=positive_int, default=4,
-                         help="solver line-search iterations (default 4)")
-    physics.add_argument("--contact-walls", type=positive_int, default=4,
-                         help="walls near the robot the physics collides with (default 4)")
+    physics.add_argument("--timestep", type=positive_float, default=PHYSICS.timestep,
+                         help="MuJoCo timestep in s, dividing the 0.1 s cycle "
+                              f"(default {PHYSICS.timestep}: {PHYSICS.substeps} per cycle)")
+    physics.add_argument("--iterations", type=positive_int, default=PHYSICS.iterations,
+                         help=f"solver iterations (default {PHYSICS.iterations})")
+    physics.add_argument("--ls-iterations", type=positive_int,
+                         default=PHYSICS.ls_iterations,
+                         help=f"solver line-search iterations (default "
+                              f"{PHYSICS.ls_iterations})")
+    physics.add_argument("--contact-walls", type=positive_int,
+                         default=PHYSICS.contact_walls,
+                         help="walls near the robot the physics collides with (default "
+                              f"{PHYSICS.contact_walls})")
 
 
 def build_parser() -> Parser:

@@ -189,18 +189,17 @@ def run_eval(args: argparse.Namespace) -> int:
         bar.update(done - bar.n)
         bar.set_postfix_str(f"{n * done * cfg.physics.substeps / elapsed:.3g} robot-steps/s")
 
-    began = time.perf_counter()
     per_robot = evaluator.run(evaluate.gain_sets_of([chosen.gains]), args.seconds,
                               args.seed, progress)
     bar.close()
-    elapsed = time.perf_counter() - began
+    elapsed = evaluator.run_s
     steps = n * cycles * cfg.physics.substeps
     summaries = {}
     for i, m in enumerate(loaded):
         summaries[m.name] = metrics.summarize({k: v[0, i] for k, v in per_robot.items()})
     print(format_table(summaries))
-    print(f"{steps:.3g} robot-steps in {elapsed:.1f} s ({steps / elapsed:.3g} robot-steps/s, "
-          "compile included)")
+    print(f"{steps:.3g} robot-steps in {elapsed:.1f} s ({steps / elapsed:.3g} robot-steps/s; "
+          f"compile {evaluator.compile_s:.1f} s)")
     failures = failure_lines(per_robot, [m.name for m in loaded], [describe_gains(chosen.gains)])
     for line in failures:
         sys.stderr.write(f"mjxbot eval: {line}\n")
@@ -226,7 +225,7 @@ def run_eval(args: argparse.Namespace) -> int:
                                    for k, v in per_robot.items()}
                           for i, m in enumerate(loaded)},
             "failures": failures,
-            "wall_time_s": elapsed})
+            "run_s": elapsed, "compile_s": evaluator.compile_s})
         print(f"wrote {args.json}")
     return EXIT_FAILURE if failures else EXIT_OK
 

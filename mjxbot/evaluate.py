@@ -38,6 +38,7 @@ class Evaluator:
         self.mx = sim.put_model(self.robot)
         self.slot_ids = jnp.asarray(self.robot.slot_geoms)
         self.scenarios = jax.tree.map(jnp.asarray, world.stack(maps))
+        self.compile_s = self.run_s = 0.0  # of the last run
 
     def run(self, gain_sets: controller.Gains, seconds: float, seed: int,
             progress: Callable[[int, int, float], None] | None = None) -> dict:
@@ -45,7 +46,8 @@ class Evaluator:
 
         ``gain_sets`` holds (G,) arrays. The keys depend on the seed, map and robot only,
         so every gain set meets the same start poses and random draws.
-        ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk.
+        ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk;
+        ``elapsed_s`` and `run_s` leave out compilation, which `compile_s` holds.
         """
         total = n_cycles(seconds)
         gain_sets = jax.tree.map(lambda a: jnp.atleast_1d(jnp.asarray(a, jnp.float32)),
@@ -55,6 +57,11 @@ class Evaluator:
         gains = sim.gather_gains(gain_sets, batch.gain_index)
         map_index = jnp.asarray(batch.map_index)
         state = sim.start(self.cfg, self.mx, self.scenarios, map_index, batch.keys)
+        began = time.perf_counter()
+        state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
+                            gains, state, 0)  # compiles (once per shape), runs nothing
+        jax.block_until_ready(state.readout.qpos)
+        self.compile_s = time.perf_counter() - began
         chunk = max(1, -(-total // CHUNKS))
         done, began = 0, time.perf_counter()
         while done < total:
@@ -65,14 +72,11 @@ class Evaluator:
             if progress is not None:
                 jax.block_until_ready(state.readout.qpos)
                 progress(done, total, time.perf_counter() - began)
+        jax.block_until_ready(state.readout.qpos)
+        self.run_s = time.perf_counter() - began
         out = jax.device_get(sim.results(self.cfg, state))
         shape = (n_sets, len(self.maps), self.n_robots)
         return {k: np.asarray(v).reshape(shape + np.shape(v)[1:]) for k, v in out.items()}
-
-    @property
-    def batch_size(self) -> int:
-        return self.n_robots * len(self.maps)
-
 
 def gain_sets_of(gains: list[controller.Gains]) -> controller.Gains:
     """A list of gain sets as one `Gains` of (G,) arrays."""

@@ -50,13 +50,15 @@ class Replay:
     """A single robot stepped by C MuJoCo; `run` simulates and records a trace."""
 
     def __init__(self, cfg: sim.SimConfig, scn: world.Scenario, gains: controller.Gains,
-                 seed: int, start: np.ndarray | None = None):
+                 seed: int, start: np.ndarray | None = None, map_index: int = 0,
+                 robot_index: int = 0):
+        """``seed``, ``map_index`` and ``robot_index`` pick the key as the batch does."""
         self.cfg, self.scn = cfg, jax.tree.map(jnp.asarray, scn)
         self.gains = jax.tree.map(lambda v: jnp.asarray(v, jnp.float32), gains)
         self.rb = robot.build(cfg.physics)
         self.model = self.rb.model
         self.data = mujoco.MjData(self.model)
-        key = sim.plan(1, 1, 1, seed).keys[0]
+        key = sim.robot_key(seed, map_index, robot_index)
         use_start = start is not None
         placeholder = jnp.zeros(3, jnp.float32) if start is None else jnp.asarray(start)
         self.carry, self.readout = _init(cfg, self.scn, key, placeholder, use_start)

@@ -14,7 +14,6 @@ cached (``geom_sameframe``) and MuJoCo's static mid-phase is off.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import NamedTuple
 
 import jax
@@ -24,7 +23,7 @@ import numpy as np
 
 from mjxbot import geometry, units
 from mjxbot import peoplebot as pb
-from mjxbot.errors import InputError
+from mjxbot.config import PhysicsConfig
 from mjxbot.world import WALL_HALF_THICKNESS_M
 
 WALL_HALF_HEIGHT_M = 0.3
@@ -38,36 +37,6 @@ PARKED_SLOT_M = 1000.0  # where unused wall slots wait, far from any robot
 # largest advance (75 mm) plus the sweep of the farthest corner turning at 99.7 deg/s for
 # 100 ms (55 mm), rounded up.
 REACH_M = 0.15
-CONTROL_PERIOD_S = units.ms_to_s(pb.CONTROL_PERIOD_MS)
-
-
-@dataclasses.dataclass(frozen=True)
-class PhysicsConfig:
-    """MuJoCo settings; the defaults are what the agreement and tunnelling tests check."""
-
-    timestep: float = 0.02
-    iterations: int = 3
-    ls_iterations: int = 4
-    contact_walls: int = 4
-
-    @property
-    def substeps(self) -> int:
-        return round(CONTROL_PERIOD_S / self.timestep)
-
-    def validate(self) -> None:
-        if not 0.0 < self.timestep <= 0.05:
-            raise InputError(f"physics timestep {self.timestep} s is outside (0, 0.05]: "
-                             "contact is not stiff enough to stop the robot above 0.05 s")
-        if abs(self.substeps * self.timestep - CONTROL_PERIOD_S) > 1e-9:
-            raise InputError(f"physics timestep {self.timestep} s does not divide the "
-                             f"{CONTROL_PERIOD_S} s control period")
-        if self.iterations < 2:
-            raise InputError(f"solver iterations {self.iterations}: at least 2 are needed "
-                             "for the robot to stay stable while pushing into a corner")
-        if self.ls_iterations < 1:
-            raise InputError("solver ls_iterations must be at least 1")
-        if not 1 <= self.contact_walls <= 32:
-            raise InputError(f"contact_walls {self.contact_walls} is outside 1..32")
 
 
 def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:

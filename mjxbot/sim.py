@@ -26,12 +26,13 @@ import numpy as np
 
 from mjxbot import aria, controller, geometry, metrics, motion, robot, sonar, units, world
 from mjxbot import peoplebot as pb
+from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.world import WALL_HALF_THICKNESS_M
 
 with contextlib.redirect_stdout(io.StringIO()):  # MJX prints when warp is absent
     from mujoco import mjx
 
-PERIOD_S = robot.CONTROL_PERIOD_S
+PERIOD_S = CONTROL_PERIOD_S
 
 
 class SimConfig(NamedTuple):
@@ -268,16 +269,18 @@ class Batch(NamedTuple):
     keys: jax.Array  # (B,) one per (map, robot): shared by all gain sets
 
 
+def robot_key(seed, map_index, robot_index) -> jax.Array:
+    """The key of robot ``robot_index`` on map ``map_index``: the same for every gain set."""
+    return jax.random.fold_in(jax.random.fold_in(jax.random.key(seed), map_index),
+                              robot_index)
+
+
 def plan(n_robots: int, n_maps: int, n_gain_sets: int, seed: int) -> Batch:
     """Index arrays and keys for every (gain set, map, robot) combination."""
     g, m, r = np.meshgrid(np.arange(n_gain_sets), np.arange(n_maps), np.arange(n_robots),
                           indexing="ij")
     g, m, r = (a.reshape(-1).astype(np.int32) for a in (g, m, r))
-    base = jax.random.key(seed)
-    per_map = jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(n_maps))
-    per_robot = jax.vmap(lambda k: jax.vmap(lambda i: jax.random.fold_in(k, i))(
-        jnp.arange(n_robots)))(per_map)
-    keys = per_robot[m, r]
+    keys = jax.vmap(robot_key, in_axes=(None, 0, 0))(seed, m, r)
     return Batch(m, g, r, keys)
 
 

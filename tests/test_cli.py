@@ -1,0 +1,103 @@
+"""The command line as a user meets it: outputs, files, and one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mjxbot import cli
+
+
+def mjxbot(*args, cwd=None):
+    """Runs ``mjxbot`` in a fresh interpreter, as a user would."""
+    return subprocess.run([sys.executable, "-m", "mjxbot.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=300)
+
+
+def assert_one_line_error(result, *words):
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+def test_replay_prints_metrics_and_writes_json_and_figure(tmp_path, capsys):
+    png, out = tmp_path / "map2.png", tmp_path / "map2.json"
+    code = cli.main(["replay", "--map", "map2", "--seconds", "30", "--seed", "2",
+                     "--plot", str(png), "--json", str(out)])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "rmse_mm" in printed and "follow_fraction" in printed
+    record = json.loads(out.read_text())
+    assert record["map"] == "map2" and record["seconds"] == 30
+    assert record["metrics"]["simulated_s"] == pytest.approx(30.0)
+    for name in ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm",
+                 "follow_fraction", "collisions", "min_clearance_mm"):
+        assert name in record["metrics"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+def test_eval_prints_a_row_per_map_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "eval.json"
+    code = cli.main(["eval", "--maps", "map1,map3", "--robots", "3", "--seconds", "5",
+                     "--json", str(out)])
+    assert code == 0
+    rows = capsys.readouterr().out.splitlines()
+    assert any(r.startswith("map1 ") for r in rows) and any(r.startswith("map3 ")
+                                                            for r in rows)
+    record = json.loads(out.read_text())
+    assert set(record["maps"]) == {"map1", "map3"}
+    for summary in record["maps"].values():
+        assert summary["robots"] == 3
+        for name in ("rmse_mm", "seed_rmse_mm", "follow_fraction", "collisions"):
+            assert {"mean", "std", "n"} <= set(summary[name])
+    assert len(record["per_robot"]["map3"]["rmse_mm"]) == 3
+    assert np.isfinite(record["per_robot"]["map1"]["min_clearance_mm"]).all()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["eval", "--robots", "zero"], ["--robots", "not a whole number"]),
+    (["eval", "--robots", "0"], ["--robots", "at least 1"]),
+    (["replay"], ["--map"]),
+    (["replay", "--map", "map1", "--seconds", "-5"], ["--seconds"]),
+    (["tune-everything"], ["invalid choice"]),
+])
+def test_bad_arguments_give_one_line_and_exit_2(args, words):
+    assert_one_line_error(mjxbot(*args), *words)
+
+
+def test_malformed_maps_name_file_and_line(tmp_path):
+    bad = tmp_path / "bad.mjxmap"
+    bad.write_text("mjxbot-map 1\nname: bad\nstart: 500 500 0\nwall: 0 0 4000\n")
+    assert_one_line_error(mjxbot("replay", "--map", str(bad)), f"{bad}:4:", "wall needs 4")
+    aria = tmp_path / "lab.map"
+    aria.write_text("2D-Map\nLINES\n0 0 4000 0\n0 0 0 x\n")
+    assert_one_line_error(mjxbot("eval", "--maps", str(aria)), f"{aria}:4:",
+                          "not a number")
+    assert_one_line_error(mjxbot("replay", "--map", "map9"), "map9", "map1, map2, map3")
+
+
+def test_other_bad_inputs_give_one_line(tmp_path):
+    assert_one_line_error(mjxbot("replay", "--map", "map1", "--start", "7"), "--start 7")
+    assert_one_line_error(mjxbot("replay", "--map", "map1", "--seconds", "0.05"),
+                          "multiple of 0.1")
+    assert_one_line_error(mjxbot("eval", "--timestep", "0.03"), "does not divide")
+    assert_one_line_error(mjxbot("eval", "--gains", str(tmp_path / "none.json")),
+                          "no such gains file")
+
+
+def test_every_subcommand_has_help_with_an_example():
+    for command in ("replay", "eval", "maps"):
+        result = mjxbot(command, "--help")
+        assert result.returncode == 0 and "example:" in result.stdout
+
+
+def test_maps_lists_the_built_in_maps():
+    result = mjxbot("maps")
+    assert result.returncode == 0
+    for name in ("map1", "map2", "map3"):
+        assert f"{name}: " in result.stdout
