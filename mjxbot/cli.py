@@ -21,6 +21,19 @@ EPILOG_REPLAY = """example:
   mjxbot replay --map my_lab.map --start free --seed 3 --json run.json"""
 EPILOG_EVAL = """example:
   mjxbot eval --maps map1,map2,map3 --gains seed --robots 256 --seconds 600 --json eval.json"""
+EPILOG_TUNE = """examples:
+  mjxbot tune --out gains.json                 # the three built-in maps, sized for this machine
+  mjxbot tune --optimizer cmaes --generations 30 --out gains.json
+  mjxbot tune --optimizer grid --population 32 --out grid.json   # 32 x 32 P x D heatmap
+  mjxbot tune --maps random:64 --scale gpu --out rooms.json       # 64 procedural rooms
+  mjxbot tune --resume gains.checkpoint.json   # continue an interrupted tune
+
+Press Ctrl-C to stop: finished generations are kept in the checkpoint."""
+EPILOG_EXPORT = """example:
+  mjxbot export --gains gains.json --format aria-header --out tuned_gains.h"""
+EPILOG_BENCH = """examples:
+  mjxbot bench --json bench.json --plot bench.png          # sizes chosen by the device
+  mjxbot bench --robots 1,64,4096,65536 --variants --json bench.json"""
 EPILOG_MAPS = """example:
   mjxbot maps                    # list the built-in maps
   mjxbot maps --check my_lab.map # validate a map file and describe it"""
@@ -74,6 +87,28 @@ def non_negative_float(text: str) -> float:
     return value
 
 
+def add_physics_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
+    physics = p.add_argument_group("physics (advanced)")
+
+    def default(value):
+        return value if defaults else None
+
+    physics.add_argument("--timestep", type=positive_float, default=default(PHYSICS.timestep),
+                         help="MuJoCo timestep in s, dividing the 0.1 s cycle "
+                              f"(default {PHYSICS.timestep}: {PHYSICS.substeps} per cycle)")
+    physics.add_argument("--iterations", type=positive_int,
+                         default=default(PHYSICS.iterations),
+                         help=f"solver iterations (default {PHYSICS.iterations})")
+    physics.add_argument("--ls-iterations", type=positive_int,
+                         default=default(PHYSICS.ls_iterations),
+                         help=f"solver line-search iterations (default "
+                              f"{PHYSICS.ls_iterations})")
+    physics.add_argument("--contact-walls", type=positive_int,
+                         default=default(PHYSICS.contact_walls),
+                         help="walls near the robot the physics collides with (default "
+                              f"{PHYSICS.contact_walls})")
+
+
 def add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gains", default="seed",
                    help="'seed' (P=0.02 I=0 D=2, the report's) or a gains file "
@@ -86,20 +121,7 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
                    help="random seed for start poses and the controller's draws")
     p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.0,
                    help="uniform sonar noise, peak to peak (MobileSim: 0.5; default 0)")
-    physics = p.add_argument_group("physics (advanced)")
-    physics.add_argument("--timestep", type=positive_float, default=PHYSICS.timestep,
-                         help="MuJoCo timestep in s, dividing the 0.1 s cycle "
-                              f"(default {PHYSICS.timestep}: {PHYSICS.substeps} per cycle)")
-    physics.add_argument("--iterations", type=positive_int, default=PHYSICS.iterations,
-                         help=f"solver iterations (default {PHYSICS.iterations})")
-    physics.add_argument("--ls-iterations", type=positive_int,
-                         default=PHYSICS.ls_iterations,
-                         help=f"solver line-search iterations (default "
-                              f"{PHYSICS.ls_iterations})")
-    physics.add_argument("--contact-walls", type=positive_int,
-                         default=PHYSICS.contact_walls,
-                         help="walls near the robot the physics collides with (default "
-                              f"{PHYSICS.contact_walls})")
+    add_physics_options(p)
 
 
 def build_parser() -> Parser:
@@ -140,6 +162,88 @@ def build_parser() -> Parser:
     add_sim_options(ev)
     ev.add_argument("--json", metavar="PATH", help="write settings and metrics as JSON")
 
+    tune = sub.add_parser(
+        "tune", help="search P, I, D and the clamp over many robots; write a gains file",
+        description="Tune the controller's gains with an evolution strategy, CMA-ES or a "
+                    "grid, each generation one batched MJX rollout; then compare the tuned "
+                    "gains with the seed's on fresh seeds and long episodes. Options left "
+                    "out take defaults sized for the device (--scale).",
+        epilog=EPILOG_TUNE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    tune.add_argument("--maps", help="maps to tune on (default map1,map2,map3); random:N "
+                                     "draws N procedural rooms from --seed")
+    tune.add_argument("--robots", type=positive_int, help="robots per map and candidate")
+    tune.add_argument("--generations", type=positive_int, help="generations to run")
+    tune.add_argument("--seconds", type=positive_float,
+                      help="simulated seconds per robot in a generation")
+    tune.add_argument("--optimizer", choices=("es", "cmaes", "grid"),
+                      help="evolution strategy (default), CMA-ES, or P x D grid")
+    tune.add_argument("--population", type=positive_int,
+                      help="candidates per generation (grid: points per axis)")
+    tune.add_argument("--seed", type=non_negative_int, help="random seed (default 0)")
+    tune.add_argument("--controller", choices=("seed", "fixed"),
+                      help="controller variant to tune (default seed)")
+    tune.add_argument("--objective", choices=("rmse_mm", "true_rmse_mm"),
+                      help="wall-follow error to minimise (default rmse_mm)")
+    tune.add_argument("--start-gains", metavar="GAINS",
+                      help="where the search starts: 'seed' (default) or a gains file")
+    tune.add_argument("--eval-robots", type=positive_int,
+                      help="robots per map in the final comparison")
+    tune.add_argument("--eval-seconds", type=positive_float,
+                      help="episode length of the final comparison (default 600)")
+    tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
+                      help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
+                           "uses thousands of robots; auto picks by the JAX device")
+    tune.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
+    tune.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
+    tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    tune.add_argument("--resume", metavar="CHECKPOINT",
+                      help="continue the run saved in this checkpoint")
+    weights = tune.add_argument_group("objective weights (see docs/TUNING.md)")
+    weights.add_argument("--collision-mm", type=non_negative_float,
+                         help="penalty per robot-wall contact event (default 200)")
+    weights.add_argument("--clearance-mm-per-mm", type=non_negative_float,
+                         help="penalty per mm closer than 100 mm to a wall (default 2)")
+    weights.add_argument("--coverage-mm-per-percent", type=non_negative_float,
+                         help="penalty per point of follow fraction under the floor "
+                              "(default 10)")
+    weights.add_argument("--coverage-floor", type=non_negative_float,
+                         help="share of the seed gains' follow fraction kept free of "
+                              "penalty (default 0.9)")
+    weights.add_argument("--oscillation-mm-per-deg-s", type=non_negative_float,
+                         help="penalty per deg/s of RMS heading rate (default 0)")
+    add_physics_options(tune, defaults=False)
+
+    export = sub.add_parser(
+        "export", help="write a gains file in another form (an ARIA C++ header)",
+        description="Turn a gains file into a C++ header for the report's ARIA controller.",
+        epilog=EPILOG_EXPORT, formatter_class=argparse.RawDescriptionHelpFormatter)
+    export.add_argument("--gains", required=True, help="the gains file")
+    export.add_argument("--format", choices=("aria-header",), default="aria-header")
+    export.add_argument("--out", help="output file (default: the gains file's name, .h)")
+
+    bench = sub.add_parser(
+        "bench", help="throughput against robots, variants, and the C MuJoCo baseline",
+        description="Measure the full rollout (physics, sonar, FSM, metrics) in "
+                    "robot-steps/s for several batch sizes, compile time apart, and the "
+                    "same robot stepped one at a time in C MuJoCo on one core.",
+        epilog=EPILOG_BENCH, formatter_class=argparse.RawDescriptionHelpFormatter)
+    bench.add_argument("--robots", help="comma-separated batch sizes (default: by device)")
+    bench.add_argument("--maps", default="map1,map2,map3",
+                       help="maps the robots are spread over (default: the built-in three)")
+    bench.add_argument("--seconds", type=positive_float, default=10.0,
+                       help="simulated seconds per timed run (default 10)")
+    bench.add_argument("--repeats", type=positive_int, default=2,
+                       help="timed runs per size, best kept (default 2)")
+    bench.add_argument("--baseline-seconds", type=non_negative_float, default=60.0,
+                       help="simulated seconds of the C MuJoCo baseline (0: skip)")
+    bench.add_argument("--variants", action="store_true",
+                       help="also measure each physics/compilation variant side by side")
+    bench.add_argument("--variant-robots", type=positive_int,
+                       help="batch size for the variants (default: 512 CPU, 16384 GPU)")
+    bench.add_argument("--json", metavar="PATH", help="write all numbers as JSON")
+    bench.add_argument("--plot", metavar="PATH.png", help="plot throughput against robots")
+    add_physics_options(bench)
+
     maps_cmd = sub.add_parser(
         "maps", help="list the built-in maps or check a map file",
         description="List the built-in maps, or validate map files and describe them.",
@@ -150,8 +254,12 @@ def build_parser() -> Parser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
+    from mjxbot import provenance
+
+    provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
     try:
         from mjxbot import commands

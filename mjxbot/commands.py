@@ -3,21 +3,28 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 from mjxbot import controller, evaluate, gains, maps, metrics, provenance, robot, sim, units, world
-from mjxbot.errors import EXIT_FAILURE, EXIT_OK, InputError
+from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
-def load_maps(spec: str) -> list[maps.Map]:
+def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
+    """Comma-separated built-in names, map files and ``random:N`` (rooms drawn from seed)."""
+    from mjxbot import rooms
+
     names = [s.strip() for s in spec.split(",") if s.strip()]
     if not names:
         raise InputError("no maps given")
-    loaded = [maps.load_map(name) for name in names]
+    loaded = []
+    for name in names:
+        loaded += rooms.rooms(name, seed) if rooms.is_spec(name) else [maps.load_map(name)]
     for m in loaded:
         for note in m.notes:
             warnings.warn(note, stacklevel=1)
@@ -173,7 +180,7 @@ def _fmt(value) -> str:
 def run_eval(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    loaded = load_maps(args.maps)
+    loaded = load_maps(args.maps, args.seed)
     chosen, variant = resolve_gains(args)
     cfg = sim_config(args, variant, args.starts)
     cycles = evaluate.n_cycles(args.seconds)
@@ -269,3 +276,323 @@ def run_maps(args: argparse.Namespace) -> int:
         if m.description:
             print(f"  {m.description}")
     return EXIT_OK
+
+
+# --- tune -----------------------------------------------------------------------------------
+
+SCALES = {  # defaults by device: "cpu" finishes in minutes on two cores
+    "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
+            "eval_robots": 8, "grid_population": 10},
+    "gpu": {"robots": 32, "population": 128, "generations": 20, "seconds": 30.0,
+            "eval_robots": 256, "grid_population": 64},
+}
+TUNE_OPTIONS = ("robots", "seconds", "optimizer", "population", "seed", "controller",
+                "objective", "eval_robots", "eval_seconds")
+WEIGHT_OPTIONS = ("collision_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
+                  "coverage_floor", "oscillation_mm_per_deg_s")
+PHYSICS_OPTIONS = ("timestep", "iterations", "ls_iterations", "contact_walls")
+
+
+def _tune_settings(args: argparse.Namespace, scale: str):
+    from tuning import objective
+    from tuning.tune import TuneSettings
+
+    d = SCALES[scale]
+    optimizer = args.optimizer or "es"
+    population = args.population or (d["grid_population"] if optimizer == "grid"
+                                     else d["population"])
+    start = gains.resolve(args.start_gains or "seed").gains
+    weights = objective.Weights(**{k: getattr(args, k) for k in WEIGHT_OPTIONS
+                                   if getattr(args, k) is not None})
+    physics = robot.PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
+                                     if getattr(args, k) is not None})
+    physics.validate()
+    maps_spec = args.maps or "map1,map2,map3"
+    return TuneSettings(
+        maps=tuple(s.strip() for s in maps_spec.split(",") if s.strip()),
+        robots=args.robots or d["robots"], generations=args.generations or d["generations"],
+        seconds=args.seconds or d["seconds"], optimizer=optimizer, population=population,
+        seed=args.seed or 0, controller=args.controller or "seed",
+        objective=args.objective or "rmse_mm", weights=weights,
+        eval_robots=args.eval_robots or d["eval_robots"],
+        eval_seconds=args.eval_seconds or 600.0, physics=physics, start=start)
+
+
+def _resumed_settings(args: argparse.Namespace, saved, completed: int):
+    """The checkpoint's settings; options given now must agree, but --generations may
+    change (not below the generations already finished)."""
+    given = {k: getattr(args, k) for k in TUNE_OPTIONS if getattr(args, k) is not None}
+    given |= {f"weights.{k}": getattr(args, k) for k in WEIGHT_OPTIONS
+              if getattr(args, k) is not None}
+    given |= {f"physics.{k}": getattr(args, k) for k in PHYSICS_OPTIONS
+              if getattr(args, k) is not None}
+    if args.maps is not None:
+        given["maps"] = tuple(s.strip() for s in args.maps.split(",") if s.strip())
+    for key, value in given.items():
+        owner, _, field = key.rpartition(".")
+        stored = getattr(getattr(saved, owner) if owner else saved, field)
+        if value != stored:
+            flag = "--" + field.replace("_", "-")
+            raise InputError(f"{flag} {value} differs from the checkpoint's {stored}; "
+                             "leave it out to resume the saved run")
+    if args.generations is not None:
+        if args.generations < completed:
+            raise InputError(f"--generations {args.generations} is fewer than the "
+                             f"{completed} the checkpoint has finished")
+        saved = dataclasses.replace(saved, generations=args.generations)
+    return saved
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    import signal
+
+    import jax
+    from tqdm import tqdm
+
+    from mjxbot import plots
+    from tuning.tune import Interrupted, Tuner, TuneSettings
+
+    scale = args.scale
+    if scale == "auto":
+        scale = "cpu" if jax.default_backend() == "cpu" else "gpu"
+    if args.resume:
+        data = Tuner.read_checkpoint(args.resume)
+        settings = _resumed_settings(args, TuneSettings.from_json(data["settings"]),
+                                     int(data["completed"]))
+        checkpoint = Path(args.resume)
+        saved_outputs = data.get("outputs", {})
+        out = Path(args.out if args.out != "gains.json" else saved_outputs.get(
+            "out", args.out))
+        plot = Path(args.plot or saved_outputs.get("plot", out.with_suffix(".png")))
+    else:
+        settings = _tune_settings(args, scale)
+        out = Path(args.out)
+        checkpoint = Path(args.checkpoint or out.with_name(out.stem + ".checkpoint.json"))
+        plot = Path(args.plot or out.with_suffix(".png"))
+        if checkpoint.exists():
+            raise InputError(f"a checkpoint is already there: continue it with "
+                             f"'mjxbot tune --resume {checkpoint}', or remove it",
+                             checkpoint)
+    loaded = load_maps(",".join(settings.maps), settings.seed)
+    tuner = Tuner(settings, loaded, checkpoint)
+    tuner.outputs = {"out": str(out), "plot": str(plot)}
+    if args.resume:
+        tuner.restore(data)
+    n_candidates = tuner.optimizer.population + 2
+    print(f"tune: {settings.optimizer} over P, I, D and clamp of the {settings.controller} "
+          f"controller; {n_candidates} gain sets x {len(loaded)} map(s) x {settings.robots} "
+          f"robots x {settings.seconds:g} s per generation, {settings.generations} "
+          f"generations, seed {settings.seed}, on {provenance.device_description()}",
+          flush=True)
+    if args.resume:
+        print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done", flush=True)
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    bar = tqdm(total=settings.generations, initial=len(tuner.history), unit="gen",
+               desc="generation", file=sys.stderr, dynamic_ncols=True)
+
+    def progress(record):
+        bar.set_postfix_str(refresh=False, s=
+            f"best {record['best']:.1f} mean {record['mean']:.1f} est {record['estimate']:.1f} "
+            f"(seed {record['reference']:.1f}) rmse {record['best_rmse_mm']:.1f} "
+            f"collisions {record['collisions']} "
+            f"{record['robot_steps_per_s']:.3g} robot-steps/s")
+        bar.update(1)
+
+    try:
+        tuner.run(progress)
+    except Interrupted as stopped:
+        bar.close()
+        sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
+                         f"generation(s) are saved in {stopped.checkpoint}; continue with "
+                         f"'mjxbot tune --resume {stopped.checkpoint}'\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    tuned = tuner.tuned_gains()
+    title = (f"{settings.optimizer} on {', '.join(m.name for m in loaded[:4])}"
+             f"{'...' if len(loaded) > 4 else ''}: {settings.robots} robots/map, "
+             f"{settings.seconds:g} s, seed {settings.seed}")
+    plots.learning_curve(plot, tuner.history, title)
+    print(f"wrote {plot}")
+    if tuner.landscape:
+        landscape = plot.with_name(plot.stem + "-landscape.png")
+        plots.heatmap(landscape, np.array(tuner.landscape["p"]),
+                      np.array(tuner.landscape["d"]),
+                      np.array(tuner.landscape["objective"]),
+                      {"seed gains": (0.02, 2.0), "tuned": (tuned.p, tuned.d)},
+                      f"objective over P x D (I, clamp as the start), generation 0; {title}")
+        print(f"wrote {landscape}")
+    print(f"tuned: {describe_gains(tuned)}; comparing with the seed gains on fresh seeds, "
+          f"{settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...", flush=True)
+    total = evaluate.n_cycles(settings.eval_seconds)
+    bar = tqdm(total=total, unit="cycle", desc="final comparison", file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        comparison = tuner.compare(tuned, lambda done, *_: bar.update(done - bar.n))
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
+                         f"generations are saved in {checkpoint}; 'mjxbot tune --resume "
+                         f"{checkpoint}' runs the comparison again\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    print(comparison_table(comparison))
+    gains.write_json_atomic(out, tuner.gains_record(tuned, comparison))
+    print(f"wrote {out}")
+    for line in comparison["failures"]:
+        sys.stderr.write(f"mjxbot tune: {line}\n")
+    return EXIT_FAILURE if comparison["failures"] else EXIT_OK
+
+
+COMPARISON_COLUMNS = (("rmse_mm", "rmse"), ("settled_rmse_mm", "settled"),
+                      ("seed_rmse_mm", "seed rmse"), ("true_rmse_mm", "true rmse"),
+                      ("follow_fraction", "follow"), ("collisions", "collisions"),
+                      ("min_clearance_mm", "min clear"))
+
+
+def comparison_table(comparison: dict) -> str:
+    """Seed gains against tuned gains, per map: means over robots and the ratio."""
+    head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in COMPARISON_COLUMNS)
+    rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
+            f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
+    for name, pair in comparison["maps"].items():
+        for label in ("seed_gains", "tuned"):
+            row = f"{name:<16}{label.split('_')[0]:<8}"
+            for key, _ in COMPARISON_COLUMNS:
+                stat = pair[label][key]
+                value = stat["min"] if key == "min_clearance_mm" else stat["mean"]
+                row += f"{'n/a' if value is None else f'{value:.3g}':>11}"
+            rows.append(row)
+        ratio = f"{'':<16}{'ratio':<8}"
+        for key, _ in COMPARISON_COLUMNS:
+            seed_v, tuned_v = (pair[label][key]["mean"] for label in ("seed_gains", "tuned"))
+            ok = seed_v not in (None, 0) and tuned_v is not None
+            ratio += f"{f'{tuned_v / seed_v:.2f}' if ok else '-':>11}"
+        rows.append(ratio)
+    return "\n".join(rows)
+
+
+# --- export ---------------------------------------------------------------------------------
+
+def run_export(args: argparse.Namespace) -> int:
+    from tuning import export
+
+    chosen = gains.load(args.gains)
+    out = Path(args.out or Path(args.gains).with_suffix(".h"))
+    export.write_aria_header(out, chosen, Path(args.gains).name)
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+# --- bench ----------------------------------------------------------------------------------
+
+BENCH_ROBOTS = {"cpu": "1,8,64,512",
+                "gpu": "1,64,1024,4096,16384,32768,65536,131072"}
+BENCH_VARIANT_ROBOTS = {"cpu": 512, "gpu": 16384}
+
+
+def _int_list(text: str, flag: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"{flag} '{text}' must be whole numbers separated by commas"
+                         ) from None
+    if not values or min(values) < 1:
+        raise InputError(f"{flag} '{text}' must list robot counts of at least 1")
+    return values
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    import jax
+
+    from mjxbot import bench, plots
+
+    backend = "cpu" if jax.default_backend() == "cpu" else "gpu"
+    sizes = _int_list(args.robots or BENCH_ROBOTS[backend], "--robots")
+    loaded = load_maps(args.maps)
+    physics = robot.PhysicsConfig(timestep=args.timestep, iterations=args.iterations,
+                                  ls_iterations=args.ls_iterations,
+                                  contact_walls=args.contact_walls)
+    physics.validate()
+    cycles = evaluate.n_cycles(args.seconds)
+    result = {**bench.device_summary(), "command": provenance.command_line(),
+              "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
+                           "repeats": args.repeats,
+                           "physics": dataclasses.asdict(physics)}}
+    print(f"bench: full rollout on {result['device']}, {args.seconds:g} s per run, best of "
+          f"{args.repeats}; timestep {physics.timestep} s, solver iterations "
+          f"{physics.iterations}/{physics.ls_iterations}, {physics.contact_walls} contact "
+          "walls", flush=True)
+    print(f"{'robots':>8}{'robot-steps/s':>15}{'sim s/s':>12}{'compile s':>11}"
+          f"{'KiB/robot':>11}", flush=True)
+    sweep = []
+    for n in sizes:
+        try:
+            row = bench.measure(loaded, n, physics, cycles, args.repeats)
+        except Exception as err:  # out of device memory ends the sweep, reported
+            if "RESOURCE_EXHAUSTED" not in str(err) and "out of memory" not in str(err):
+                raise
+            sweep.append({"robots": n, "error": "out of memory"})
+            print(f"{n:>8}  out of memory: the largest batch is below this", flush=True)
+            break
+        sweep.append(row)
+        kib = row.get("bytes_per_robot", float("nan")) / 1024
+        print(f"{n:>8}{row['robot_steps_per_s']:>15.3g}{row['sim_seconds_per_s']:>12.3g}"
+              f"{row['compile_s']:>11.1f}{kib:>11.1f}", flush=True)
+    result["sweep"] = sweep
+    if args.baseline_seconds:
+        base = bench.baseline_on_one_core(loaded[0].source if loaded[0].source.endswith(
+            ".map") else loaded[0].name, evaluate.n_cycles(args.baseline_seconds))
+        result["baseline"] = base
+        best = max((r["robot_steps_per_s"] for r in sweep if "robot_steps_per_s" in r),
+                   default=0.0)
+        result["speedup"] = best / base["robot_steps_per_s"]
+        print(f"baseline (C MuJoCo replay path, 1 robot, 1 core): "
+              f"{base['robot_steps_per_s']:.3g} robot-steps/s "
+              f"(mj_step alone {base['mj_step_only_steps_per_s']:.3g}); best batch is "
+              f"{result['speedup']:.0f}x", flush=True)
+    if args.variants:
+        n = args.variant_robots or BENCH_VARIANT_ROBOTS[backend]
+        result["variants"] = _bench_variants(bench, loaded, args.maps, n, physics, cycles,
+                                             args.repeats)
+    if args.json:
+        gains.write_json_atomic(args.json, result)
+        print(f"wrote {args.json}")
+    if args.plot:
+        plots.throughput(args.plot, sweep, result.get("baseline"),
+                         f"mjxbot full rollout on {result['device']}")
+        print(f"wrote {args.plot}")
+    return EXIT_OK
+
+
+def _bench_variants(bench, loaded, map_specs, n, physics, cycles, repeats) -> list[dict]:
+    print(f"variants at {n} robots (ratio to default, measured in this run):", flush=True)
+    rows = []
+    default = None
+    for name, (change, expected) in bench.VARIANTS.items():
+        change = dict(change)
+        unroll = change.pop("unroll", 1)
+        donate = change.pop("donate", True)
+        config = dataclasses.replace(physics, **change)
+        row = bench.measure(loaded, n, config, cycles, repeats, unroll=unroll, donate=donate)
+        default = default or row
+        rows.append(_variant_row(name, expected, row, default))
+    for name, (env, expected) in bench.PROCESS_VARIANTS.items():
+        row = bench.variant_in_process(env, map_specs, n, cycles, repeats)
+        rows.append(_variant_row(name, expected, row, default))
+    return rows
+
+
+def _variant_row(name, expected, row, default) -> dict:
+    out = {"variant": name, "expected": expected, **row}
+    if "robot_steps_per_s" in row:
+        out["cycles_ratio"] = (row["robot_steps_per_s"] / row["substeps"]) / (
+            default["robot_steps_per_s"] / default["substeps"])
+        print(f"  {name:<26}{row['robot_steps_per_s']:>12.3g} robot-steps/s  "
+              f"{out['cycles_ratio']:>5.2f}x cycles/s  (expected: {expected})", flush=True)
+    else:
+        print(f"  {name:<26} failed: {row.get('error')}", flush=True)
+    return out

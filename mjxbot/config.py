@@ -18,7 +18,7 @@ class PhysicsConfig:
     timestep: float = 0.02
     iterations: int = 3
     ls_iterations: int = 4
-    contact_walls: int = 4
+    contact_walls: int = 2
 
     @property
     def substeps(self) -> int:

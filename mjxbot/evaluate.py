@@ -8,6 +8,7 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from mjxbot import controller, robot, sim, world
 from mjxbot.errors import InputError
@@ -26,6 +27,30 @@ def n_cycles(seconds: float) -> int:
     return cycles
 
 
+def _mesh() -> Mesh | None:
+    devices = jax.local_devices()
+    return Mesh(np.array(devices), ("robots",)) if len(devices) > 1 else None
+
+
+def spread(tree, n: int):
+    """Pads the robot axis (length ``n``) to a multiple of the local device count and
+    shards it over the devices, so a host with several GPUs runs the batch on all."""
+    pad = (-n) % len(jax.local_devices())
+    if pad:
+        tree = jax.tree.map(lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], pad, 0)]),
+                            tree)
+    mesh = _mesh()
+    return tree if mesh is None else jax.device_put(
+        tree, NamedSharding(mesh, PartitionSpec("robots")))
+
+
+def replicate(tree):
+    """Puts what every robot reads (model, maps) on every local device."""
+    mesh = _mesh()
+    return tree if mesh is None else jax.device_put(tree, NamedSharding(mesh,
+                                                                        PartitionSpec()))
+
+
 class Evaluator:
     """A compiled batch for fixed maps, robots per map and settings; gains vary freely."""
 
@@ -35,10 +60,11 @@ class Evaluator:
             raise InputError(f"--robots must be at least 1, got {n_robots}")
         self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
         self.robot = robot.build(cfg.physics)
-        self.mx = sim.put_model(self.robot)
-        self.slot_ids = jnp.asarray(self.robot.slot_geoms)
-        self.scenarios = jax.tree.map(jnp.asarray, world.stack(maps))
+        self.mx, self.slot_ids, self.scenarios = replicate((
+            sim.put_model(self.robot), jnp.asarray(self.robot.slot_geoms),
+            jax.tree.map(jnp.asarray, world.stack(maps))))
         self.compile_s = self.run_s = 0.0  # of the last run
+        self.sharding = None  # how the last run's robots were spread over devices
 
     def run(self, gain_sets: controller.Gains, seconds: float, seed: int,
             progress: Callable[[int, int, float], None] | None = None) -> dict:
@@ -54,9 +80,10 @@ class Evaluator:
                                  gain_sets)
         n_sets = int(gain_sets.p.shape[0])
         batch = sim.plan(self.n_robots, len(self.maps), n_sets, seed)
-        gains = sim.gather_gains(gain_sets, batch.gain_index)
-        map_index = jnp.asarray(batch.map_index)
-        state = sim.start(self.cfg, self.mx, self.scenarios, map_index, batch.keys)
+        n = len(batch.map_index)
+        gains, map_index, keys = spread((sim.gather_gains(gain_sets, batch.gain_index),
+                                         jnp.asarray(batch.map_index), batch.keys), n)
+        state = sim.start(self.cfg, self.mx, self.scenarios, map_index, keys)
         began = time.perf_counter()
         state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
                             gains, state, 0)  # compiles (once per shape), runs nothing
@@ -74,9 +101,12 @@ class Evaluator:
                 progress(done, total, time.perf_counter() - began)
         jax.block_until_ready(state.readout.qpos)
         self.run_s = time.perf_counter() - began
+        self.sharding = state.readout.qpos.sharding
         out = jax.device_get(sim.results(self.cfg, state))
         shape = (n_sets, len(self.maps), self.n_robots)
-        return {k: np.asarray(v).reshape(shape + np.shape(v)[1:]) for k, v in out.items()}
+        return {k: np.asarray(v)[:n].reshape(shape + np.shape(v)[1:])
+                for k, v in out.items()}
+
 
 def gain_sets_of(gains: list[controller.Gains]) -> controller.Gains:
     """A list of gain sets as one `Gains` of (G,) arrays."""

@@ -69,9 +69,16 @@ class Map:
                 float(pts[:, 0].max()), float(pts[:, 1].max()))
 
 
+def _builtin_folder():
+    """The built-in maps: installed package data, or ``maps/`` of an uninstalled checkout."""
+    try:
+        return resources.files("mjxbot.builtin_maps")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "maps"
+
+
 def builtin_names() -> list[str]:
-    folder = resources.files("mjxbot.builtin_maps")
-    return sorted(p.name[: -len(SUFFIX)] for p in folder.iterdir()
+    return sorted(p.name[: -len(SUFFIX)] for p in _builtin_folder().iterdir()
                   if p.name.endswith(SUFFIX))
 
 
@@ -79,7 +86,7 @@ def load_map(spec: str | Path) -> Map:
     """A built-in map by name, or a ``.mjxmap`` / ARIA ``.map`` file by path."""
     spec = str(spec)
     if spec in builtin_names():
-        resource = resources.files("mjxbot.builtin_maps") / f"{spec}{SUFFIX}"
+        resource = _builtin_folder() / f"{spec}{SUFFIX}"
         return parse_mjxmap(resource.read_text(encoding="utf-8"), f"maps/{spec}{SUFFIX}")
     path = Path(spec)
     try:

@@ -66,3 +66,93 @@ def save(fig, path: str | Path) -> None:
     fig.savefig(tmp, format="png")
     plt.close(fig)
     tmp.replace(path)
+
+
+def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
+    """Per generation: the objective against the seed gains' on the same seeds (the
+    seeds change every generation, so this ratio is the fair progress measure), the
+    objective itself, and the follow fractions."""
+    gen = np.array([h["generation"] for h in history])
+
+    def series(key):
+        values = np.array([h[key] for h in history], float)
+        values[values >= 1e9] = np.nan  # failed candidates: off the chart
+        return values
+
+    reference = series("reference")
+    fig, (ratio, absolute, follow) = plt.subplots(
+        3, 1, figsize=(8, 8.5), dpi=110, sharex=True,
+        gridspec_kw={"height_ratios": [2, 1.5, 1]})
+    for key, label, style in (("estimate", "optimiser's estimate", "-"),
+                              ("best", "best candidate", "-"),
+                              ("mean", "candidate mean", ":")):
+        ratio.plot(gen, series(key) / reference, style, marker="o", markersize=3,
+                   label=label, linewidth=2 if key == "estimate" else 1)
+        absolute.plot(gen, series(key), style, marker="o", markersize=3, label=label,
+                      linewidth=2 if key == "estimate" else 1)
+    absolute.plot(gen, reference, "--", color="black", label="seed gains")
+    ratio.axhline(1.0, color="black", linestyle="--", label="seed gains")
+    ratio.set_ylabel("objective / seed gains'\n(same seeds)")
+    ratio.legend(fontsize=8)
+    ratio.grid(True, alpha=0.3)
+    ratio.set_title(title, fontsize=10)
+    if np.isfinite(reference).any():
+        absolute.set_yscale("log")
+    absolute.set_ylabel("objective (mm)")
+    absolute.grid(True, which="both", alpha=0.3)
+    follow.plot(gen, [h["estimate_follow_fraction"] for h in history], "-o", markersize=3,
+                label="estimate")
+    follow.plot(gen, [h["reference_follow_fraction"] for h in history], "--",
+                color="black", label="seed gains")
+    follow.set_ylabel("follow fraction")
+    follow.set_xlabel("generation")
+    follow.legend(fontsize=8)
+    follow.grid(True, alpha=0.3)
+    fig.tight_layout()
+    save(fig, path)
+
+
+def heatmap(path: str | Path, p: np.ndarray, d: np.ndarray, values: np.ndarray,
+            marks: dict[str, tuple[float, float]], title: str) -> None:
+    """The objective over a P x D grid (log axes); ``marks`` name points to draw."""
+    values = np.array(values, float)
+    values[values >= 1e9] = np.nan
+    fig, ax = plt.subplots(figsize=(8, 6.5), dpi=110)
+    mesh = ax.pcolormesh(d, p, values, shading="nearest", cmap="viridis",
+                         norm=matplotlib.colors.LogNorm())
+    fig.colorbar(mesh, ax=ax, label="objective (mm); blank: failed")
+    for (label, (mp, md)), marker in zip(marks.items(), ("X", "*", "o")):
+        ax.plot(md, mp, marker, markersize=14, color="white", markeredgecolor="black",
+                label=label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("D (deg per cycle per mm of change)")
+    ax.set_ylabel("P (deg per cycle per mm of error)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    save(fig, path)
+
+
+def throughput(path: str | Path, sweep: list[dict], baseline: dict | None, title: str) -> None:
+    """Robot-steps per second against robots (log-log), with the C MuJoCo baseline."""
+    ok = [row for row in sweep if "robot_steps_per_s" in row]
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    ax.plot([r["robots"] for r in ok], [r["robot_steps_per_s"] for r in ok], "-o",
+            label="MJX batch: full rollout")
+    if baseline:
+        ax.axhline(baseline["robot_steps_per_s"], color="black", linestyle="--",
+                   label="C MuJoCo, one robot, one core (replay path)")
+    for row in ok:
+        ax.annotate(f"{row['robot_steps_per_s']:.2g}", (row["robots"],
+                                                      row["robot_steps_per_s"]),
+                    textcoords="offset points", xytext=(0, 6), fontsize=7, ha="center")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("robots in the batch")
+    ax.set_ylabel("robot-steps per second")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    save(fig, path)

@@ -10,8 +10,6 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-import jax
-
 
 def cpu_model() -> str:
     try:
@@ -25,6 +23,8 @@ def cpu_model() -> str:
 
 def device_description() -> str:
     """The JAX device the batch runs on, e.g. 'NVIDIA H100 80GB HBM3 x1' or a CPU model."""
+    import jax
+
     devices = jax.devices()
     if devices[0].platform == "cpu":
         return f"CPU: {cpu_model()} ({os.cpu_count()} cores)"
@@ -46,5 +46,15 @@ def now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
+_invocation: list[str] | None = None
+
+
+def set_command_line(argv: list[str]) -> None:
+    """Records the arguments ``mjxbot`` was run with (the CLI calls this first)."""
+    global _invocation
+    _invocation = list(argv)
+
+
 def command_line() -> str:
-    return "mjxbot " + shlex.join(sys.argv[1:])
+    """The command that produced a result, as a user would type it."""
+    return "mjxbot " + shlex.join(sys.argv[1:] if _invocation is None else _invocation)

@@ -221,13 +221,13 @@ def start(cfg: SimConfig, mx, scenarios: world.Scenario, map_index, keys) -> Bat
     return BatchState(carry, readout, data)
 
 
-@functools.partial(jax.jit, static_argnames=("cfg", "unroll"), donate_argnames=("state",))
-def advance(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
-            gains: controller.Gains, state: BatchState, n_cycles, unroll: int = 1
-            ) -> BatchState:
+def advance_batch(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
+                  gains: controller.Gains, state: BatchState, n_cycles, unroll: int = 1
+                  ) -> BatchState:
     """``n_cycles`` more control cycles for every robot of the batch.
 
     Gains, maps and the number of cycles are traced: changing them never recompiles.
+    `advance` is this function jitted, with the state donated.
     """
     scn = _robot_scenarios(scenarios, map_index)
 
@@ -242,6 +242,11 @@ def advance(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
         return jax.lax.fori_loop(0, n_cycles, body, (carry, readout, data))
 
     return BatchState(*jax.vmap(one)(scn, gains, *state))
+
+
+# The batch's state is donated: each call reuses the memory of the last.
+advance = jax.jit(advance_batch, static_argnames=("cfg", "unroll"),
+                  donate_argnames=("state",))
 
 
 @functools.partial(jax.jit, static_argnames=("cfg",))

@@ -1,0 +1,54 @@
+"""The benchmark and multi-device sharding (on CPU devices made by XLA's flag)."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from mjxbot import cli
+
+SHARDED = """
+import os
+os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=4"
+import json, jax, numpy as np
+from mjxbot import controller, evaluate, maps, sim
+ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")], sim.SimConfig(), 3)
+out = ev.run(evaluate.gain_sets_of([controller.SEED_GAINS]), 3.0, 4)
+print(json.dumps({"devices": len(jax.devices()),
+                  "used": len(ev.sharding.device_set),
+                  "pose": np.asarray(out["pose"]).tolist(),
+                  "rmse": np.asarray(out["rmse_mm"]).tolist()}))
+"""
+
+
+def test_batch_is_sharded_over_all_local_devices_with_the_same_results():
+    """6 robots padded to 8 over 4 devices: every device works, results unchanged."""
+    done = subprocess.run([sys.executable, "-c", SHARDED], capture_output=True, text=True,
+                          check=True, env={**os.environ, "JAX_PLATFORMS": "cpu"})
+    sharded = json.loads(done.stdout.strip().splitlines()[-1])
+    assert sharded["devices"] == 4 and sharded["used"] == 4
+    from mjxbot import controller, evaluate, maps, sim
+
+    ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")],
+                            sim.SimConfig(), 3)
+    single = ev.run(evaluate.gain_sets_of([controller.SEED_GAINS]), 3.0, 4)
+    np.testing.assert_allclose(sharded["pose"], single["pose"], atol=1e-5)
+
+
+def test_bench_reports_throughput_baseline_and_memory(tmp_path, capsys):
+    out, png = tmp_path / "bench.json", tmp_path / "bench.png"
+    assert cli.main(["bench", "--robots", "1,6", "--seconds", "1", "--repeats", "1",
+                     "--baseline-seconds", "2", "--json", str(out), "--plot", str(png)]) == 0
+    record = json.loads(out.read_text())
+    assert [row["robots"] for row in record["sweep"]] == [1, 6]
+    for row in record["sweep"]:
+        assert row["robot_steps_per_s"] > 0 and row["compile_s"] > 0
+        assert row["bytes_per_robot"] > 1000
+        assert row["robot_steps_per_s"] == row["robots"] * row["cycles"] * row[
+            "substeps"] / row["run_s"]
+    assert record["baseline"]["robots"] == 1 and record["baseline"]["robot_steps_per_s"] > 0
+    assert record["speedup"] > 0 and record["device"].startswith("CPU")
+    assert png.stat().st_size > 10_000
+    assert "baseline" in capsys.readouterr().out

@@ -1,0 +1,308 @@
+"""Tuning: optimisers, objective, gains files, checkpoints, resume, export.
+
+The simulated tunes here use one map, two robots per candidate and 6 gain sets per
+generation, and the final comparison 2 gain sets x 6 robots: both batches have 12
+robots, so the whole file compiles the rollout once.
+"""
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mjxbot import cli, controller, gains
+from tuning import objective, optimizers, space
+
+TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
+        "--eval-robots", "6", "--eval-seconds", "20", "--scale", "cpu"]
+
+
+# --- optimisers on a problem with a known answer --------------------------------------------
+
+OPTIMUM = np.array([0.7, 0.2, 0.4, 0.6])
+
+
+def bowl(x):
+    return ((np.asarray(x) - OPTIMUM) ** 2 * [1.0, 0.5, 2.0, 0.3]).sum(axis=-1)
+
+
+@pytest.mark.parametrize("optimizer", [optimizers.EvolutionStrategy(pairs=8),
+                                       optimizers.CMAES(population=12)])
+def test_optimisers_find_the_bottom_of_a_bowl(optimizer):
+    state = optimizer.init(np.full(4, 0.2))
+    start = bowl(optimizer.estimate(state))
+    for generation in range(60):
+        x, aux = optimizer.ask(state, np.random.default_rng([0, generation]))
+        assert x.min() >= 0.0 and x.max() <= 1.0  # bounds keep gains physical
+        state = optimizer.tell(state, aux, bowl(x))
+        state = optimizers.from_json(json.loads(json.dumps(optimizers.to_json(state))))
+    assert bowl(optimizer.estimate(state)) < 0.02 * start
+    assert np.abs(optimizer.estimate(state) - OPTIMUM).max() < 0.1
+
+
+def test_grid_zooms_in_on_the_best_point():
+    grid = optimizers.GridSearch(size=9)
+    state = grid.init(np.array([0.0, 0.2, 0.0, 0.6]))
+    for generation in range(4):
+        x, aux = grid.ask(state, np.random.default_rng(generation))
+        assert len(x) == 81 and (x[:, 1] == 0.2).all()  # I and clamp held
+        state = grid.tell(state, aux, bowl(x))
+    assert abs(grid.estimate(state)[0] - 0.7) < 0.02
+    assert abs(grid.estimate(state)[2] - 0.4) < 0.02
+
+
+def test_failed_candidates_rank_last_and_do_not_break_the_step():
+    es = optimizers.EvolutionStrategy(pairs=4)
+    state = es.init(np.full(4, 0.5))
+    x, eps = es.ask(state, np.random.default_rng(0))
+    fitness = bowl(x)
+    fitness[[1, 5]] = objective.WORST
+    state = es.tell(state, eps, fitness)
+    assert np.isfinite(state["mean"]).all()
+
+
+def test_search_space_round_trip_and_bounds():
+    g = controller.Gains(p=0.3, i=0.002, d=4.0, i_min=-250.0, i_max=250.0)
+    back = space.decode(space.encode(g))
+    for a, b in zip(g, back):
+        assert float(b) == pytest.approx(float(a), rel=1e-9)
+    low = space.decode(np.zeros(4))
+    high = space.decode(np.full(4, 2.0))  # outside [0, 1]: clipped to the bounds
+    assert float(low.p) == pytest.approx(1e-3) and float(high.d) == pytest.approx(30.0)
+
+
+# --- the objective ----------------------------------------------------------------------------
+
+def per_robot(n=3, **overrides):
+    base = {"rmse_mm": np.full((n, 4), 50.0), "true_rmse_mm": np.full((n, 4), 40.0),
+            "follow_fraction": np.full((n, 4), 0.8), "collisions": np.zeros((n, 4)),
+            "min_clearance_mm": np.full((n, 4), 300.0), "failure": np.zeros((n, 4), int),
+            "heading_rate_rms_deg_s": np.full((n, 4), 5.0)}
+    base.update(overrides)
+    return base
+
+
+def test_objective_terms():
+    data = per_robot()
+    data["collisions"][1, 0] = 2  # two contacts on one of four robots
+    data["min_clearance_mm"][1, 1] = 40.0
+    data["follow_fraction"][2] = 0.5  # well under 0.9 x the reference's 0.8
+    data["rmse_mm"][2, 3] = np.nan  # a robot that never followed: no error, no zero
+    scores = objective.score(data, reference_follow=0.8)
+    assert scores["objective"][0] == pytest.approx(50.0)
+    assert scores["collision"][1] == pytest.approx(200.0 * 2 / 4)
+    assert scores["clearance"][1] == pytest.approx(2.0 * 60 / 4)
+    assert scores["coverage"][2] == pytest.approx(10.0 * 100 * (0.72 - 0.5))
+    assert scores["error"][2] == pytest.approx(50.0)
+    assert objective.score(data, 0.8, "true_rmse_mm")["error"][0] == pytest.approx(40.0)
+
+
+def test_failed_or_non_finite_candidates_get_the_worst_objective():
+    data = per_robot()
+    data["failure"][0, 2] = 1
+    data["rmse_mm"][1] = np.nan  # no robot of candidate 1 followed a wall
+    scores = objective.score(data, reference_follow=0.8)
+    assert scores["objective"][0] == objective.WORST
+    assert scores["objective"][1] == objective.WORST
+    assert scores["objective"][2] < objective.WORST
+
+
+# --- a whole (tiny) tune ------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tune")
+    out = folder / "gains.json"
+    code = cli.main(["tune", *TINY, "--generations", "3", "--seed", "5", "--out", str(out)])
+    assert code == 0
+    return out
+
+
+def test_tune_writes_a_complete_gains_file(tuned):
+    record = json.loads(tuned.read_text())
+    assert record["schema"] == gains.SCHEMA and record["schema_version"] == 1
+    for field in ("gains", "units", "setpoint_mm", "control_period_ms", "fsm", "tuning",
+                  "evaluation", "software", "device", "created", "command"):
+        assert field in record, field
+    assert record["command"].startswith("mjxbot tune")
+    assert record["setpoint_mm"] == 500 and record["control_period_ms"] == 100
+    assert len(record["tuning"]["history"]) == 3
+    evaluation = record["evaluation"]["maps"]["map2"]
+    for label in ("seed_gains", "tuned"):
+        assert evaluation[label]["robots"] == 6
+    fresh = record["evaluation"]["seed"]
+    assert fresh not in record["tuning"]["generation_seeds"]
+    assert tuned.with_suffix(".png").stat().st_size > 10_000  # the learning curve
+    assert (tuned.parent / "gains.checkpoint.json").exists()
+
+
+def test_gains_file_round_trips_and_drives_replay_and_eval(tuned, capsys):
+    loaded = gains.load(tuned)
+    record = json.loads(tuned.read_text())
+    assert loaded.gains._asdict() == record["gains"]
+    assert loaded.variant == "seed"
+    assert cli.main(["replay", "--map", "map2", "--gains", str(tuned), "--seconds", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert f"P={loaded.gains.p:.4g}" in printed
+
+
+def test_tuning_gives_the_same_gains_for_the_same_command_and_seed(tuned, tmp_path):
+    again = tmp_path / "again.json"
+    assert cli.main(["tune", *TINY, "--generations", "3", "--seed", "5",
+                     "--out", str(again)]) == 0
+    assert json.loads(again.read_text())["gains"] == json.loads(tuned.read_text())["gains"]
+    other = tmp_path / "other.json"
+    assert cli.main(["tune", *TINY, "--generations", "3", "--seed", "6",
+                     "--out", str(other)]) == 0
+    assert json.loads(other.read_text())["gains"] != json.loads(tuned.read_text())["gains"]
+
+
+def test_the_estimate_improves_on_the_seed_gains(tuned):
+    history = json.loads(tuned.read_text())["tuning"]["history"]
+    # Each generation scores the seed gains on its own seeds: the optimiser's estimate
+    # must beat them by the last generation.
+    assert history[-1]["estimate"] < history[-1]["reference"]
+
+
+def test_resume_continues_without_losing_generations(tuned, tmp_path):
+    """Two generations, then resumed to three: the same gains as three in one go."""
+    first = tmp_path / "first.json"
+    assert cli.main(["tune", *TINY, "--generations", "2", "--seed", "5",
+                     "--out", str(first)]) == 0
+    checkpoint = tmp_path / "first.checkpoint.json"
+    saved = json.loads(checkpoint.read_text())
+    uninterrupted = json.loads((tuned.parent / "gains.checkpoint.json").read_text())
+    assert saved["completed"] == 2
+    assert [h["best"] for h in saved["history"]] == [
+        h["best"] for h in uninterrupted["history"][:2]]
+    assert cli.main(["tune", "--resume", str(checkpoint), "--generations", "3"]) == 0
+    resumed = json.loads(first.read_text())  # written where the checkpoint's run wrote
+    assert resumed["gains"] == json.loads(tuned.read_text())["gains"]
+    assert len(resumed["tuning"]["history"]) == 3
+
+
+def test_resume_refuses_changed_settings(tuned, capsys):
+    checkpoint = tuned.parent / "gains.checkpoint.json"
+    code = cli.main(["tune", "--resume", str(checkpoint), "--robots", "7"])
+    assert code == 2
+    assert "--robots 7 differs" in capsys.readouterr().err
+
+
+def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
+    code = cli.main(["tune", *TINY, "--out", str(tuned)])
+    assert code == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_finished_generations_and_resume_finishes(tmp_path):
+    """Interrupt a real tune (SIGINT) after a checkpoint, then resume it."""
+    out = tmp_path / "g.json"
+    checkpoint = tmp_path / "g.checkpoint.json"
+    args = [sys.executable, "-m", "mjxbot.cli", "tune", *TINY, "--generations", "40",
+            "--seed", "5", "--out", str(out)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        if checkpoint.exists() and json.loads(checkpoint.read_text())["completed"] >= 2:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "--resume" in err
+    done = json.loads(checkpoint.read_text())["completed"]
+    assert 2 <= done < 40 and not out.exists()
+    resumed = subprocess.run([sys.executable, "-m", "mjxbot.cli", "tune", "--resume",
+                              str(checkpoint), "--generations", str(done + 1)],
+                             capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    history = json.loads(checkpoint.read_text())["history"]
+    assert [h["generation"] for h in history] == list(range(done + 1))
+    assert out.exists()
+
+
+# --- bad gains files ------------------------------------------------------------------------------
+
+GOOD = {"schema": "mjxbot-gains", "schema_version": 1, "controller": "seed",
+        "gains": {"p": 0.1, "i": 0.0, "d": 2.0, "i_min": -10.0, "i_max": 10.0}}
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"schema": "something"}, ["schema"]),
+    ({"schema_version": 2}, ["schema_version 2"]),
+    ({"controller": "magic"}, ["controller"]),
+    ({"gains": None}, ["gains"]),
+    ({"gains": {"p": 0.1, "i": 0.0, "d": 2.0, "i_min": 0.0}}, ["gains.i_max", "missing"]),
+    ({"gains": dict(GOOD["gains"], p="fast")}, ["gains.p", "number"]),
+    ({"gains": dict(GOOD["gains"], d=True)}, ["gains.d", "number"]),
+    ({"gains": dict(GOOD["gains"], p=math.nan)}, ["gains.p", "not finite"]),
+    ({"gains": dict(GOOD["gains"], d=math.inf)}, ["gains.d", "not finite"]),
+    ({"gains": dict(GOOD["gains"], p=-0.5)}, ["gains.p", "outside"]),
+    ({"gains": dict(GOOD["gains"], i_min=5.0, i_max=-5.0)}, ["i_min"]),
+])
+def test_bad_gains_files_are_rejected_with_the_field_named(tmp_path, change, words):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({**GOOD, **change}))
+    with pytest.raises(gains.InputError) as err:
+        gains.load(path)
+    message = str(err.value)
+    assert message.startswith(str(path)) and "\n" not in message
+    for word in words:
+        assert word in message, message
+
+
+def test_gains_file_that_is_not_json_names_the_line(tmp_path):
+    path = tmp_path / "broken.json"
+    path.write_text('{\n  "schema": "mjxbot-gains",\n  "gains": {,\n}')
+    with pytest.raises(gains.InputError, match=r"broken.json:3: not valid JSON"):
+        gains.load(path)
+
+
+def test_unknown_fields_are_warned_about(tmp_path):
+    path = tmp_path / "extra.json"
+    path.write_text(json.dumps({**GOOD, "colour": "red",
+                                "gains": dict(GOOD["gains"], q=1)}))
+    with pytest.warns(UserWarning, match="colour.*gains.q"):
+        loaded = gains.load(path)
+    assert loaded.gains.p == 0.1
+
+
+def test_cli_rejects_a_bad_gains_file_in_one_line(tmp_path):
+    path = tmp_path / "nan.json"
+    path.write_text(json.dumps({**GOOD, "gains": dict(GOOD["gains"], p=math.nan)}))
+    result = subprocess.run([sys.executable, "-m", "mjxbot.cli", "replay", "--map", "map1",
+                             "--gains", str(path)], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "gains.p" in result.stderr
+
+
+# --- export ---------------------------------------------------------------------------------------
+
+def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
+    header = tmp_path / "tuned_gains.h"
+    assert cli.main(["export", "--gains", str(tuned), "--format", "aria-header",
+                     "--out", str(header)]) == 0
+    program = tmp_path / "check.cpp"
+    program.write_text(
+        '#include <cstdio>\ndouble pGain, iGain, dGain, iMin, iMax;\n'
+        f'#include "{header}"\n'
+        'int main() { mjxbotApplyTunedGains();\n'
+        '  std::printf("%.17g %.17g %.17g %.17g %.17g\\n", pGain, iGain, dGain, iMin, iMax);'
+        ' }\n')
+    compiler = shutil.which("g++")
+    assert compiler, "g++ is needed to check the exported header"
+    subprocess.run([compiler, "-Wall", "-Werror", "-o", str(tmp_path / "check"),
+                    str(program)], check=True)
+    printed = subprocess.run([str(tmp_path / "check")], capture_output=True, text=True,
+                             check=True).stdout.split()
+    expected = gains.load(tuned).gains
+    assert [float(v) for v in printed] == [float(v) for v in expected]

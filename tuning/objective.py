@@ -1,0 +1,78 @@
+"""The tuning objective: wall-follow error plus penalties, in mm (lower is better).
+
+For one gain candidate, over all its robots (maps x robots per map, one generation's
+seeds):
+
+    J = error + collision + clearance + coverage + oscillation
+
+- ``error``: mean over robots of ``rmse_mm`` (or ``true_rmse_mm``);
+- ``collision``: ``collision_mm`` per robot-wall contact event, per robot. Default 200:
+  a touch costs more than the whole wall-follow error of the seed gains (about 90 mm),
+  so no gain set can buy accuracy with contact;
+- ``clearance``: ``clearance_mm_per_mm`` for every mm a robot came closer than 100 mm to a
+  wall (the seed's own requirement), averaged over robots. Default 2;
+- ``coverage``: ``coverage_mm_per_percent`` for every percentage point the candidate's
+  follow fraction falls below ``coverage_floor`` times the seed gains' (measured in the
+  same batch, on the same seeds). Defaults 10 and 0.9: better tracking may cost a little
+  coverage (the capture is slower when the robot dives less at the wall), but gains that
+  avoid or drop walls, whose rmse is computed over few easy cycles, cannot win;
+- ``oscillation``: ``oscillation_mm_per_deg_s`` times the RMS heading rate (deg/s).
+  Default 0 (off): the RMS error already punishes weaving.
+
+A candidate any of whose robots failed numerically (NaN, flung, inside a wall), or whose
+objective is not finite, gets `WORST`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+WORST = 1e9
+CLEARANCE_REQUIRED_MM = 100.0
+ERROR_METRICS = ("rmse_mm", "true_rmse_mm")
+
+
+class Weights(NamedTuple):
+    collision_mm: float = 200.0
+    clearance_mm_per_mm: float = 2.0
+    coverage_mm_per_percent: float = 10.0
+    coverage_floor: float = 0.9
+    oscillation_mm_per_deg_s: float = 0.0
+
+
+def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm",
+          weights: Weights = Weights()) -> dict:
+    """The objective and its terms for each candidate.
+
+    ``per_robot`` holds arrays with a leading candidate axis and any robot axes after it.
+    Returns arrays of shape (candidates,) under ``objective`` and each term's name.
+    """
+    n = np.asarray(per_robot["failure"]).shape[0]
+
+    def per_candidate(name):
+        return np.asarray(per_robot[name], np.float64).reshape(n, -1)
+
+    failed = (per_candidate("failure") != 0).any(axis=1)
+    values = per_candidate(error_metric)
+    finite = np.isfinite(values)  # robots that never followed a wall have no error
+    counts = finite.sum(axis=1)
+    error = np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
+                     / np.maximum(counts, 1), np.nan)
+    follow = per_candidate("follow_fraction").mean(axis=1)
+    terms = {
+        "error": error,
+        "collision": weights.collision_mm * per_candidate("collisions").mean(axis=1),
+        "clearance": weights.clearance_mm_per_mm * np.maximum(
+            0.0, CLEARANCE_REQUIRED_MM - per_candidate("min_clearance_mm")).mean(axis=1),
+        "coverage": weights.coverage_mm_per_percent * 100.0 * np.maximum(
+            0.0, weights.coverage_floor * reference_follow - follow),
+        "oscillation": weights.oscillation_mm_per_deg_s
+        * per_candidate("heading_rate_rms_deg_s").mean(axis=1),
+    }
+    total = sum(terms.values())
+    bad = failed | ~np.isfinite(total)
+    return {"objective": np.where(bad, WORST, total), "failed": failed,
+            "follow_fraction": follow,
+            "collisions": per_candidate("collisions").sum(axis=1), **terms}
