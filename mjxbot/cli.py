@@ -182,8 +182,10 @@ def build_parser() -> Parser:
     tune.add_argument("--seed", type=non_negative_int, help="random seed (default 0)")
     tune.add_argument("--controller", choices=("seed", "fixed"),
                       help="controller variant to tune (default seed)")
-    tune.add_argument("--objective", choices=("rmse_mm", "true_rmse_mm"),
-                      help="wall-follow error to minimise (default rmse_mm)")
+    tune.add_argument("--objective", metavar="METRIC[+METRIC]",
+                      help="wall-follow error to minimise: rmse_mm (default), "
+                           "true_rmse_mm, settled_rmse_mm, seed_rmse_mm, or a sum such as "
+                           "rmse_mm+settled_rmse_mm")
     tune.add_argument("--start-gains", metavar="GAINS",
                       help="where the search starts: 'seed' (default) or a gains file")
     tune.add_argument("--eval-robots", type=positive_int,
@@ -198,7 +200,7 @@ def build_parser() -> Parser:
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
     tune.add_argument("--resume", metavar="CHECKPOINT",
                       help="continue the run saved in this checkpoint")
-    weights = tune.add_argument_group("objective weights (see docs/TUNING.md)")
+    weights = tune.add_argument_group("objective weights (see the README)")
     weights.add_argument("--collision-mm", type=non_negative_float,
                          help="penalty per robot-wall contact event (default 200)")
     weights.add_argument("--clearance-mm-per-mm", type=non_negative_float,

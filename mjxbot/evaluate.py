@@ -8,6 +8,7 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from mjxbot import controller, robot, sim, world
@@ -28,27 +29,45 @@ def n_cycles(seconds: float) -> int:
 
 
 def _mesh() -> Mesh | None:
-    devices = jax.local_devices()
+    """All devices of all processes (one process per host under ``jax.distributed``)."""
+    devices = jax.devices()
     return Mesh(np.array(devices), ("robots",)) if len(devices) > 1 else None
 
 
+def _place(tree, spec: PartitionSpec):
+    """Every process holds the same values; each puts its devices' part in place."""
+    mesh = _mesh()
+    if mesh is None:
+        return tree
+    sharding = NamedSharding(mesh, spec)
+
+    def put(leaf):
+        host = np.asarray(leaf)
+        return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
+
+    return jax.tree.map(put, tree)
+
+
 def spread(tree, n: int):
-    """Pads the robot axis (length ``n``) to a multiple of the local device count and
-    shards it over the devices, so a host with several GPUs runs the batch on all."""
-    pad = (-n) % len(jax.local_devices())
+    """Pads the robot axis (length ``n``) to a multiple of the device count and shards it
+    over the devices, so a host with several GPUs (or several hosts) runs it on all."""
+    pad = (-n) % jax.device_count()
     if pad:
         tree = jax.tree.map(lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], pad, 0)]),
                             tree)
-    mesh = _mesh()
-    return tree if mesh is None else jax.device_put(
-        tree, NamedSharding(mesh, PartitionSpec("robots")))
+    return _place(tree, PartitionSpec("robots"))
 
 
 def replicate(tree):
-    """Puts what every robot reads (model, maps) on every local device."""
-    mesh = _mesh()
-    return tree if mesh is None else jax.device_put(tree, NamedSharding(mesh,
-                                                                        PartitionSpec()))
+    """Puts what every robot reads (model, maps) on every device."""
+    return _place(tree, PartitionSpec())
+
+
+def gather(tree):
+    """Device arrays (possibly spread over hosts) as NumPy arrays on every process."""
+    if jax.process_count() > 1:
+        return multihost_utils.process_allgather(tree, tiled=True)
+    return jax.device_get(tree)
 
 
 class Evaluator:
@@ -81,8 +100,10 @@ class Evaluator:
         n_sets = int(gain_sets.p.shape[0])
         batch = sim.plan(self.n_robots, len(self.maps), n_sets, seed)
         n = len(batch.map_index)
-        gains, map_index, keys = spread((sim.gather_gains(gain_sets, batch.gain_index),
-                                         jnp.asarray(batch.map_index), batch.keys), n)
+        gains, map_index, key_data = spread((sim.gather_gains(gain_sets, batch.gain_index),
+                                             jnp.asarray(batch.map_index),
+                                             jax.random.key_data(batch.keys)), n)
+        keys = jax.random.wrap_key_data(key_data)
         state = sim.start(self.cfg, self.mx, self.scenarios, map_index, keys)
         began = time.perf_counter()
         state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
@@ -102,7 +123,7 @@ class Evaluator:
         jax.block_until_ready(state.readout.qpos)
         self.run_s = time.perf_counter() - began
         self.sharding = state.readout.qpos.sharding
-        out = jax.device_get(sim.results(self.cfg, state))
+        out = gather(sim.results(self.cfg, state))
         shape = (n_sets, len(self.maps), self.n_robots)
         return {k: np.asarray(v)[:n].reshape(shape + np.shape(v)[1:])
                 for k, v in out.items()}

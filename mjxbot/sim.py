@@ -127,7 +127,9 @@ def cycle(cfg: SimConfig, scn: world.Scenario, gains: controller.Gains, carry: C
     walls = scn.walls
     boxes = geometry.wall_boxes(walls, WALL_HALF_THICKNESS_M)
 
-    sonar_mm = sonar.measure(x, y, th, boxes, walls.mask, k_noise, cfg.sonar_noise_mm)
+    origins, headings = sonar.transducer_poses(x, y, th)
+    sonar_mm = sonar.measure(origins, headings, boxes, walls.mask, k_noise,
+                             cfg.sonar_noise_mm)
     obs = observe(carry.origin, readout.qpos, sonar_mm, carry.cycle)
     fsm, command, readings = controller.step(gains, cfg.fsm, carry.fsm, obs, k_draw,
                                              cfg.variant)
@@ -144,7 +146,6 @@ def cycle(cfg: SimConfig, scn: world.Scenario, gains: controller.Gains, carry: C
     footprint = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), x, y, th)
     clearances = geometry.footprint_clearances(footprint, walls, WALL_HALF_THICKNESS_M)
     slots, in_reach = robot.neighbourhood(walls, clearances, cfg.physics.contact_walls)
-    origins, _ = sonar.transducer_poses(x, y, th)
 
     def true_distance_mm(index):
         return units.m_to_mm(geometry.point_wall_distance(origins[index], walls,

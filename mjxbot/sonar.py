@@ -22,10 +22,9 @@ def transducer_poses(x, y, th):
     return positions, th + units.deg_to_rad(table[:, 2])
 
 
-def measure(x, y, th, boxes: geometry.WallBoxes, mask, key: jax.Array,
+def measure(origins, headings, boxes: geometry.WallBoxes, mask, key: jax.Array,
             noise_mm: float = 0.0) -> jnp.ndarray:
-    """All 32 sonar ranges in whole mm for a robot at (x, y, th) (metres, radians)."""
-    origins, headings = transducer_poses(x, y, th)
+    """All 32 sonar ranges in whole mm, from the transducers' world poses (SI)."""
     directions = jnp.stack([jnp.cos(headings), jnp.sin(headings)], axis=1)
     hit_m = jax.vmap(geometry.ray_cast, in_axes=(0, 0, None, None))(
         origins, directions, boxes, mask)

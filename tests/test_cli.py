@@ -59,6 +59,16 @@ def test_eval_prints_a_row_per_map_and_writes_json(tmp_path, capsys):
     assert np.isfinite(record["per_robot"]["map1"]["min_clearance_mm"]).all()
 
 
+def test_eval_is_deterministic(tmp_path):
+    runs = []
+    for name in ("a.json", "b.json"):
+        path = tmp_path / name
+        assert cli.main(["eval", "--maps", "map1,map3", "--robots", "3", "--seconds", "5",
+                         "--seed", "9", "--json", str(path)]) == 0
+        runs.append(json.loads(path.read_text())["per_robot"])
+    assert runs[0] == runs[1]
+
+
 @pytest.mark.parametrize("args, words", [
     (["eval", "--robots", "zero"], ["--robots", "not a whole number"]),
     (["eval", "--robots", "0"], ["--robots", "at least 1"]),
@@ -91,7 +101,7 @@ def test_other_bad_inputs_give_one_line(tmp_path):
 
 
 def test_every_subcommand_has_help_with_an_example():
-    for command in ("replay", "eval", "maps"):
+    for command in ("replay", "eval", "tune", "export", "bench", "maps"):
         result = mjxbot(command, "--help")
         assert result.returncode == 0 and "example:" in result.stdout
 

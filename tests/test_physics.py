@@ -95,13 +95,18 @@ def test_sonar_clamps_rounds_and_reads_5000_without_echo():
                            jnp.asarray([True, False]))
     boxes = geometry.wall_boxes(walls, world.WALL_HALF_THICKNESS_M)
     key = jax.random.key(0)
-    ranges = np.asarray(sonar.measure(0.0, 0.0, 0.0, boxes, walls.mask, key))
+
+    def ranges_at(x):
+        origins, headings = sonar.transducer_poses(x, 0.0, 0.0)
+        return np.asarray(sonar.measure(origins, headings, boxes, walls.mask, key))
+
+    ranges = ranges_at(0.0)
     # Sonar 3 sits at x = 166 mm facing 10 deg: (1000 - 10 - 166) / cos(10 deg).
     assert ranges[3] == np.floor((1000 - 10 - 166) / np.cos(np.deg2rad(10)) + 0.5)
     assert ranges[11] == 5000.0  # facing backwards: nothing within 5 m
     assert (ranges[24:] == 5000.0).all()
     assert (ranges == np.round(ranges)).all()
-    close = np.asarray(sonar.measure(0.78, 0.0, 0.0, boxes, walls.mask, key))
+    close = ranges_at(0.78)
     assert close[3] == 100.0  # 44 mm from the wall: clamped to the 100 mm minimum
 
 
@@ -202,3 +207,20 @@ def test_physics_settings_the_model_cannot_run_are_refused():
                 robot.PhysicsConfig(iterations=0), robot.PhysicsConfig(contact_walls=0)):
         with pytest.raises(InputError):
             bad.validate()
+
+
+def test_sonar_noise_is_bounded_reproducible_and_absent_without_an_echo():
+    walls = geometry.Walls(jnp.asarray([[1.0, -3.0, 1.0, 3.0]]), jnp.asarray([True]))
+    boxes = geometry.wall_boxes(walls, world.WALL_HALF_THICKNESS_M)
+    origins, headings = sonar.transducer_poses(0.0, 0.0, 0.0)
+
+    def ranges(key, noise):
+        return np.asarray(sonar.measure(origins, headings, boxes, walls.mask,
+                                        jax.random.key(key), noise))
+
+    clean, noisy = ranges(0, 0.0), ranges(0, 40.0)
+    echo = clean < 5000
+    assert (noisy == ranges(0, 40.0)).all() and not (noisy == ranges(1, 40.0)).all()
+    assert (np.abs(noisy - clean)[echo] <= 21).all()  # +-20 mm, then rounding
+    assert np.abs(noisy - clean)[echo].max() > 5
+    assert (noisy[~echo] == 5000).all()

@@ -188,6 +188,24 @@ def test_resume_continues_without_losing_generations(tuned, tmp_path):
     assert len(resumed["tuning"]["history"]) == 3
 
 
+@pytest.mark.parametrize("text, words", [
+    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 1, "settings": {', ["line 1",
+                                                                             "JSON"]),
+    ('{"schema": "mjxbot-gains"}', ["not an mjxbot tuning checkpoint"]),
+    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 9}', ["schema_version 9"]),
+    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 1, "settings": {}}',
+     ["damaged checkpoint"]),
+])
+def test_broken_checkpoints_are_refused_in_one_line(tmp_path, capsys, text, words):
+    path = tmp_path / "broken.checkpoint.json"
+    path.write_text(text)
+    assert cli.main(["tune", "--resume", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err
+    for word in words:
+        assert word in err.replace(":1:", " line 1 "), err
+
+
 def test_resume_refuses_changed_settings(tuned, capsys):
     checkpoint = tuned.parent / "gains.checkpoint.json"
     code = cli.main(["tune", "--resume", str(checkpoint), "--robots", "7"])
@@ -201,8 +219,9 @@ def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
-def test_ctrl_c_keeps_finished_generations_and_resume_finishes(tmp_path):
-    """Interrupt a real tune (SIGINT) after a checkpoint, then resume it."""
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "term"])
+def test_interrupt_keeps_finished_generations_and_resume_finishes(tmp_path, stop):
+    """Interrupt a real tune after a checkpoint, then resume it."""
     out = tmp_path / "g.json"
     checkpoint = tmp_path / "g.checkpoint.json"
     args = [sys.executable, "-m", "mjxbot.cli", "tune", *TINY, "--generations", "40",
@@ -215,7 +234,7 @@ def test_ctrl_c_keeps_finished_generations_and_resume_finishes(tmp_path):
             break
         time.sleep(0.2)
     assert proc.poll() is None, proc.communicate()
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(stop)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "--resume" in err

@@ -5,7 +5,10 @@ seeds):
 
     J = error + collision + clearance + coverage + oscillation
 
-- ``error``: mean over robots of ``rmse_mm`` (or ``true_rmse_mm``);
+- ``error``: mean over robots of ``rmse_mm``; or of another error metric, or a sum of
+  several (``rmse_mm+settled_rmse_mm``): ``rmse_mm`` is dominated by the capture from up
+  to 1000 mm, ``settled_rmse_mm`` and ``seed_rmse_mm`` by tracking once captured, so a
+  sum weighs the two (robots without a value for a metric are left out of its mean);
 - ``collision``: ``collision_mm`` per robot-wall contact event, per robot. Default 200:
   a touch costs more than the whole wall-follow error of the seed gains (about 90 mm),
   so no gain set can buy accuracy with contact;
@@ -31,7 +34,17 @@ import numpy as np
 
 WORST = 1e9
 CLEARANCE_REQUIRED_MM = 100.0
-ERROR_METRICS = ("rmse_mm", "true_rmse_mm")
+ERROR_METRICS = ("rmse_mm", "true_rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
+
+
+def error_terms(spec: str) -> list[str]:
+    """The metrics of an objective spec such as ``rmse_mm+seed_rmse_mm``."""
+    terms = spec.split("+")
+    unknown = [t for t in terms if t not in ERROR_METRICS]
+    if unknown or not terms:
+        raise ValueError(f"objective '{spec}': use one or more of "
+                         f"{', '.join(ERROR_METRICS)} joined by '+'")
+    return terms
 
 
 class Weights(NamedTuple):
@@ -55,11 +68,13 @@ def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm
         return np.asarray(per_robot[name], np.float64).reshape(n, -1)
 
     failed = (per_candidate("failure") != 0).any(axis=1)
-    values = per_candidate(error_metric)
-    finite = np.isfinite(values)  # robots that never followed a wall have no error
-    counts = finite.sum(axis=1)
-    error = np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
-                     / np.maximum(counts, 1), np.nan)
+    error = np.zeros(n)
+    for metric in error_terms(error_metric):
+        values = per_candidate(metric)
+        finite = np.isfinite(values)  # robots that never followed a wall have no error
+        counts = finite.sum(axis=1)
+        error = error + np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
+                                 / np.maximum(counts, 1), np.nan)
     follow = per_candidate("follow_fraction").mean(axis=1)
     terms = {
         "error": error,

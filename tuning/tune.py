@@ -92,8 +92,10 @@ class Tuner:
 
     def __init__(self, settings: TuneSettings, maps: list[Map], checkpoint: Path):
         self.settings, self.maps, self.checkpoint = settings, maps, Path(checkpoint)
-        if settings.objective not in scoring.ERROR_METRICS:
-            raise InputError(f"objective must be one of {', '.join(scoring.ERROR_METRICS)}")
+        try:
+            scoring.error_terms(settings.objective)
+        except ValueError as err:
+            raise InputError(str(err)) from None
         self.optimizer = optimizers.make(settings.optimizer, settings.population)
         self.cfg = sim.SimConfig(physics=settings.physics, variant=settings.controller,
                                  start_mode="free")
