@@ -55,17 +55,6 @@ def describe_gains(g: controller.Gains) -> str:
             f"clamp=[{float(g.i_min):.4g}, {float(g.i_max):.4g}]")
 
 
-def failure_lines(per_robot: dict, map_names: list[str], gain_sets: list[str]) -> list[str]:
-    """One line per failed robot: which robot, map and gains, when and why."""
-    failure = np.asarray(per_robot["failure"])
-    when = np.asarray(per_robot["failure_time_s"])
-    lines = []
-    for g, m, r in zip(*np.nonzero(failure)):
-        lines.append(f"robot {r} on {map_names[m]} with {gain_sets[g]} failed at "
-                     f"{when[g, m, r]:.1f} s: {metrics.FAILURES[failure[g, m, r]]}")
-    return lines
-
-
 # --- replay ---------------------------------------------------------------------------------
 
 def _start_pose(spec: str, m: maps.Map) -> np.ndarray | None:
@@ -103,7 +92,10 @@ def run_replay(args: argparse.Namespace) -> int:
     from mjxbot import plots
     from mjxbot import replay as replay_lib
 
-    (m,) = load_maps(args.map)
+    loaded = load_maps(args.map, args.seed)
+    if len(loaded) != 1:
+        raise InputError(f"--map takes one map; '{args.map}' gives {len(loaded)}")
+    (m,) = loaded
     chosen, variant = resolve_gains(args)
     start = _start_pose(args.start, m)
     cfg = sim_config(args, variant, "free")
@@ -207,7 +199,8 @@ def run_eval(args: argparse.Namespace) -> int:
     print(format_table(summaries))
     print(f"{steps:.3g} robot-steps in {elapsed:.1f} s ({steps / elapsed:.3g} robot-steps/s; "
           f"compile {evaluator.compile_s:.1f} s)")
-    failures = failure_lines(per_robot, [m.name for m in loaded], [describe_gains(chosen.gains)])
+    failures = metrics.failure_report(per_robot, [m.name for m in loaded],
+                                      [describe_gains(chosen.gains)])
     for line in failures:
         sys.stderr.write(f"mjxbot eval: {line}\n")
     overflow = sum(s["overflow_cycles"] for s in summaries.values())
@@ -422,7 +415,8 @@ def run_tune(args: argparse.Namespace) -> int:
         plots.heatmap(landscape, np.array(tuner.landscape["p"]),
                       np.array(tuner.landscape["d"]),
                       np.array(tuner.landscape["objective"]),
-                      {"seed gains": (0.02, 2.0), "tuned": (tuned.p, tuned.d)},
+                      {"seed gains": (controller.SEED_GAINS.p, controller.SEED_GAINS.d),
+                       "tuned": (tuned.p, tuned.d)},
                       f"objective over P x D (I, clamp as the start), generation 0; {title}")
         print(f"wrote {landscape}")
     print(f"tuned: {describe_gains(tuned)}; comparing with the seed gains on fresh seeds, "

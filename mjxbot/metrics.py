@@ -199,3 +199,12 @@ def summarize(per_robot: dict) -> dict:
         for i, name in enumerate(controller.STATE_NAMES)}
     out["overflow_cycles"] = int(np.asarray(per_robot["overflow_cycles"]).sum())
     return out
+
+
+def failure_report(per_robot: dict, map_names: list[str], gain_labels: list[str]) -> list[str]:
+    """One line per failed robot of a (gain set, map, robot) batch: which, when and why."""
+    failure = np.asarray(per_robot["failure"])
+    when = np.asarray(per_robot["failure_time_s"])
+    return [f"robot {r} on {map_names[m]} with {gain_labels[g]} failed at "
+            f"{when[g, m, r]:.1f} s: {FAILURES[failure[g, m, r]]}"
+            for g, m, r in zip(*np.nonzero(failure))]

@@ -85,13 +85,14 @@ def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
         gridspec_kw={"height_ratios": [2, 1.5, 1]})
     for key, label, style in (("estimate", "optimiser's estimate", "-"),
                               ("best", "best candidate", "-"),
-                              ("mean", "candidate mean", ":")):
+                              ("median", "candidate median", ":")):
         ratio.plot(gen, series(key) / reference, style, marker="o", markersize=3,
                    label=label, linewidth=2 if key == "estimate" else 1)
         absolute.plot(gen, series(key), style, marker="o", markersize=3, label=label,
                       linewidth=2 if key == "estimate" else 1)
     absolute.plot(gen, reference, "--", color="black", label="seed gains")
     ratio.axhline(1.0, color="black", linestyle="--", label="seed gains")
+    ratio.set_yscale("log")
     ratio.set_ylabel("objective / seed gains'\n(same seeds)")
     ratio.legend(fontsize=8)
     ratio.grid(True, alpha=0.3)
@@ -106,6 +107,7 @@ def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
                 color="black", label="seed gains")
     follow.set_ylabel("follow fraction")
     follow.set_xlabel("generation")
+    follow.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     follow.legend(fontsize=8)
     follow.grid(True, alpha=0.3)
     fig.tight_layout()

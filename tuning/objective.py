@@ -67,14 +67,16 @@ def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm
     def per_candidate(name):
         return np.asarray(per_robot[name], np.float64).reshape(n, -1)
 
-    failed = (per_candidate("failure") != 0).any(axis=1)
-    error = np.zeros(n)
-    for metric in error_terms(error_metric):
-        values = per_candidate(metric)
-        finite = np.isfinite(values)  # robots that never followed a wall have no error
+    def robot_mean(name):
+        """Mean over the robots that have a value (one that never followed has none)."""
+        values = per_candidate(name)
+        finite = np.isfinite(values)
         counts = finite.sum(axis=1)
-        error = error + np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
-                                 / np.maximum(counts, 1), np.nan)
+        return np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
+                        / np.maximum(counts, 1), np.nan)
+
+    failed = (per_candidate("failure") != 0).any(axis=1)
+    error = sum(robot_mean(metric) for metric in error_terms(error_metric))
     follow = per_candidate("follow_fraction").mean(axis=1)
     terms = {
         "error": error,
@@ -89,5 +91,5 @@ def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm
     total = sum(terms.values())
     bad = failed | ~np.isfinite(total)
     return {"objective": np.where(bad, WORST, total), "failed": failed,
-            "follow_fraction": follow,
+            "follow_fraction": follow, "rmse_mm": robot_mean("rmse_mm"),
             "collisions": per_candidate("collisions").sum(axis=1), **terms}

@@ -152,13 +152,13 @@ class Tuner:
         x, aux = self.optimizer.ask(self.state, _rng(self.settings.seed, index))
         estimate = self.optimizer.estimate(self.state)
         candidates = space.decode(np.concatenate([x, estimate[None]]))
-        gain_sets = Gains(*(np.append(np.asarray(v), s) for v, s in
-                                       zip(candidates, SEED_GAINS)))
+        gain_sets = Gains(*(np.append(np.asarray(v), s)
+                            for v, s in zip(candidates, SEED_GAINS)))
         seed = generation_seed(self.settings.seed, index)
         per_robot = self.evaluator.run(gain_sets, self.settings.seconds, seed)
         reference_follow = float(np.mean(per_robot["follow_fraction"][-1]))
         scores = scoring.score(per_robot, reference_follow, self.settings.objective,
-                                 self.settings.weights)
+                               self.settings.weights)
         fitness = scores["objective"][: len(x)]
         if self.settings.optimizer == "grid" and index == 0:
             p_axis, d_axis = self.optimizer.points(self.state)
@@ -174,10 +174,11 @@ class Tuner:
             "generation": index, "seed": seed,
             "best": float(fitness[best]),
             "mean": float(fitness[valid].mean()) if valid.any() else scoring.WORST,
+            "median": float(np.median(fitness)),
             "failed_candidates": int((~valid).sum()),
             "estimate": float(scores["objective"][-2]),
             "reference": float(scores["objective"][-1]),
-            "best_rmse_mm": float(scores["error"][best]),
+            "best_rmse_mm": float(scores["rmse_mm"][best]),
             "best_follow_fraction": float(scores["follow_fraction"][best]),
             "estimate_follow_fraction": float(scores["follow_fraction"][-2]),
             "reference_follow_fraction": reference_follow,
@@ -222,10 +223,8 @@ class Tuner:
             per_map[m.name] = {
                 label: metrics.summarize({k: v[g, m_index] for k, v in per_robot.items()})
                 for g, label in enumerate(("seed_gains", "tuned"))}
-        failures = [f"{label}: robot {r} on {self.maps[m].name} failed: "
-                    f"{metrics.FAILURES[per_robot['failure'][g, m, r]]}"
-                    for g, label in enumerate(("seed gains", "tuned gains"))
-                    for m, r in zip(*np.nonzero(per_robot["failure"][g]))]
+        failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
+                                          ["the seed gains", "the tuned gains"])
         return {"seed": seed, "robots_per_map": s.eval_robots, "seconds": s.eval_seconds,
                 "objective": {"seed_gains": float(scores["objective"][0]),
                               "tuned": float(scores["objective"][1])},

@@ -1,0 +1,38 @@
+"""Procedural rooms: reproducible, valid maps with the features they promise."""
+
+import numpy as np
+import pytest
+
+from mjxbot import rooms
+from mjxbot.errors import InputError
+
+
+def test_rooms_are_reproducible_and_differ_between_seeds():
+    a, b = rooms.rooms("random:6", 3), rooms.rooms("random:6", 3)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x.walls_mm, y.walls_mm)
+        np.testing.assert_array_equal(x.starts, y.starts)
+    other = rooms.rooms("random:6", 4)
+    assert not all(np.array_equal(x.walls_mm, y.walls_mm) for x, y in zip(a, other))
+
+
+def test_rooms_have_walls_obstacles_angles_and_room_to_drive():
+    drawn = rooms.rooms("random:24", 0)
+    angles, obstacles = set(), 0
+    for m in drawn:
+        x0, y0, x1, y1 = m.bounds_mm
+        assert 5000 <= x1 - x0 <= 13000 and 4000 <= y1 - y0 <= 10000
+        assert len(m.free_mm) > 500  # free space reachable from the starts
+        d = m.walls_mm[:, 2:] - m.walls_mm[:, :2]
+        angles |= set(np.round(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 90).astype(int))
+        obstacles += "0 obstacle" not in m.description
+        # Free cells lie inside the walls' bounding box, starts among them.
+        assert ((m.free_mm >= [x0, y0]) & (m.free_mm <= [x1, y1])).all()
+    assert obstacles >= 6  # some rooms have obstacles
+    assert len(angles - {0}) >= 10  # walls that are not axis-aligned
+
+
+@pytest.mark.parametrize("spec", ["random:0", "random:x", "random:", "random:5000"])
+def test_bad_random_specs_are_refused(spec):
+    with pytest.raises(InputError, match="random:N"):
+        rooms.rooms(spec, 0)
