@@ -188,7 +188,7 @@ def physics_mjx(mx, slots_ids, data, act: Actuation, substeps: int, unroll: int 
     pos, quat, size = robot.wall_slot_fields(mx.geom_pos, mx.geom_quat, mx.geom_size,
                                              slots_ids, act.slots)
     m = mx.replace(geom_pos=pos, geom_quat=quat, geom_size=size)
-    data = data.replace(ctrl=act.ctrl)
+    data = data.replace(ctrl=act.ctrl.astype(data.ctrl.dtype))
 
     def substep(state, _):
         d, touched = state
@@ -197,7 +197,9 @@ def physics_mjx(mx, slots_ids, data, act: Actuation, substeps: int, unroll: int 
 
     (data, touched), _ = jax.lax.scan(substep, (data, jnp.bool_(False)), None,
                                       length=substeps, unroll=unroll)
-    return data, Readout(data.qpos, data.qvel, touched)
+    # The physics runs in MJX's dtype (float64 under JAX_ENABLE_X64); the rest in float32.
+    return data, Readout(data.qpos.astype(jnp.float32), data.qvel.astype(jnp.float32),
+                         touched)
 
 
 class BatchState(NamedTuple):
@@ -218,7 +220,7 @@ def start(cfg: SimConfig, mx, scenarios: world.Scenario, map_index, keys) -> Bat
     scn = _robot_scenarios(scenarios, map_index)
     carry, readout = jax.vmap(functools.partial(init, cfg))(scn, keys)
     data0 = mjx.make_data(mx)
-    data = jax.vmap(lambda q: data0.replace(qpos=q))(readout.qpos)
+    data = jax.vmap(lambda q: data0.replace(qpos=q.astype(data0.qpos.dtype)))(readout.qpos)
     return BatchState(carry, readout, data)
 
 

@@ -17,7 +17,7 @@ from mjxbot import peoplebot as pb
 
 def transducer_poses(x, y, th):
     """World position (N, 2) and heading (N,) of the simulated transducers (SI)."""
-    table = jnp.asarray(pb.SONAR_TABLE[: pb.NUM_SIMULATED_SONARS])
+    table = jnp.asarray(pb.SONAR_TABLE[: pb.NUM_SIMULATED_SONARS], jnp.float32)
     positions = geometry.transform(units.mm_to_m(table[:, :2]), x, y, th)
     return positions, th + units.deg_to_rad(table[:, 2])
 

@@ -1,6 +1,7 @@
 """The command line as a user meets it: outputs, files, and one-line errors."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -103,7 +104,8 @@ def test_other_bad_inputs_give_one_line(tmp_path):
 def test_every_subcommand_has_help_with_an_example():
     for command in ("replay", "eval", "tune", "export", "bench", "maps"):
         result = mjxbot(command, "--help")
-        assert result.returncode == 0 and "example:" in result.stdout
+        assert result.returncode == 0
+        assert re.search(r"^examples?:\n  mjxbot " + command, result.stdout, re.M), command
 
 
 def test_maps_lists_the_built_in_maps():
