@@ -29,6 +29,9 @@ VARIANTS = {
     "iterations=2": ({"iterations": 2}, "slightly faster: solver iterations are cheap at nv=3"),
     "iterations=4": ({"iterations": 4}, "slightly slower"),
     "ls_iterations=8": ({"ls_iterations": 8}, "slightly slower"),
+    "solver=CG": ({"solver": "CG"}, "about the same: Newton's 3x3 Hessian is cheap"),
+    "integrator=Euler": ({"integrator": "Euler"},
+                         "a little faster; the 10 ms drive servo rings at a 20 ms step"),
     "timestep=0.01": ({"timestep": 0.01}, "0.5x: twice the steps per cycle"),
     "timestep=0.025": ({"timestep": 0.025}, "1.25x per cycle (4 steps instead of 5)"),
     "timestep=0.05": ({"timestep": 0.05}, "2.5x per cycle, softer contact"),
@@ -75,9 +78,10 @@ def measure(maps: list[Map], n: int, physics: PhysicsConfig, cycles: int, repeat
         times.append(time.perf_counter() - began)
     best = min(times[1:])
     steps = n * cycles * physics.substeps
+    failed = int(np.count_nonzero(np.asarray(state.carry.metrics.failure)))
     out = {"robots": n, "cycles": cycles, "substeps": physics.substeps,
            "compile_s": compile_s, "run_s": best, "robot_steps_per_s": steps / best,
-           "sim_seconds_per_s": n * cycles * sim.PERIOD_S / best}
+           "sim_seconds_per_s": n * cycles * sim.PERIOD_S / best, "failed_robots": failed}
     if memory is not None:
         total = (memory.argument_size_in_bytes + memory.output_size_in_bytes
                  + memory.temp_size_in_bytes - memory.alias_size_in_bytes)

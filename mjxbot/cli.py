@@ -7,12 +7,13 @@ Exit codes: 0 success, 1 the run failed (e.g. numerical failure of every robot),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Sequence
 
 from mjxbot.config import PhysicsConfig
-from mjxbot.errors import EXIT_INTERRUPTED, EXIT_USAGE, InputError
+from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError
 
 PHYSICS = PhysicsConfig()
 
@@ -247,8 +248,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
     try:
-        from mjxbot import commands
+        from mjxbot import commands, evaluate
 
+        evaluate.start_distributed(os.environ)
         return getattr(commands, f"run_{args.command}")(args)
     except InputError as err:
         sys.stderr.write(f"mjxbot {args.command}: error: {err}\n")
@@ -256,6 +258,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"mjxbot {args.command}: interrupted\n")
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (`mjxbot maps | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def _print_warning(message, category, filename, lineno, file=None, line=None):

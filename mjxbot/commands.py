@@ -534,8 +534,9 @@ def run_bench(args: argparse.Namespace) -> int:
             break
         sweep.append(row)
         kib = row.get("bytes_per_robot", float("nan")) / 1024
+        broken = f"  {row['failed_robots']} robots failed" if row["failed_robots"] else ""
         print(f"{n:>8}{row['robot_steps_per_s']:>15.3g}{row['sim_seconds_per_s']:>12.3g}"
-              f"{row['compile_s']:>11.1f}{kib:>11.1f}", flush=True)
+              f"{row['compile_s']:>11.1f}{kib:>11.1f}{broken}", flush=True)
     result["sweep"] = sweep
     if args.baseline_seconds:
         base = bench.baseline_on_one_core(loaded[0].source if loaded[0].source.endswith(
@@ -585,8 +586,11 @@ def _variant_row(name, expected, row, default) -> dict:
     if "robot_steps_per_s" in row:
         out["cycles_ratio"] = (row["robot_steps_per_s"] / row["substeps"]) / (
             default["robot_steps_per_s"] / default["substeps"])
+        broken = (f", {row['failed_robots']} of {row['robots']} robots failed"
+                  if row.get("failed_robots") else "")
         print(f"  {name:<26}{row['robot_steps_per_s']:>12.3g} robot-steps/s  "
-              f"{out['cycles_ratio']:>5.2f}x cycles/s  (expected: {expected})", flush=True)
+              f"{out['cycles_ratio']:>5.2f}x cycles/s{broken}  (expected: {expected})",
+              flush=True)
     else:
         print(f"  {name:<26} failed: {row.get('error')}", flush=True)
     return out

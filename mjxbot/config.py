@@ -9,6 +9,10 @@ from mjxbot.errors import InputError
 from mjxbot.peoplebot import CONTROL_PERIOD_MS
 
 CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)  # ARIA's cycle, MobileSim's update
+SOLVERS = ("Newton", "CG")
+# Euler is offered for the benchmark's comparison: it integrates the drive's velocity servo
+# explicitly, which rings when the servo's time constant is below the timestep.
+INTEGRATORS = ("implicitfast", "Euler")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -19,6 +23,8 @@ class PhysicsConfig:
     iterations: int = 3
     ls_iterations: int = 4
     contact_walls: int = 2
+    solver: str = "Newton"
+    integrator: str = "implicitfast"
 
     @property
     def substeps(self) -> int:
@@ -37,5 +43,10 @@ class PhysicsConfig:
                              "for the robot to stay stable while pushing into a corner")
         if self.ls_iterations < 1:
             raise InputError("solver ls_iterations must be at least 1")
+        if self.solver not in SOLVERS:
+            raise InputError(f"solver '{self.solver}' is not one of {', '.join(SOLVERS)}")
+        if self.integrator not in INTEGRATORS:
+            raise InputError(f"integrator '{self.integrator}' is not one of "
+                             f"{', '.join(INTEGRATORS)}")
         if not 1 <= self.contact_walls <= 32:
             raise InputError(f"contact_walls {self.contact_walls} is outside 1..32")

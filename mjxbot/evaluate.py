@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import jax
 import jax.numpy as jnp
@@ -26,6 +26,30 @@ def n_cycles(seconds: float) -> int:
         raise InputError(f"--seconds {seconds:g} must be a positive multiple of "
                          f"{sim.PERIOD_S:g} s (the control period)")
     return cycles
+
+
+def start_distributed(environ: Mapping[str, str]) -> None:
+    """Joins a multi-host run when ``MJXBOT_COORDINATOR`` is set (before any JAX work).
+
+    ``MJXBOT_COORDINATOR=host:port`` with ``MJXBOT_NUM_PROCESSES`` and ``MJXBOT_PROCESS_ID``
+    names the cluster explicitly; ``MJXBOT_COORDINATOR=auto`` lets JAX read it from Slurm,
+    Open MPI or a TPU pod.
+    """
+    address = environ.get("MJXBOT_COORDINATOR", "")
+    if not address:
+        return
+    if address == "auto":
+        jax.distributed.initialize()
+        return
+    try:
+        n = int(environ["MJXBOT_NUM_PROCESSES"])
+        i = int(environ["MJXBOT_PROCESS_ID"])
+    except (KeyError, ValueError):
+        raise InputError("MJXBOT_COORDINATOR is set, so MJXBOT_NUM_PROCESSES and "
+                         "MJXBOT_PROCESS_ID must be set to whole numbers") from None
+    if not 0 <= i < n:
+        raise InputError(f"MJXBOT_PROCESS_ID {i} is outside 0..{n - 1}")
+    jax.distributed.initialize(coordinator_address=address, num_processes=n, process_id=i)
 
 
 def _mesh() -> Mesh | None:

@@ -68,7 +68,8 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
     solref = 2.0 * physics.timestep
     return f"""<mujoco model="peoplebot">
   <compiler angle="degree"/>
-  <option timestep="{physics.timestep}" integrator="implicitfast" solver="Newton"
+  <option timestep="{physics.timestep}" integrator="{physics.integrator}"
+          solver="{physics.solver}"
           iterations="{physics.iterations}" ls_iterations="{physics.ls_iterations}"
           gravity="0 0 0">
     <flag midphase="disable"/>

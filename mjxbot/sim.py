@@ -179,8 +179,8 @@ def finish(cfg: SimConfig, carry: Carry, readout: Readout) -> dict:
 # --- MJX ------------------------------------------------------------------------------------
 
 def put_model(rb: robot.Robot):
-    """The robot's model on the default JAX device."""
-    return mjx.put_model(rb.model)
+    """The robot's model on this process's first device."""
+    return mjx.put_model(rb.model, device=jax.local_devices()[0])
 
 
 def physics_mjx(mx, slots_ids, data, act: Actuation, substeps: int, unroll: int = 1):

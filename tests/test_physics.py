@@ -204,7 +204,8 @@ def test_physics_settings_the_model_cannot_run_are_refused():
     from mjxbot.errors import InputError
 
     for bad in (robot.PhysicsConfig(timestep=0.1), robot.PhysicsConfig(timestep=0.03),
-                robot.PhysicsConfig(iterations=0), robot.PhysicsConfig(contact_walls=0)):
+                robot.PhysicsConfig(iterations=0), robot.PhysicsConfig(contact_walls=0),
+                robot.PhysicsConfig(solver="PGS"), robot.PhysicsConfig(integrator="RK4")):
         with pytest.raises(InputError):
             bad.validate()
 
