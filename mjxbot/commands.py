@@ -399,14 +399,19 @@ def run_tune(args: argparse.Namespace) -> int:
         tuner.run(progress)
     except Interrupted as stopped:
         bar.close()
-        sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
-                         f"generation(s) are saved in {stopped.checkpoint}; continue with "
-                         f"'mjxbot tune --resume {stopped.checkpoint}'\n")
+        if stopped.completed == 0 and not stopped.checkpoint.exists():
+            sys.stderr.write("mjxbot tune: interrupted before the first generation "
+                             "finished; nothing to resume\n")
+        else:
+            sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
+                             f"generation(s) are saved in {stopped.checkpoint}; continue "
+                             f"with 'mjxbot tune --resume {stopped.checkpoint}'\n")
         return EXIT_INTERRUPTED
     bar.close()
     tuned = tuner.tuned_gains()
-    title = (f"{settings.optimizer} on {', '.join(m.name for m in loaded[:4])}"
-             f"{'...' if len(loaded) > 4 else ''}: {settings.robots} robots/map, "
+    names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
+    title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
+             f"{settings.robots} robots/map, "
              f"{settings.seconds:g} s, seed {settings.seed}")
     plots.learning_curve(plot, tuner.history, title)
     print(f"wrote {plot}")

@@ -35,7 +35,7 @@ UNITS = {
 }
 KNOWN_FIELDS = {"schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
                 "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
-                "created", "command"}
+                "created", "command", "resumed_with"}
 
 
 class GainsFile(NamedTuple):

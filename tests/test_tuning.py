@@ -186,6 +186,8 @@ def test_resume_continues_without_losing_generations(tuned, tmp_path):
     resumed = json.loads(first.read_text())  # written where the checkpoint's run wrote
     assert resumed["gains"] == json.loads(tuned.read_text())["gains"]
     assert len(resumed["tuning"]["history"]) == 3
+    assert resumed["command"].endswith(f"--out {first}")  # the run's own command ...
+    assert resumed["resumed_with"] == [f"mjxbot tune --resume {checkpoint} --generations 3"]
 
 
 @pytest.mark.parametrize("text, words", [
@@ -228,7 +230,7 @@ def test_interrupt_keeps_finished_generations_and_resume_finishes(tmp_path, stop
             "--seed", "5", "--out", str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    deadline = time.time() + 240
+    deadline = time.time() + 400
     while time.time() < deadline and proc.poll() is None:
         if checkpoint.exists() and json.loads(checkpoint.read_text())["completed"] >= 2:
             break

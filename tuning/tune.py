@@ -104,6 +104,7 @@ class Tuner:
         self.history: list[dict] = []
         self.landscape: dict | None = None
         self.outputs: dict[str, str] = {}  # where the run writes its files (kept on resume)
+        self.commands = [provenance.command_line()]  # the run's command, then each resume
 
     # --- checkpoints ------------------------------------------------------------------
 
@@ -112,7 +113,8 @@ class Tuner:
             "schema": CHECKPOINT_SCHEMA, "schema_version": CHECKPOINT_VERSION,
             "settings": self.settings.to_json(), "completed": len(self.history),
             "state": optimizers.to_json(self.state), "history": self.history,
-            "landscape": self.landscape, "outputs": self.outputs})
+            "landscape": self.landscape, "outputs": self.outputs,
+            "commands": self.commands})
 
     @staticmethod
     def read_checkpoint(path: Path) -> dict:
@@ -143,6 +145,7 @@ class Tuner:
         self.state = optimizers.from_json(data["state"])
         self.history = list(data["history"])[: int(data["completed"])]
         self.landscape = data.get("landscape")
+        self.commands = [*data.get("commands", []), provenance.command_line()]
 
     # --- generations -------------------------------------------------------------------
 
@@ -191,15 +194,17 @@ class Tuner:
 
     def run(self, progress: Callable[[dict], None] | None = None) -> None:
         """Runs the generations still to do, checkpointing after each."""
-        while len(self.history) < self.settings.generations:
-            try:
+        saved = len(self.history)
+        try:
+            while len(self.history) < self.settings.generations:
                 record = self.generation(len(self.history))
-            except KeyboardInterrupt:
-                raise Interrupted(self.checkpoint, len(self.history)) from None
-            self.history.append(record)
-            self.save()
-            if progress is not None:
-                progress(record)
+                self.history.append(record)
+                self.save()
+                saved = len(self.history)
+                if progress is not None:
+                    progress(record)
+        except KeyboardInterrupt:  # wherever it lands, the checkpoint holds `saved`
+            raise Interrupted(self.checkpoint, saved) from None
 
     def tuned_gains(self) -> Gains:
         return space.as_list(space.decode(self.optimizer.estimate(self.state)[None]))[0]
@@ -256,7 +261,8 @@ class Tuner:
             "software": provenance.software_versions(),
             "device": provenance.device_description(),
             "created": provenance.now(),
-            "command": provenance.command_line(),
+            "command": self.commands[0],
+            "resumed_with": self.commands[1:],
         }
 
 
