@@ -111,7 +111,7 @@ def run_replay(args: argparse.Namespace) -> int:
     print(f"replay: map {m.name}, {variant} controller with {describe_gains(chosen.gains)}, "
           f"{args.seconds:g} s, seed {args.seed} (C MuJoCo, {elapsed:.1f} s wall)")
     for name in metrics.METRIC_NAMES:
-        print(f"  {name:18s} {_fmt(result[name])}")
+        print(f"  {name:18s} {_fmt(result[name], 3 if name.endswith('fraction') else 1)}")
     states = ", ".join(f"{s} {t:.1f}" for s, t in zip(controller.STATE_NAMES,
                                                         result["time_in_state_s"]))
     print(f"  time in state (s)  {states}")
@@ -161,10 +161,10 @@ def _viewer(runner):
     return on_cycle
 
 
-def _fmt(value) -> str:
+def _fmt(value, decimals: int = 1) -> str:
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "n/a"
-    return f"{value:.1f}" if isinstance(value, float) else str(value)
+    return f"{value:.{decimals}f}" if isinstance(value, float) else str(value)
 
 
 # --- eval -----------------------------------------------------------------------------------
@@ -185,8 +185,9 @@ def run_eval(args: argparse.Namespace) -> int:
                dynamic_ncols=True)
 
     def progress(done, total, elapsed):
+        bar.set_postfix_str(f"{n * done * cfg.physics.substeps / elapsed:.3g} robot-steps/s",
+                            refresh=False)
         bar.update(done - bar.n)
-        bar.set_postfix_str(f"{n * done * cfg.physics.substeps / elapsed:.3g} robot-steps/s")
 
     per_robot = evaluator.run(evaluate.gain_sets_of([chosen.gains]), args.seconds,
                               args.seed, progress)
