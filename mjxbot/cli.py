@@ -178,7 +178,7 @@ def build_parser() -> Parser:
                       help="episode length of the final comparison (default 600)")
     tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                       help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
-                           "uses thousands of robots; auto picks by the JAX device")
+                           "uses tens of thousands of robots; auto picks by the JAX device")
     tune.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
     tune.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")

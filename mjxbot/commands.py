@@ -277,8 +277,8 @@ def run_maps(args: argparse.Namespace) -> int:
 SCALES = {  # defaults by device: "cpu" finishes in minutes on two cores
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
             "eval_robots": 8, "grid_population": 10},
-    "gpu": {"robots": 32, "population": 128, "generations": 20, "seconds": 30.0,
-            "eval_robots": 256, "grid_population": 64},
+    "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
+            "eval_robots": 256, "grid_population": 32},
 }
 TUNE_OPTIONS = ("robots", "seconds", "optimizer", "population", "seed", "controller",
                 "objective", "eval_robots", "eval_seconds")
