@@ -36,12 +36,19 @@ def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
     return loaded
 
 
-def sim_config(args: argparse.Namespace, variant: str, start_mode: str) -> sim.SimConfig:
-    physics = robot.PhysicsConfig(timestep=args.timestep, iterations=args.iterations,
-                                  ls_iterations=args.ls_iterations,
-                                  contact_walls=args.contact_walls)
+PHYSICS_OPTIONS = ("timestep", "iterations", "ls_iterations", "contact_walls")
+
+
+def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
+    """The physics options given on the command line (the rest default), validated."""
+    physics = robot.PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
+                                     if getattr(args, k) is not None})
     physics.validate()
-    return sim.SimConfig(physics=physics, variant=variant,
+    return physics
+
+
+def sim_config(args: argparse.Namespace, variant: str, start_mode: str) -> sim.SimConfig:
+    return sim.SimConfig(physics=physics_config(args), variant=variant,
                          sonar_noise_mm=args.sonar_noise_mm, start_mode=start_mode)
 
 
@@ -284,7 +291,6 @@ TUNE_OPTIONS = ("robots", "seconds", "optimizer", "population", "seed", "control
                 "objective", "eval_robots", "eval_seconds")
 WEIGHT_OPTIONS = ("collision_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
                   "coverage_floor", "oscillation_mm_per_deg_s")
-PHYSICS_OPTIONS = ("timestep", "iterations", "ls_iterations", "contact_walls")
 
 
 def _tune_settings(args: argparse.Namespace, scale: str):
@@ -298,9 +304,7 @@ def _tune_settings(args: argparse.Namespace, scale: str):
     start = gains.resolve(args.start_gains or "seed").gains
     weights = objective.Weights(**{k: getattr(args, k) for k in WEIGHT_OPTIONS
                                    if getattr(args, k) is not None})
-    physics = robot.PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
-                                     if getattr(args, k) is not None})
-    physics.validate()
+    physics = physics_config(args)
     maps_spec = args.maps or "map1,map2,map3"
     return TuneSettings(
         maps=tuple(s.strip() for s in maps_spec.split(",") if s.strip()),
@@ -513,10 +517,7 @@ def run_bench(args: argparse.Namespace) -> int:
     backend = "cpu" if jax.default_backend() == "cpu" else "gpu"
     sizes = _int_list(args.robots or BENCH_ROBOTS[backend], "--robots")
     loaded = load_maps(args.maps)
-    physics = robot.PhysicsConfig(timestep=args.timestep, iterations=args.iterations,
-                                  ls_iterations=args.ls_iterations,
-                                  contact_walls=args.contact_walls)
-    physics.validate()
+    physics = physics_config(args)
     cycles = evaluate.n_cycles(args.seconds)
     result = {**bench.device_summary(), "command": provenance.command_line(),
               "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
@@ -540,9 +541,8 @@ def run_bench(args: argparse.Namespace) -> int:
             break
         sweep.append(row)
         kib = row.get("bytes_per_robot", float("nan")) / 1024
-        broken = f"  {row['failed_robots']} robots failed" if row["failed_robots"] else ""
         print(f"{n:>8}{row['robot_steps_per_s']:>15.3g}{row['sim_seconds_per_s']:>12.3g}"
-              f"{row['compile_s']:>11.1f}{kib:>11.1f}{broken}", flush=True)
+              f"{row['compile_s']:>11.1f}{kib:>11.1f}{_failed_note(row)}", flush=True)
     result["sweep"] = sweep
     if args.baseline_seconds:
         base = bench.baseline_on_one_core(loaded[0].source if loaded[0].source.endswith(
@@ -587,15 +587,20 @@ def _bench_variants(bench, loaded, map_specs, n, physics, cycles, repeats) -> li
     return rows
 
 
+def _failed_note(row: dict) -> str:
+    """A bench row's robots whose physics broke, said only when there are any."""
+    failed = row.get("failed_robots", 0)
+    return f"  ({failed} of {row['robots']} robots failed)" if failed else ""
+
+
 def _variant_row(name, expected, row, default) -> dict:
     out = {"variant": name, "expected": expected, **row}
     if "robot_steps_per_s" in row:
         out["cycles_ratio"] = (row["robot_steps_per_s"] / row["substeps"]) / (
             default["robot_steps_per_s"] / default["substeps"])
-        broken = (f", {row['failed_robots']} of {row['robots']} robots failed"
-                  if row.get("failed_robots") else "")
         print(f"  {name:<26}{row['robot_steps_per_s']:>12.3g} robot-steps/s  "
-              f"{out['cycles_ratio']:>5.2f}x cycles/s{broken}  (expected: {expected})",
+              f"{out['cycles_ratio']:>5.2f}x cycles/s{_failed_note(row)}  "
+              f"(expected: {expected})",
               flush=True)
     else:
         print(f"  {name:<26} failed: {row.get('error')}", flush=True)

@@ -103,18 +103,29 @@ def load(path: str | Path) -> GainsFile:
     return GainsFile(controller.Gains(**gains), variant, record)
 
 
-def write_json_atomic(path: str | Path, payload: dict) -> None:
-    """Writes JSON to a temporary file beside ``path`` and renames it into place."""
+def write_atomic(path: str | Path, data: bytes) -> None:
+    """Writes ``data`` to a temporary file of its own beside ``path``, then renames it into
+    place: a reader (or another process writing the same file) never sees half of it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # as open() would have made it, not mkstemp's 0600
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_json_atomic(path: str | Path, payload: dict) -> None:
+    write_atomic(path, (json.dumps(payload, indent=2) + "\n").encode("utf-8"))

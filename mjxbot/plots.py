@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -11,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
 
-from mjxbot import controller, units
+from mjxbot import controller, gains, units
 from mjxbot.maps import Map
 
 STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e")
@@ -59,13 +60,11 @@ def traversal(path: str | Path, m: Map, pose: np.ndarray, mode: np.ndarray,
 
 
 def save(fig, path: str | Path) -> None:
-    """Saves a figure as PNG via a temporary file, so a reader never sees half of one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, format="png")
+    """Saves a figure as PNG, written atomically."""
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
     plt.close(fig)
-    tmp.replace(path)
+    gains.write_atomic(path, png.getvalue())
 
 
 def learning_curve(path: str | Path, history: list[dict], title: str) -> None:

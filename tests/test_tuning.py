@@ -327,3 +327,17 @@ def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
                              check=True).stdout.split()
     expected = gains.load(tuned).gains
     assert [float(v) for v in printed] == [float(v) for v in expected]
+
+
+def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
+    path = tmp_path / "out" / "g.json"
+    gains.write_json_atomic(path, {"a": 1})
+    gains.write_json_atomic(path, {"b": 2})
+    assert json.loads(path.read_text()) == {"b": 2}
+    assert [p.name for p in path.parent.iterdir()] == ["g.json"]  # no temporary left
+    mask = os.umask(0o022)
+    try:
+        gains.write_atomic(path, b"x")
+    finally:
+        os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o644

@@ -53,7 +53,4 @@ def aria_header(chosen: gains.GainsFile, source: str) -> str:
 
 
 def write_aria_header(path: Path, chosen: gains.GainsFile, source: str) -> None:
-    text = aria_header(chosen, source)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    gains.write_atomic(path, aria_header(chosen, source).encode("utf-8"))
