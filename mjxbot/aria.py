@@ -3,7 +3,11 @@
 - `fix_angle` / `angle_between`: ARIA's angle helpers (strict sector bounds, wrap-around).
 - `closest_sonar_range`: ``ArRobot::getClosestSonarRange(start, end)``.
 - `reflect`: what ARIA's state reflector sends to the robot for an action's
-  ``setVel`` / ``setDeltaHeading`` in one cycle.
+  ``setVel`` / ``setDeltaHeading`` in one cycle;
+- `odometry`: the pose ARIA reports (``getX``/``getY``/``getTh``) for MobileSim's
+  odometric pose, in the resolution the robot's packets carry it.
+
+Rounding is ARIA's ``ArMath::roundInt`` / ``roundShort``: ``floor(x + 0.49)``.
 """
 
 from __future__ import annotations
@@ -11,6 +15,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import jax.numpy as jnp
+
+from mjxbot import peoplebot as pb
+from mjxbot import units
 
 
 def fix_angle(angle):
@@ -45,25 +52,36 @@ class RobotCommand(NamedTuple):
     heading_deg: jnp.ndarray  # int32: HEAD, absolute target in whole degrees (odometry)
 
 
-def round_half_away(x):
-    """C's rounding of ``ArMath::roundShort`` / ``roundInt``: halves away from zero."""
-    return jnp.sign(x) * jnp.floor(jnp.abs(x) + 0.5)
+def round_aria(x):
+    """``ArMath::roundInt`` / ``roundShort``: ``floor(x + 0.49)``."""
+    return jnp.floor(x + 0.49)
 
 
 def reflect(vel_mm_s, delta_heading_deg, th_deg) -> RobotCommand:
     """ARIA's state reflector for an action that set velocity and delta heading.
 
     The delta is added to the heading of this cycle's odometry and sent as an absolute
-    heading in whole degrees; a delta that rounds to zero (|delta| < 0.5 deg) sends a
-    rotational stop instead.
+    heading in whole degrees; a delta that rounds to zero (-0.49 <= delta < 0.51 deg)
+    sends a rotational stop instead.
     """
-    rot_stopped = round_half_away(delta_heading_deg) == 0
-    target = round_half_away(fix_angle(delta_heading_deg + th_deg))
+    rot_stopped = round_aria(delta_heading_deg) == 0
+    target = round_aria(fix_angle(delta_heading_deg + th_deg))
     return RobotCommand(
-        vel_mm_s=round_half_away(vel_mm_s).astype(jnp.int32),
+        vel_mm_s=round_aria(vel_mm_s).astype(jnp.int32),
         rot_stopped=rot_stopped,
         heading_deg=target.astype(jnp.int32),
     )
+
+
+def odometry(odom):
+    """ARIA's view (x mm, y mm, heading deg) of MobileSim's odometric pose (x m, y m,
+    heading rad): whole mm, and the heading as whole degrees in MobileSim's angular units
+    (truncated) read back with ARIA's conversion factor."""
+    heading = jnp.arctan2(jnp.sin(odom[2]), jnp.cos(odom[2]))
+    whole_deg = round_aria(units.rad_to_deg(heading))
+    raw_units = jnp.trunc(units.deg_to_rad(whole_deg) / pb.SIP_ANGLE_CONV_RAD)
+    th = fix_angle(units.rad_to_deg(raw_units * pb.ARIA_ANGLE_CONV_RAD))
+    return (round_aria(units.m_to_mm(odom[0])), round_aria(units.m_to_mm(odom[1])), th)
 
 
 def initial_command() -> RobotCommand:

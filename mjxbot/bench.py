@@ -64,7 +64,8 @@ def measure(maps: list[Map], n: int, physics: PhysicsConfig, cycles: int, repeat
     ev, map_index, keys, gains = _batch(maps, n, cfg)
     fn = sim.advance if donate else jax.jit(sim.advance_batch,
                                             static_argnames=("cfg", "unroll"))
-    state = sim.start(cfg, ev.mx, ev.scenarios, map_index, keys)
+    state = sim.start(cfg, ev.mx, ev.scenarios, map_index, keys,
+                      jnp.full((n, 3), jnp.nan, jnp.float32))
     args = (cfg, ev.mx, ev.slot_ids, ev.scenarios, map_index, gains)
     began = time.perf_counter()
     compiled = fn.lower(*args, state, cycles, unroll).compile()

@@ -35,9 +35,19 @@ EPILOG_EXPORT = """example:
 EPILOG_BENCH = """examples:
   mjxbot bench --json bench.json --plot bench.png          # sizes chosen by the device
   mjxbot bench --robots 1,64,4096,65536 --variants --json bench.json"""
-EPILOG_MAPS = """example:
+EPILOG_MAPS = """examples:
   mjxbot maps                    # list the built-in maps
-  mjxbot maps --check my_lab.map # validate a map file and describe it"""
+  mjxbot maps --check my_lab.map # validate a map file and describe it
+  mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim"""
+EPILOG_MOBILESIM = """examples:
+  mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
+  mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
+      --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
+  mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
+
+Needs ARIA, MobileSim, Xvfb and g++ (see the README). Runs are real time and run in
+parallel: 600 s takes about 10 minutes however many runs there are. Ctrl-C stops them;
+finished logs stay, and --reuse-logs picks them up."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -73,24 +83,10 @@ non_negative_float = _number(float, 0.0, True, "a number")
 
 def add_physics_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
     physics = p.add_argument_group("physics (advanced)")
-
-    def default(value):
-        return value if defaults else None
-
-    physics.add_argument("--timestep", type=positive_float, default=default(PHYSICS.timestep),
-                         help="MuJoCo timestep in s, dividing the 0.1 s cycle "
-                              f"(default {PHYSICS.timestep}: {PHYSICS.substeps} per cycle)")
-    physics.add_argument("--iterations", type=positive_int,
-                         default=default(PHYSICS.iterations),
-                         help=f"solver iterations (default {PHYSICS.iterations})")
-    physics.add_argument("--ls-iterations", type=positive_int,
-                         default=default(PHYSICS.ls_iterations),
-                         help=f"solver line-search iterations (default "
-                              f"{PHYSICS.ls_iterations})")
-    physics.add_argument("--contact-walls", type=positive_int,
-                         default=default(PHYSICS.contact_walls),
-                         help="walls near the robot the physics collides with (default "
-                              f"{PHYSICS.contact_walls})")
+    physics.add_argument("--contact-slots", type=positive_int,
+                         default=PHYSICS.contact_slots if defaults else None,
+                         help="solids near the robot that MuJoCo checks it against each "
+                              f"cycle (default {PHYSICS.contact_slots})")
 
 
 def add_sim_options(p: argparse.ArgumentParser) -> None:
@@ -103,8 +99,8 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
                    help="simulated time per robot (default: 600, as in the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="random seed for start poses and the controller's draws")
-    p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.0,
-                   help="uniform sonar noise, peak to peak (MobileSim: 0.5; default 0)")
+    p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.5,
+                   help="uniform sonar noise, peak to peak (default 0.5, MobileSim's)")
     add_physics_options(p)
 
 
@@ -230,12 +226,56 @@ def build_parser() -> Parser:
     bench.add_argument("--plot", metavar="PATH.png", help="plot throughput against robots")
     add_physics_options(bench)
 
+    ms = sub.add_parser(
+        "mobilesim", help="run the report's controller in the real MobileSim; compare",
+        description="Build the report's C++ controller against ARIA with the given gains, "
+                    "run it in MobileSim (headless, in parallel, real time) on each map, "
+                    "start and repeat, score the logged cycles with mjxbot's metrics, and "
+                    "set mjxbot's prediction for the same maps, starts and gains beside "
+                    "them.", epilog=EPILOG_MOBILESIM,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ms.add_argument("--maps", default="map1,map2,map3",
+                    help="comma-separated maps (default: the three built-in maps)")
+    ms.add_argument("--gains", default="seed",
+                    help="'seed' (the report's) or a gains file (default: seed)")
+    ms.add_argument("--starts", type=positive_int, default=3,
+                    help="start poses per map: the map's first N, then poses drawn from "
+                         "free space (default 3)")
+    ms.add_argument("--repeats", type=positive_int, default=2,
+                    help="runs per start, each with its own rand() seed (default 2)")
+    ms.add_argument("--seconds", type=positive_float, default=600.0,
+                    help="robot time per run (default 600, as in the report)")
+    ms.add_argument("--robots", type=positive_int, default=32,
+                    help="mjxbot robots per start for the prediction (default 32)")
+    ms.add_argument("--seed", type=non_negative_int, default=0,
+                    help="seed of the prediction's random draws and of free starts")
+    ms.add_argument("--aria", metavar="DIR",
+                    help="ARIA's folder (default: $ARIA, then /usr/local/Aria)")
+    ms.add_argument("--mobilesim", metavar="PATH",
+                    help="MobileSim's executable (default: $MOBILESIM/MobileSim, PATH, "
+                         "then /usr/local/MobileSim/MobileSim)")
+    ms.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
+                    help="where runs' maps, logs and the built controller go (default "
+                         "mobilesim-logs)")
+    ms.add_argument("--reuse-logs", action="store_true",
+                    help="keep complete logs of the same runs instead of running them again")
+    ms.add_argument("--runtime-gains", action="store_true",
+                    help="pass the gains on the controller's command line instead of "
+                         "compiling in the exported ARIA header")
+    ms.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
+    ms.add_argument("--plot", metavar="PATH.png",
+                    help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
+    add_physics_options(ms)
+
     maps_cmd = sub.add_parser(
         "maps", help="list the built-in maps or check a map file",
         description="List the built-in maps, or validate map files and describe them.",
         epilog=EPILOG_MAPS, formatter_class=argparse.RawDescriptionHelpFormatter)
     maps_cmd.add_argument("--check", metavar="MAP", nargs="+",
                           help="map names or files to validate")
+    maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map"), nargs=2,
+                          help="write MAP as an ARIA .map (its starts as RobotHome cairns, "
+                               "headings as MobileSim reads them)")
     return parser
 
 

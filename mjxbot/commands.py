@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import controller, evaluate, gains, maps, metrics, provenance, robot, sim, units, world
+from mjxbot import controller, evaluate, gains, maps, metrics, provenance, sim, units, world
+from mjxbot.config import PhysicsConfig
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
@@ -28,6 +29,7 @@ def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
     for m in loaded:
         for note in m.notes:
             warnings.warn(note, stacklevel=1)
+        world.check_starts(m)
     seen = set()
     for m in loaded:
         if m.name in seen:
@@ -36,13 +38,13 @@ def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
     return loaded
 
 
-PHYSICS_OPTIONS = ("timestep", "iterations", "ls_iterations", "contact_walls")
+PHYSICS_OPTIONS = ("contact_slots",)
 
 
-def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
+def physics_config(args: argparse.Namespace) -> PhysicsConfig:
     """The physics options given on the command line (the rest default), validated."""
-    physics = robot.PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
-                                     if getattr(args, k) is not None})
+    physics = PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
+                               if getattr(args, k) is not None})
     physics.validate()
     return physics
 
@@ -107,8 +109,7 @@ def run_replay(args: argparse.Namespace) -> int:
     start = _start_pose(args.start, m)
     cfg = sim_config(args, variant, "free")
     cycles = evaluate.n_cycles(args.seconds)
-    scn = world.scenario(m, world.padded_wall_count(len(m.walls_mm)))
-    runner = replay_lib.Replay(cfg, scn, chosen.gains, args.seed, start)
+    runner = replay_lib.Replay(cfg, m, chosen.gains, args.seed, start)
     on_cycle = _viewer(runner) if args.viewer else None
     began = time.perf_counter()
     result, trace = runner.run(cycles, on_cycle)
@@ -123,14 +124,14 @@ def run_replay(args: argparse.Namespace) -> int:
                                                         result["time_in_state_s"]))
     print(f"  time in state (s)  {states}")
     if result["overflow_cycles"]:
-        warnings.warn(f"{result['overflow_cycles']} cycle(s) had more walls within reach "
-                      "than --contact-walls; raise it", stacklevel=1)
+        warnings.warn(f"{result['overflow_cycles']} cycle(s) touched more solids than "
+                      "--contact-slots; raise it", stacklevel=1)
     if args.plot:
         title = (f"{m.name}: {variant} controller, {describe_gains(chosen.gains)}, "
                  f"{args.seconds:g} s, seed {args.seed}\nrmse {_fmt(result['rmse_mm'])} mm, "
                  f"follow {result['follow_fraction']:.2f}, "
                  f"collisions {result['collisions']}")
-        plots.traversal(args.plot, m, trace.pose, trace.mode, trace.contact, title)
+        plots.traversal(args.plot, m, trace.pose, trace.mode, trace.stalled, title)
         print(f"wrote {args.plot}")
     if args.json:
         gains.write_json_atomic(args.json, {
@@ -213,8 +214,8 @@ def run_eval(args: argparse.Namespace) -> int:
         sys.stderr.write(f"mjxbot eval: {line}\n")
     overflow = sum(s["overflow_cycles"] for s in summaries.values())
     if overflow:
-        warnings.warn(f"{overflow} robot-cycle(s) had more walls within reach than "
-                      "--contact-walls; raise it", stacklevel=1)
+        warnings.warn(f"{overflow} robot-cycle(s) touched more solids than --contact-slots; "
+                      "raise it", stacklevel=1)
     if args.json:
         gains.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
@@ -223,10 +224,7 @@ def run_eval(args: argparse.Namespace) -> int:
             "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
                          "seed": args.seed, "starts": args.starts, "controller": variant,
                          "gains": chosen.gains._asdict(),
-                         "physics": {"timestep": cfg.physics.timestep,
-                                     "iterations": cfg.physics.iterations,
-                                     "ls_iterations": cfg.physics.ls_iterations,
-                                     "contact_walls": cfg.physics.contact_walls},
+                         "physics": dataclasses.asdict(cfg.physics),
                          "sonar_noise_mm": args.sonar_noise_mm},
             "maps": summaries,
             "per_robot": {m.name: {k: np.asarray(v[0, i]).tolist()
@@ -267,13 +265,21 @@ def _mean_std(stat: dict, digits: int) -> str:
 # --- maps -----------------------------------------------------------------------------------
 
 def run_maps(args: argparse.Namespace) -> int:
+    if args.export:
+        spec, out = args.export
+        (m,) = load_maps(spec)
+        gains.write_atomic(out, maps.aria_map_text(m).encode())
+        print(f"wrote {out}: {m.name} as an ARIA map, {len(m.starts)} start(s) as RobotHome")
+        if not args.check:
+            return EXIT_OK
     names = args.check or maps.builtin_names()
     for spec in names:
         (m,) = load_maps(spec)
+        g = world.geometry(m)
         x0, y0, x1, y1 = m.bounds_mm
-        print(f"{m.name}: {len(m.walls_mm)} walls, {len(m.starts)} start(s), "
-              f"{(x1 - x0) / 1000:.1f} m x {(y1 - y0) / 1000:.1f} m, "
-              f"{len(m.free_mm)} free cells ({m.source})")
+        print(f"{m.name}: {len(m.walls_mm)} lines, {len(m.points_mm)} points, "
+              f"{len(m.starts)} start(s), {(x1 - x0) / 1000:.1f} m x {(y1 - y0) / 1000:.1f} m, "
+              f"{len(g.free_mm)} free cells ({m.source})")
         if m.description:
             print(f"  {m.description}")
     return EXIT_OK
@@ -605,3 +611,91 @@ def _variant_row(name, expected, row, default) -> dict:
     else:
         print(f"  {name:<26} failed: {row.get('error')}", flush=True)
     return out
+
+
+# --- mobilesim ------------------------------------------------------------------------------
+
+def run_mobilesim(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from mjxbot.mobilesim import compare, session, tools
+
+    loaded = load_maps(args.maps, args.seed)
+    chosen = gains.resolve(args.gains)
+    variant = chosen.variant
+    if variant != "seed":
+        raise InputError(f"--gains {args.gains} is for the '{variant}' controller; MobileSim "
+                         "runs the report's (seed) controller")
+    toolchain = tools.find(args.aria, args.mobilesim)
+    plan = session.Plan(
+        maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
+        runtime_gains=args.runtime_gains)
+    logs = Path(args.logs)
+    n_runs = len(plan.runs())
+    print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
+          f"{args.repeats} repeat(s)) of {args.seconds:g} s with "
+          f"{describe_gains(chosen.gains)}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"{toolchain.aria}; logs in {logs}", flush=True)
+    bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s", desc="MobileSim (real time)",
+               file=sys.stderr, dynamic_ncols=True)
+    try:
+        runs, statuses, reused = session.run_mobilesim(
+            plan, toolchain, logs, args.reuse_logs,
+            lambda done, total: bar.update(round(done) - bar.n))
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot mobilesim: interrupted; every process it started is "
+                         f"stopped; complete logs stay in {logs} (continue with "
+                         f"--logs {logs} --reuse-logs)\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    if reused:
+        print(f"reused {reused} complete log(s) from {logs}")
+    failed = [s for s in statuses if s.error is not None]
+    for status in failed:
+        sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
+    scores = session.score_runs(plan, runs, statuses)
+    cfg = sim.SimConfig(physics=physics_config(args), variant="seed", start_mode="map")
+    robots = max(len(s) for s in plan.starts) * args.robots
+    print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
+          f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
+    bar = tqdm(total=evaluate.n_cycles(args.seconds), unit="cycle", desc="mjxbot",
+               file=sys.stderr, dynamic_ncols=True)
+    predicted = session.predict(plan, cfg, args.robots, args.seed,
+                                lambda done, *_: bar.update(done - bar.n))
+    bar.close()
+    per_map = session.report(plan, runs, scores, predicted)
+    for name, entry in per_map.items():
+        if entry["rows"]:
+            print(compare.table(name, entry["rows"], entry["runs"], entry["robots"]))
+    flagged = [(name, row["label"]) for name, entry in per_map.items()
+               for row in entry["rows"] if row["flagged"]]
+    print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
+        f"{name} {label}" for name, label in flagged) if flagged else ""))
+    if args.json:
+        gains.write_json_atomic(args.json, {
+            "command": provenance.command_line(), "created": provenance.now(),
+            "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
+                         "gain_values": chosen.gains._asdict(), "starts": args.starts,
+                         "repeats": args.repeats, "seconds": args.seconds,
+                         "robots_per_start": args.robots, "seed": args.seed,
+                         "runtime_gains": args.runtime_gains,
+                         "physics": dataclasses.asdict(cfg.physics)},
+            "toolchain": {"aria": str(toolchain.aria),
+                          "mobilesim": str(toolchain.mobilesim)},
+            "device": provenance.device_description(),
+            "software": provenance.software_versions(),
+            "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
+            "runs": session.per_run_json(plan, runs, statuses, scores),
+            "maps": per_map})
+        print(f"wrote {args.json}")
+    if args.plot:
+        from mjxbot import plots
+
+        plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
+                           session.replayed_paths(plan, cfg, args.seed),
+                           ("MobileSim (true pose)", "mjxbot (C MuJoCo replay)"),
+                           f"{describe_gains(chosen.gains)}, {args.seconds:g} s per run")
+        print(f"wrote {args.plot}")
+    return EXIT_FAILURE if failed else EXIT_OK

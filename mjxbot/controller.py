@@ -24,14 +24,14 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from mjxbot import aria
+from mjxbot import aria, crand
 from mjxbot.peoplebot import SONAR_TABLE
 
 WANDER, FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY = range(5)
 STATE_NAMES = ("WANDER", "FOLLOW_WALL_LEFT", "FOLLOW_WALL_RIGHT", "OBSTACLE_INFRONT",
                "TURN_RANDOMLY")
 VARIANTS = ("seed", "fixed")
-RAND_MAX = 2**31 - 1  # glibc's RAND_MAX: the draws are raw rand() values in [0, RAND_MAX]
+RAND_MAX = crand.RAND_MAX  # glibc's: the draws are raw rand() values in [0, RAND_MAX]
 
 
 class Gains(NamedTuple):
@@ -77,11 +77,13 @@ class Observation(NamedTuple):
 
 
 class Draws(NamedTuple):
-    """Raw ``rand()`` values for the draws a cycle may make, in [0, RAND_MAX]."""
+    """The next three raw ``rand()`` values, in [0, RAND_MAX], in the order a cycle's
+    calls take them: TURN_RANDOMLY takes the angle, the sign and, when it ends, a wander
+    distance; a FOLLOW state that loses its wall takes a wander distance."""
 
-    turn_angle: jnp.ndarray  # int32
-    turn_sign: jnp.ndarray  # int32
-    wander_distance: jnp.ndarray  # int32
+    first: jnp.ndarray  # int32
+    second: jnp.ndarray  # int32
+    third: jnp.ndarray  # int32
 
 
 class Command(NamedTuple):
@@ -111,6 +113,7 @@ class FsmState(NamedTuple):
     wander_distance_mm: jnp.ndarray
     started_random_ms: jnp.ndarray  # int32
     obstacle_left: jnp.ndarray  # bool
+    rand: crand.State  # the C library's rand() state
 
 
 class Readings(NamedTuple):
@@ -126,17 +129,17 @@ def random_between(raw, low, high):
     return raw % (high - low + 1) + low
 
 
-def draw(key: jax.Array) -> Draws:
-    """Three raw ``rand()``-like values from a JAX key."""
-    bits = jax.random.bits(key, (3,), dtype=jnp.uint32) >> 1
-    raw = bits.astype(jnp.int32)
-    return Draws(turn_angle=raw[0], turn_sign=raw[1], wander_distance=raw[2])
+def draws(rand: crand.State) -> Draws:
+    """The next three ``rand()`` values (not yet consumed)."""
+    first, second, third = crand.peek(rand)
+    return Draws(first, second, third)
 
 
-def init(key: jax.Array, params: FsmParams, dtype=jnp.float32) -> FsmState:
-    """The state after the constructor ``FSM::FSM()`` (and zero-initialised globals)."""
-    wander = random_between(draw(key).wander_distance, params.wander_min_mm,
-                            params.wander_max_mm)
+def init(srand, params: FsmParams, dtype=jnp.float32) -> FsmState:
+    """The state after ``srand(srand)`` and the constructor ``FSM::FSM()`` (with its one
+    ``rand()`` call for the first wander distance) and zero-initialised globals."""
+    rand = crand.seed(srand)
+    wander = random_between(draws(rand).first, params.wander_min_mm, params.wander_max_mm)
     zeros2 = jnp.zeros(2, dtype)
     return FsmState(
         mode=jnp.int32(WANDER),
@@ -148,6 +151,7 @@ def init(key: jax.Array, params: FsmParams, dtype=jnp.float32) -> FsmState:
         wander_distance_mm=wander.astype(dtype),
         started_random_ms=jnp.int32(0),
         obstacle_left=jnp.bool_(False),
+        rand=crand.advance(rand, 1),
     )
 
 
@@ -206,8 +210,7 @@ def _follow(gains, params, state, obs, draws, readings, side, variant):
 
     following = state._replace(
         speed_mm_s=jnp.int32(params.full_speed_mm_s), delta_heading_deg=turn, pid=pid)
-    new_distance = random_between(draws.wander_distance, params.wander_min_mm,
-                                  params.wander_max_mm)
+    new_distance = random_between(draws.first, params.wander_min_mm, params.wander_max_mm)
     lost_wall = _restart_wander(
         state._replace(speed_mm_s=jnp.int32(params.full_speed_mm_s)), obs, new_distance)
     state = jax.tree.map(lambda a, b: jnp.where(near_wall, a, b), following, lost_wall)
@@ -250,12 +253,11 @@ def _obstacle_in_front(params, state, obs, readings):
 
 def _turn_randomly(params, state, obs, draws):
     dtype = state.delta_heading_deg.dtype
-    angle = random_between(draws.turn_angle, params.turn_min_deg, params.turn_max_deg)
-    angle = jnp.where(random_between(draws.turn_sign, 0, 1) == 0, -angle, angle)
+    angle = random_between(draws.first, params.turn_min_deg, params.turn_max_deg)
+    angle = jnp.where(random_between(draws.second, 0, 1) == 0, -angle, angle)
     state = state._replace(speed_mm_s=jnp.int32(0), delta_heading_deg=angle.astype(dtype))
     done = obs.time_ms - state.started_random_ms > params.turn_duration_ms
-    new_distance = random_between(draws.wander_distance, params.wander_min_mm,
-                                  params.wander_max_mm)
+    new_distance = random_between(draws.third, params.wander_min_mm, params.wander_max_mm)
     return jax.tree.map(lambda a, b: jnp.where(done, a, b),
                         _restart_wander(state, obs, new_distance), state)
 
@@ -291,7 +293,22 @@ def transition(gains: Gains, params: FsmParams, state: FsmState, obs: Observatio
     return new_state, command, readings
 
 
-def step(gains: Gains, params: FsmParams, state: FsmState, obs: Observation, key: jax.Array,
+def rand_calls(params: FsmParams, state: FsmState, obs: Observation, readings: Readings):
+    """How many times the cycle's branch of ``fire`` calls ``rand()``."""
+    turning = 2 + (obs.time_ms - state.started_random_ms > params.turn_duration_ms)
+    lost = 2.0 * params.follow_wall_distance_mm
+    return jnp.select(
+        [state.mode == TURN_RANDOMLY,
+         (state.mode == FOLLOW_WALL_LEFT) & (readings.left >= lost),
+         (state.mode == FOLLOW_WALL_RIGHT) & (readings.right >= lost)],
+        [turning, 1, 1], 0).astype(jnp.int32)
+
+
+def step(gains: Gains, params: FsmParams, state: FsmState, obs: Observation,
          variant: str = "seed") -> tuple[FsmState, Command, Readings]:
-    """One control cycle with its random draws taken from ``key``."""
-    return transition(gains, params, state, obs, draw(key), variant)
+    """One control cycle, its random draws taken from (and consumed in) the state's
+    ``rand()``."""
+    new_state, command, readings = transition(gains, params, state, obs, draws(state.rand),
+                                              variant)
+    consumed = rand_calls(params, state, obs, readings)
+    return new_state._replace(rand=crand.advance(state.rand, consumed)), command, readings

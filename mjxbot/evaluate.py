@@ -103,18 +103,21 @@ class Evaluator:
             raise InputError(f"--robots must be at least 1, got {n_robots}")
         self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
         self.robot = robot.build(cfg.physics)
-        self.mx, self.slot_ids, self.scenarios = replicate((
-            sim.put_model(self.robot), jnp.asarray(self.robot.slot_geoms),
-            jax.tree.map(jnp.asarray, world.stack(maps))))
+        self.physics, self.world = replicate((
+            sim.put_physics(self.robot), jax.tree.map(jnp.asarray, world.build(maps))))
         self.compile_s = self.run_s = 0.0  # of the last run
         self.sharding = None  # how the last run's robots were spread over devices
 
     def run(self, gain_sets: controller.Gains, seconds: float, seed: int,
-            progress: Callable[[int, int, float], None] | None = None) -> dict:
+            progress: Callable[[int, int, float], None] | None = None,
+            starts: np.ndarray | None = None, srands: np.ndarray | None = None) -> dict:
         """Per-robot metrics with leading axes (gain set, map, robot), as NumPy.
 
         ``gain_sets`` holds (G,) arrays. The keys depend on the seed, map and robot only,
-        so every gain set meets the same start poses and random draws.
+        so every gain set meets the same start poses and random draws. ``starts`` (maps,
+        robots, 3), SI, places the robots instead of drawing their start poses; ``srands``
+        (robots,) seeds each robot's controller ``rand()`` as a C program's ``srand``
+        would (else a seed drawn from its key).
         ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk;
         ``elapsed_s`` and `run_s` leave out compilation, which `compile_s` holds.
         """
@@ -124,29 +127,41 @@ class Evaluator:
         n_sets = int(gain_sets.p.shape[0])
         batch = sim.plan(self.n_robots, len(self.maps), n_sets, seed)
         n = len(batch.map_index)
-        gains, map_index, key_data = spread((sim.gather_gains(gain_sets, batch.gain_index),
-                                             jnp.asarray(batch.map_index),
-                                             jax.random.key_data(batch.keys)), n)
+        if starts is None:
+            poses = np.full((n, 3), np.nan, np.float32)
+        else:
+            starts = np.asarray(starts, np.float32)
+            if starts.shape != (len(self.maps), self.n_robots, 3):
+                raise ValueError(f"starts must be (maps, robots, 3), got {starts.shape}")
+            poses = starts[batch.map_index, batch.robot_index]
+        if srands is None:
+            seeds = jax.vmap(lambda k: jax.random.bits(jax.random.fold_in(k, 1),
+                                                       dtype=jnp.uint32))(batch.keys)
+        else:
+            seeds = jnp.asarray(np.asarray(srands, np.uint32)[batch.robot_index])
+        gains, map_index, key_data, poses, seeds = spread(
+            (sim.gather_gains(gain_sets, batch.gain_index), jnp.asarray(batch.map_index),
+             jax.random.key_data(batch.keys), jnp.asarray(poses), seeds), n)
         keys = jax.random.wrap_key_data(key_data)
-        state = sim.start(self.cfg, self.mx, self.scenarios, map_index, keys)
+        state = sim.start(self.cfg, self.world, map_index, keys, poses, seeds)
         began = time.perf_counter()
-        state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
-                            gains, state, 0)  # compiles (once per shape), runs nothing
-        jax.block_until_ready(state.readout.qpos)
+        state = sim.advance(self.cfg, self.physics, self.world, map_index, gains, state,
+                            0)  # compiles (once per shape), runs nothing
+        jax.block_until_ready(state.touched)
         self.compile_s = time.perf_counter() - began
         chunk = max(1, -(-total // CHUNKS))
         done, began = 0, time.perf_counter()
         while done < total:
             step = min(chunk, total - done)
-            state = sim.advance(self.cfg, self.mx, self.slot_ids, self.scenarios, map_index,
-                                gains, state, step)
+            state = sim.advance(self.cfg, self.physics, self.world, map_index, gains, state,
+                                step)
             done += step
             if progress is not None:
-                jax.block_until_ready(state.readout.qpos)
+                jax.block_until_ready(state.touched)
                 progress(done, total, time.perf_counter() - began)
-        jax.block_until_ready(state.readout.qpos)
+        jax.block_until_ready(state.touched)
         self.run_s = time.perf_counter() - began
-        self.sharding = state.readout.qpos.sharding
+        self.sharding = state.touched.sharding
         out = gather(sim.results(self.cfg, state))
         shape = (n_sets, len(self.maps), self.n_robots)
         return {k: np.asarray(v)[:n].reshape(shape + np.shape(v)[1:])

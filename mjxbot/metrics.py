@@ -12,7 +12,14 @@ contiguous follow cycles on one side.
   (sonar 0 or 7) to the nearest wall surface;
 - ``follow_fraction``: share of cycles that started in a FOLLOW state;
 - ``collisions``: robot-wall contact events (cycles in contact after cycles free);
-- ``min_clearance_mm``: smallest gap between the footprint and any wall;
+- ``min_clearance_mm``: smallest gap between the footprint and any wall, leaving out the
+  cycles before the robot first gets farther from the walls than it started in which it is
+  no closer than it started (a start near a wall is not the controller's doing);
+  ``start_clearance_mm``: the gap at the start;
+- ``stalled_fraction``: share of cycles in which the robot could not move as commanded
+  (MobileSim's stall flag; in mjxbot, a move blocked by a wall);
+- ``stuck``: the robot did not move (by more than `STILL_MM` or `STILL_DEG`) for
+  `STUCK_CYCLES` (10 s) or more at some point; ``stuck_time_s``: time spent past that;
 - time in each state, contact time, heading-rate RMS (oscillation);
 - ``failed`` / ``failure``: a robot whose physics broke (NaN, left the map, inside a wall,
   flung) stops accumulating at that cycle; it is reported, not averaged.
@@ -22,6 +29,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -29,6 +37,9 @@ from mjxbot import controller
 
 SETTLE_CYCLES = 30  # 3 s at 100 ms
 EPISODE_MIN_CYCLES = 30
+STUCK_CYCLES = 100  # 10 s without motion
+STILL_MM = 20.0  # motion smaller than this (and than STILL_DEG) is no motion
+STILL_DEG = 5.0
 FAILURES = ("", "NaN in the physics state", "left the map", "inside a wall",
             "flung faster than the robot can drive")
 # Thresholds of the failure checks (SI).
@@ -59,6 +70,12 @@ class Accumulator(NamedTuple):
     overflow_cycles: jnp.ndarray  # int32: more walls in reach than contact slots
     failure: jnp.ndarray  # int32 index into FAILURES, 0 = none
     failure_cycle: jnp.ndarray  # int32
+    start_clearance_mm: jnp.ndarray  # gap at the first cycle
+    released: jnp.ndarray  # bool: the gap has been wider than at the start
+    stalled_cycles: jnp.ndarray  # int32
+    still_pose: jnp.ndarray  # (3,) where the current motionless stretch began (mm, deg)
+    still_cycles: jnp.ndarray  # int32: cycles since then
+    stuck_cycles: jnp.ndarray  # int32: cycles beyond STUCK_CYCLES of such stretches
 
 
 def init() -> Accumulator:
@@ -69,7 +86,9 @@ def init() -> Accumulator:
         episode_len=i0, episode_sum=f0, seed_n=i0, seed_sq=f0, collisions=i0,
         contact_cycles=i0, in_contact=jnp.bool_(False),
         min_clearance_mm=jnp.float32(jnp.inf), turn_rate_sq=f0, overflow_cycles=i0,
-        failure=i0, failure_cycle=jnp.int32(-1))
+        failure=i0, failure_cycle=jnp.int32(-1), start_clearance_mm=jnp.float32(jnp.nan),
+        released=jnp.bool_(False), stalled_cycles=i0,
+        still_pose=jnp.full(3, jnp.nan, jnp.float32), still_cycles=i0, stuck_cycles=i0)
 
 
 class CycleRecord(NamedTuple):
@@ -83,6 +102,8 @@ class CycleRecord(NamedTuple):
     turn_rate_deg_s: jnp.ndarray
     overflow: jnp.ndarray  # bool
     failure: jnp.ndarray  # int32, 0 = healthy
+    stalled: jnp.ndarray  # bool: the robot could not move as commanded
+    pose: jnp.ndarray  # (3,) true pose: x mm, y mm, heading deg
 
 
 def _close_episode(acc: Accumulator, setpoint, closing):
@@ -123,6 +144,13 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     acc = _close_episode(acc, setpoint_mm, closing)
     settled = follow & (acc.episode_len >= SETTLE_CYCLES)
     f = jnp.float32
+    first = acc.cycles == 0
+    start_clearance = jnp.where(first, rec.clearance_mm, acc.start_clearance_mm)
+    released = acc.released | (rec.clearance_mm > start_clearance)
+    turned = jnp.abs((rec.pose[2] - acc.still_pose[2] + 180.0) % 360.0 - 180.0)
+    shift = jnp.hypot(rec.pose[0] - acc.still_pose[0], rec.pose[1] - acc.still_pose[1])
+    moved = first | (shift > STILL_MM) | (turned > STILL_DEG)
+    still_cycles = jnp.where(moved, 0, acc.still_cycles + 1)
     return acc._replace(
         cycles=acc.cycles + live,
         state_cycles=acc.state_cycles + live * (jnp.arange(5) == rec.mode),
@@ -134,9 +162,15 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
         episode_side=jnp.where(follow, side, acc.episode_side),
         episode_len=acc.episode_len + follow,
         episode_sum=acc.episode_sum + jnp.where(follow, side_range, f(0)),
-        min_clearance_mm=jnp.where(live, jnp.minimum(acc.min_clearance_mm,
-                                                     rec.clearance_mm),
+        start_clearance_mm=start_clearance,
+        released=jnp.where(live, released, acc.released),
+        min_clearance_mm=jnp.where(live & (released | (rec.clearance_mm < start_clearance)),
+                                   jnp.minimum(acc.min_clearance_mm, rec.clearance_mm),
                                    acc.min_clearance_mm),
+        stalled_cycles=acc.stalled_cycles + (live & rec.stalled),
+        still_pose=jnp.where(live & moved, rec.pose.astype(f), acc.still_pose),
+        still_cycles=jnp.where(live, still_cycles, acc.still_cycles),
+        stuck_cycles=acc.stuck_cycles + (live & (still_cycles >= STUCK_CYCLES)),
         turn_rate_sq=acc.turn_rate_sq + jnp.where(live, rec.turn_rate_deg_s**2, f(0)),
         overflow_cycles=acc.overflow_cycles + (live & rec.overflow),
         failure=jnp.where(new_failure, rec.failure, acc.failure),
@@ -162,7 +196,13 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
         "true_rmse_mm": rms(acc.true_sq, acc.follow_n),
         "follow_fraction": follow_cycles / cycles,
         "collisions": acc.collisions,
-        "min_clearance_mm": acc.min_clearance_mm,
+        # A robot that never got farther from the walls, nor closer: its start's gap.
+        "min_clearance_mm": jnp.where(jnp.isinf(acc.min_clearance_mm),
+                                      acc.start_clearance_mm, acc.min_clearance_mm),
+        "start_clearance_mm": acc.start_clearance_mm,
+        "stalled_fraction": acc.stalled_cycles / cycles,
+        "stuck": acc.stuck_cycles > 0,
+        "stuck_time_s": acc.stuck_cycles * period_s,
         "contact_time_s": acc.contact_cycles * period_s,
         "time_in_state_s": acc.state_cycles * period_s,
         "heading_rate_rms_deg_s": jnp.sqrt(acc.turn_rate_sq / cycles),
@@ -175,8 +215,22 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
     }
 
 
+def over_cycles(records: CycleRecord, touched, setpoint_mm: float, period_s: float) -> dict:
+    """One robot's metrics from its cycles' records (leading axis: cycles), accumulated
+    exactly as the simulator does it; ``touched[k]``: contact in the interval before
+    cycle ``k``."""
+
+    def step(acc, inputs):
+        record, touch = inputs
+        return update(account_contact(acc, touch), record, setpoint_mm), None
+
+    acc, _ = jax.lax.scan(step, init(), (records, touched))
+    return finalize(acc, setpoint_mm, period_s)
+
+
 METRIC_NAMES = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm",
-                "follow_fraction", "collisions", "min_clearance_mm")
+                "follow_fraction", "collisions", "min_clearance_mm", "stalled_fraction",
+                "stuck")
 
 
 def summarize(per_robot: dict) -> dict:

@@ -10,14 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 # --- Footprint -----------------------------------------------------------------------------
-# MobileSim draws the PeopleBot as an octagon scaled to 513 mm (length) x 425 mm (width),
-# its centre 44.65 mm behind the centre of rotation.
+# MobileSim's PeopleBot is an octagon scaled to 513 mm (length) x 425 mm (width). Stage tests
+# collisions with that polygon centred on the centre of rotation (the model's 44.65 mm
+# "origin" offset only moves the body drawn into the grid, which walls do not see).
 LENGTH_MM = 513.0
 WIDTH_MM = 425.0
-BODY_OFFSET_X_MM = -44.65
+BODY_OFFSET_X_MM = 0.0
 # Half-extents of the octagon's flat faces: the front/back faces span +-99.4 mm in y, the
-# side faces +-153.9 mm in x (Stage's unit octagon (+-0.12, +-0.2565), (+-0.2, +-0.12)
-# scaled to 513 x 425).
+# side faces +-153.9 mm in x (Stage's octagon (+-0.12, +-0.2565), (+-0.2, +-0.12), x and y
+# swapped and scaled to 513 x 425).
 FACE_HALF_WIDTH_MM = 0.12 / 0.2565 * (WIDTH_MM / 2.0)
 SIDE_HALF_LENGTH_MM = 0.12 / 0.2 * (LENGTH_MM / 2.0)
 
@@ -66,11 +67,13 @@ LEFT_SIDE_SONAR = 0
 RIGHT_SIDE_SONAR = 7
 
 # --- Motion (MobileSim's PeopleBot after ARIA's connect-time SETA/SETRA/SETRV) -------------
-CONTROL_PERIOD_MS = 100
+CONTROL_PERIOD_MS = 100  # Stage's update interval; a pose moves by velocity x 0.1 s
 MAX_TRANS_VEL_MM_S = 750.0
 TRANS_ACCEL_MM_S2 = 300.0
 TRANS_DECEL_MM_S2 = 300.0
-MAX_ROT_VEL_DEG_S = np.rad2deg(1.74)  # 99.7 deg/s, the model's max_speed.a
+MAX_ROT_VEL_RAD_S = 1.74  # 99.7 deg/s, the model's max_speed.a
+MAX_ROT_VEL_DEG_S = np.rad2deg(MAX_ROT_VEL_RAD_S)
+DEFAULT_ROT_VEL_DEG_S = 150.0  # SETRV: the HEAD controller's own cap
 ROT_ACCEL_DEG_S2 = 100.0
 ROT_DECEL_DEG_S2 = 100.0
 # Stage position model constants.
@@ -79,6 +82,34 @@ HEAD_CLOSE_ENOUGH_RAD = 0.0003
 HEAD_MINIMUM_SPEED_RAD_S = 0.007
 ACCEL_THRESHOLD_M_S = 0.010
 ROT_ACCEL_THRESHOLD_RAD_S = 0.05
+MIN_SPEED_THRESHOLD = 0.009  # Stage's, for both speed (m/s) and turn rate (rad/s)
+# A translation slower than this does not count as moving into a wall (Stage's test).
+TRANSLATING_M_S = 0.00002
+# Odometry error (peoplebot-sh's odom_error, redrawn each update, uniform in +-): the
+# relative error of each update's distance and of its turn (0.0075 deg read as radians).
+ODOM_ERROR_XY = 0.0075
+ODOM_ERROR_TH = np.deg2rad(0.0075)
+
+# --- Timing of ARIA + MobileSim (measured with `mjxbot mobilesim`) -------------------------
+# ARIA's clock: a cycle lasts 100.36 ms on average (MobileSim's packets come every 100 ms
+# of its own loop, which overshoots), which ArTime's 2 s of TURN_RANDOMLY sees.
+CYCLE_MS = 100.36
+# A command ARIA computes from cycle k's packet moves the robot in MobileSim's update
+# after cycle k + 2 (MobileSim reads client commands after its update, which usually
+# comes shortly after the packet). MobileSim's two timers drift against ARIA's cycle, and
+# for stretches of a few cycles commands make the update after k + 1 instead: a regime
+# entered with probability 0.05 per cycle and kept with probability 0.83 (fitted to the
+# velocities logged in 36 runs of 600 s), about a quarter of the cycles.
+COMMAND_LATENCY_CYCLES = 2
+EARLY_REGIME_ENTER = 0.05
+EARLY_REGIME_STAY = 0.83
+
+# --- How ARIA sees MobileSim's odometry -----------------------------------------------------
+# MobileSim sends the heading in whole degrees, converted to angular units with its own
+# factor (0.001534 as a float) and truncated; ARIA converts back with peoplebot-sh.p's
+# AngleConvFactor. Positions arrive in whole mm.
+SIP_ANGLE_CONV_RAD = float(np.float32(0.001534))
+ARIA_ANGLE_CONV_RAD = 0.00153
 
 # --- Mass (MobileSim is kinematic; these only load the drive actuators) -------------------
 MASS_KG = 20.0

@@ -19,33 +19,29 @@ STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e")
 
 
 def draw_walls(ax, m: Map) -> None:
-    walls = units.mm_to_m(m.walls_mm)
-    segments = walls.reshape(-1, 2, 2)
+    """The map's lines, and its points as dots."""
+    segments = units.mm_to_m(m.walls_mm).reshape(-1, 2, 2)
     ax.add_collection(LineCollection(segments, colors="black", linewidths=2.5))
-    points = walls[(walls[:, 0] == walls[:, 2]) & (walls[:, 1] == walls[:, 3])]
+    points = units.mm_to_m(m.points_mm)
     if len(points):
-        ax.plot(points[:, 0], points[:, 1], "s", color="black", markersize=2)
+        ax.plot(points[:, 0], points[:, 1], ",", color="black")
 
 
-def traversal(path: str | Path, m: Map, pose: np.ndarray, mode: np.ndarray,
-              contact: np.ndarray, title: str) -> None:
-    """Walls, the path coloured by the FSM state of each cycle, start, end and contacts."""
-    fig, ax = plt.subplots(figsize=(9, 7.5), dpi=110)
-    draw_walls(ax, m)
+def draw_path(ax, pose: np.ndarray, mode: np.ndarray, marks: bool = True,
+              linewidth: float = 1.4) -> None:
+    """A path (T, 3 in m) coloured by the FSM state of each cycle, with start and end."""
     xy = pose[:, :2]
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
     colours = [STATE_COLOURS[int(s)] for s in mode[:-1]]
-    ax.add_collection(LineCollection(segments, colors=colours, linewidths=1.4))
-    ax.plot(*xy[0], "o", color="#2ca02c", markersize=10, markeredgecolor="black",
-            label="start", zorder=5)
-    ax.plot(*xy[-1], "s", color="#d62728", markersize=9, markeredgecolor="black",
-            label="end", zorder=5)
-    hits = np.flatnonzero(contact & ~np.concatenate([[False], contact[:-1]]))
-    if len(hits):
-        ax.plot(xy[hits, 0], xy[hits, 1], "x", color="black", markersize=9,
-                markeredgewidth=2, label=f"wall contact ({len(hits)})", zorder=6)
-    for state, colour in zip(controller.STATE_NAMES, STATE_COLOURS):
-        ax.plot([], [], color=colour, linewidth=3, label=state)
+    ax.add_collection(LineCollection(segments, colors=colours, linewidths=linewidth))
+    if marks:
+        ax.plot(*xy[0], "o", color="#2ca02c", markersize=9, markeredgecolor="black",
+                zorder=5)
+        ax.plot(*xy[-1], "s", color="#d62728", markersize=8, markeredgecolor="black",
+                zorder=5)
+
+
+def _frame(ax, m: Map) -> None:
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
     pad = 0.05 * max(x1 - x0, y1 - y0)
     ax.set_xlim(x0 - pad, x1 + pad)
@@ -53,8 +49,55 @@ def traversal(path: str | Path, m: Map, pose: np.ndarray, mode: np.ndarray,
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def _state_legend(ax, extra: tuple = ()) -> None:
+    handles = [*extra]
+    for state, colour in zip(controller.STATE_NAMES, STATE_COLOURS):
+        handles.append(ax.plot([], [], color=colour, linewidth=3, label=state)[0])
+    handles.append(ax.plot([], [], "o", color="#2ca02c", markeredgecolor="black",
+                           label="start")[0])
+    handles.append(ax.plot([], [], "s", color="#d62728", markeredgecolor="black",
+                           label="end")[0])
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)
+
+
+def traversal(path: str | Path, m: Map, pose: np.ndarray, mode: np.ndarray,
+              contact: np.ndarray, title: str) -> None:
+    """Walls, the path coloured by the FSM state of each cycle, start, end and contacts."""
+    fig, ax = plt.subplots(figsize=(9, 7.5), dpi=110)
+    draw_walls(ax, m)
+    draw_path(ax, pose, mode)
+    xy = pose[:, :2]
+    hits = np.flatnonzero(contact & ~np.concatenate([[False], contact[:-1]]))
+    extra = ()
+    if len(hits):
+        extra = tuple(ax.plot(xy[hits, 0], xy[hits, 1], "x", color="black", markersize=9,
+                              markeredgewidth=2, label=f"wall contact ({len(hits)})",
+                              zorder=6))
+    _frame(ax, m)
     ax.set_title(title, fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    _state_legend(ax, extra)
+    fig.tight_layout()
+    save(fig, path)
+
+
+def side_by_side(path: str | Path, maps: list[Map], left: list[list], right: list[list],
+                 labels: tuple[str, str], title: str) -> None:
+    """One row per map: the paths of ``left[i]`` and of ``right[i]`` (lists of (pose,
+    mode)), each coloured by FSM state, in two panels."""
+    fig, axes = plt.subplots(len(maps), 2, figsize=(13, 5.2 * len(maps)), dpi=100,
+                             squeeze=False)
+    for i, m in enumerate(maps):
+        for ax, paths, label in zip(axes[i], (left[i], right[i]), labels):
+            draw_walls(ax, m)
+            for pose, mode in paths:
+                draw_path(ax, pose, mode, linewidth=0.9)
+            _frame(ax, m)
+            ax.set_title(f"{m.name}: {label}, {len(paths)} run(s)", fontsize=10)
+    _state_legend(axes[0, 1])
+    fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     save(fig, path)
 

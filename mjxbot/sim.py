@@ -1,16 +1,22 @@
 """The simulation: one control cycle for one robot, and the batched MJX rollout.
 
-A cycle (100 ms) reads the physics, then, in this order:
+A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
 
-1. MobileSim's sonar ranges from the robot's pose (whole mm);
-2. the seed controller on the ARIA-side view (odometry in mm/deg, time in ms);
-3. MobileSim's motion model on the command ARIA sent *last* cycle (one cycle of latency);
-4. ARIA's state reflector turns this cycle's command into the next pending command;
-5. the walls nearest the robot go into the physics' contact slots; metrics accumulate.
+1. the move the last cycle proposed is made, unless MuJoCo found the robot touching a
+   solid at the new pose while it translates: then, as in Stage, the robot stays where it
+   was, its velocity is zeroed and ARIA sees a stall; MobileSim's odometry follows;
+2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm);
+3. the seed controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
+   ARIA's clock in ms);
+4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
+5. MobileSim's update applies the command ARIA sent two cycles ago (for stretches, the
+   last one: `peoplebot.EARLY_REGIME_ENTER`): the velocity ramps toward it, and the new
+   pose is the old one moved by velocity x 0.1 s;
+6. the solids nearest that pose go into the contact slots; metrics accumulate.
 
-The physics then runs ``substeps`` MuJoCo steps with the actuation. `cycle` is the same
-code for the MJX batch (`simulate`) and for the single robot in C MuJoCo
-(`mjxbot.replay`); only who steps the physics differs.
+MuJoCo then computes the contacts at the new pose (kinematics and collision). `cycle` is
+the same code for the MJX batch (`simulate`) and for the single robot in C MuJoCo
+(`mjxbot.replay`); only who computes the contacts differs.
 """
 
 from __future__ import annotations
@@ -27,12 +33,21 @@ import numpy as np
 from mjxbot import aria, controller, geometry, metrics, motion, robot, sonar, units, world
 from mjxbot import peoplebot as pb
 from mjxbot.config import CONTROL_PERIOD_S
-from mjxbot.world import WALL_HALF_THICKNESS_M
 
 with contextlib.redirect_stdout(io.StringIO()):  # MJX prints when warp is absent
     from mujoco import mjx
 
 PERIOD_S = CONTROL_PERIOD_S
+
+
+class MobileSimTiming(NamedTuple):
+    """How ARIA and MobileSim share time (measured; see `mjxbot.peoplebot`)."""
+
+    latency_cycles: int = pb.COMMAND_LATENCY_CYCLES
+    early_enter: float = pb.EARLY_REGIME_ENTER
+    early_stay: float = pb.EARLY_REGIME_STAY
+    cycle_ms: float = pb.CYCLE_MS
+    odometry_error: bool = True
 
 
 class SimConfig(NamedTuple):
@@ -41,32 +56,28 @@ class SimConfig(NamedTuple):
     physics: robot.PhysicsConfig = robot.PhysicsConfig()
     fsm: controller.FsmParams = controller.FsmParams()
     variant: str = "seed"
-    sonar_noise_mm: float = 0.0
+    sonar_noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM
     start_mode: str = "free"
     limits: motion.MotionLimits = motion.MotionLimits()
+    timing: MobileSimTiming = MobileSimTiming()
 
 
-class Readout(NamedTuple):
-    """What a cycle reads from the physics."""
+class Move(NamedTuple):
+    """The move a cycle proposes for the coming update."""
 
-    qpos: jnp.ndarray  # (3,) x m, y m, heading rad
-    qvel: jnp.ndarray  # (3,)
-    touched: jnp.ndarray  # bool: robot-wall contact during the last interval
-
-
-class Actuation(NamedTuple):
-    """What a cycle writes into the physics."""
-
-    ctrl: jnp.ndarray  # (3,) forward speed m/s, sideways speed 0, turn rate rad/s
-    slots: robot.SlotGeometry
+    start: jnp.ndarray  # (3,) pose before: x m, y m, heading rad
+    target: jnp.ndarray  # (3,) pose after
+    vel: jnp.ndarray  # (2,) forward m/s, turn rad/s that Stage computed for it
 
 
 class Carry(NamedTuple):
-    """One robot's state between cycles, apart from the physics."""
+    """One robot's state between cycles."""
 
     fsm: controller.FsmState
-    pending: aria.RobotCommand  # sent last cycle, drives the coming interval
-    origin: jnp.ndarray  # (3,) world pose where odometry reads zero
+    queue: aria.RobotCommand  # commands sent but not yet acted on, oldest first
+    early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
+    move: Move
+    odom: jnp.ndarray  # (3,) MobileSim's odometric pose (m, rad), zero at the start
     key: jax.Array
     cycle: jnp.ndarray  # int32
     metrics: metrics.Accumulator
@@ -75,197 +86,254 @@ class Carry(NamedTuple):
 class CycleInfo(NamedTuple):
     """A cycle's trace, for plots and tests."""
 
-    pose: jnp.ndarray  # (3,) world pose at the start of the cycle
+    pose: jnp.ndarray  # (3,) true pose the cycle sensed from
     mode: jnp.ndarray  # FSM state the cycle started in
     command: controller.Command
     readings: controller.Readings
     sonar_mm: jnp.ndarray  # (32,)
+    stalled: jnp.ndarray  # bool: the last move was blocked
+
+
+class Actuation(NamedTuple):
+    """What a cycle asks the physics: contacts at ``qpos`` with these slots."""
+
+    qpos: jnp.ndarray  # (3,)
+    slots: robot.SlotGeometry
 
 
 def init(cfg: SimConfig, scn: world.Scenario, key: jax.Array,
-         start: jnp.ndarray | None = None) -> tuple[Carry, Readout]:
-    """A robot at a start pose drawn from ``key`` (or at ``start``), standing still."""
+         start: jnp.ndarray | None = None, srand=None) -> tuple[Carry, jnp.ndarray]:
+    """A robot at a start pose drawn from ``key`` (or at ``start``, unless it is NaN),
+    standing still, its controller's ``rand()`` seeded with ``srand`` (else a value drawn
+    from ``key``). Returns its carry and the 'touched' of the (empty) last move."""
     k_start, k_fsm, k_run = jax.random.split(key, 3)
-    pose = world.sample_start(scn, k_start, cfg.start_mode) if start is None else start
+    if srand is None:
+        srand = jax.random.bits(k_fsm, dtype=jnp.uint32)
+    pose = world.sample_start(scn, k_start, cfg.start_mode)
+    if start is not None:
+        start = jnp.asarray(start, jnp.float32)
+        pose = jnp.where(jnp.isnan(start), pose, start)
     pose = jnp.asarray(pose, jnp.float32)
-    carry = Carry(fsm=controller.init(k_fsm, cfg.fsm), pending=aria.initial_command(),
-                  origin=pose, key=k_run, cycle=jnp.int32(0), metrics=metrics.init())
-    return carry, Readout(pose, jnp.zeros(3, jnp.float32), jnp.bool_(False))
+    still = aria.initial_command()
+    queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
+    zeros = jnp.zeros(2, jnp.float32)
+    carry = Carry(fsm=controller.init(srand, cfg.fsm), queue=queue, early=jnp.bool_(False),
+                  move=Move(pose, pose, zeros), odom=jnp.zeros(3, jnp.float32), key=k_run,
+                  cycle=jnp.int32(0), metrics=metrics.init())
+    return carry, jnp.bool_(False)
 
 
-def observe(origin, qpos, sonar_mm, cycle) -> controller.Observation:
-    """The controller's view: odometry from the start pose in mm and degrees, time in ms."""
-    c, s = jnp.cos(origin[2]), jnp.sin(origin[2])
-    dx, dy = qpos[0] - origin[0], qpos[1] - origin[1]
+def observe(odom, sonar_mm, cycle, timing: MobileSimTiming) -> controller.Observation:
+    """The controller's view: ARIA's odometry (mm, deg) and ARIA's clock (ms)."""
+    x_mm, y_mm, th_deg = aria.odometry(odom)
     return controller.Observation(
-        sonar_mm=sonar_mm,
-        x_mm=units.m_to_mm(c * dx + s * dy),
-        y_mm=units.m_to_mm(-s * dx + c * dy),
-        th_deg=units.rad_to_deg(motion.wrap_angle(qpos[2] - origin[2])),
-        time_ms=cycle * pb.CONTROL_PERIOD_MS,
-    )
+        sonar_mm=sonar_mm, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
+        time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32))
 
 
-def _failure(readout: Readout, clearance_m, bounds):
-    x, y = readout.qpos[0], readout.qpos[1]
-    speed = jnp.hypot(readout.qvel[0], readout.qvel[1])
+class Surroundings(NamedTuple):
+    """The solids and surfaces near a robot (from its map's index)."""
+
+    lo: jnp.ndarray  # (Ks, 2) solid boxes
+    hi: jnp.ndarray
+    solid: jnp.ndarray  # (Ks,) bool: a real solid, not padding
+    a: jnp.ndarray  # (Kf, 2) surface segments
+    b: jnp.ndarray
+    surface: jnp.ndarray  # (Kf,) bool
+
+
+def surroundings(w: world.World, scn: world.Scenario, x, y) -> Surroundings:
+    row = world.index_row(scn, x, y)
+    solids, surfaces = w.solid_index[row], w.surface_index[row]
+    s, f = jnp.maximum(solids, 0), jnp.maximum(surfaces, 0)
+    return Surroundings(w.solids.lo[s], w.solids.hi[s], solids >= 0,
+                        w.surfaces.a[f], w.surfaces.b[f], surfaces >= 0)
+
+
+def gaps(near: Surroundings, pose):
+    """Signed gap (m) between the robot at ``pose`` and each nearby solid (inf: none)."""
+    outline = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), *pose)
+    return jnp.where(near.solid, geometry.footprint_box_gaps(outline, near.lo, near.hi),
+                     jnp.inf)
+
+
+def ground_truth(near: Surroundings, pose):
+    """What the metrics measure from the true pose: the distances from the side
+    transducers (sonars 0 and 7) to the nearest of the map's lines and points (mm), and
+    the gap between the footprint and the nearest solid (mm)."""
+    origins, _ = sonar.transducer_poses(pose[0], pose[1], pose[2])
+
+    def side_mm(index):
+        d = jax.vmap(geometry.point_segment_distance, in_axes=(None, 0, 0))(
+            origins[index], near.a, near.b)
+        return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
+
+    clearance = units.m_to_mm(jnp.min(gaps(near, pose)))
+    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR), clearance
+
+
+def _failure(pose, vel, clearance_mm, bounds):
+    x, y = pose[0], pose[1]
     m = metrics.LEFT_MAP_MARGIN_M
-    finite = jnp.all(jnp.isfinite(readout.qpos)) & jnp.all(jnp.isfinite(readout.qvel))
+    finite = jnp.all(jnp.isfinite(pose)) & jnp.all(jnp.isfinite(vel))
     outside = ((x < bounds[0] - m) | (y < bounds[1] - m) | (x > bounds[2] + m)
                | (y > bounds[3] + m))
-    flung = (speed > metrics.FLUNG_SPEED_M_S) | (jnp.abs(readout.qvel[2])
-                                                 > metrics.FLUNG_TURN_RAD_S)
-    return jnp.select([~finite, outside, clearance_m < -metrics.INSIDE_WALL_M, flung],
-                      [1, 2, 3, 4], 0).astype(jnp.int32)
+    inside_wall = clearance_mm < -units.m_to_mm(metrics.INSIDE_WALL_M)
+    flung = (jnp.abs(vel[0]) > metrics.FLUNG_SPEED_M_S) | (jnp.abs(vel[1])
+                                                             > metrics.FLUNG_TURN_RAD_S)
+    return jnp.select([~finite, outside, inside_wall, flung], [1, 2, 3, 4],
+                      0).astype(jnp.int32)
 
 
-def cycle(cfg: SimConfig, scn: world.Scenario, gains: controller.Gains, carry: Carry,
-          readout: Readout) -> tuple[Carry, Actuation, CycleInfo]:
-    """One 100 ms control cycle of one robot (pure; jit and vmap it from outside)."""
-    key, k_draw, k_noise = jax.random.split(carry.key, 3)
-    x, y, th = readout.qpos[0], readout.qpos[1], readout.qpos[2]
-    walls = scn.walls
-    boxes = geometry.wall_boxes(walls, WALL_HALF_THICKNESS_M)
+def _odometry(odom, vel, key, enabled: bool):
+    """MobileSim's odometry after an update with velocity ``vel``: each update's distance
+    and turn off by a relative error drawn uniformly, as Stage's random_each_update."""
+    if enabled:
+        e = jax.random.uniform(key, (2,), minval=-1.0, maxval=1.0)
+        e = e * jnp.array([pb.ODOM_ERROR_XY, pb.ODOM_ERROR_TH])
+    else:
+        e = jnp.zeros(2)
+    step = vel[0] * PERIOD_S * (1.0 + e[0])
+    return jnp.stack([odom[0] + step * jnp.cos(odom[2]), odom[1] + step * jnp.sin(odom[2]),
+                      motion.wrap_angle(odom[2] + vel[1] * PERIOD_S * (1.0 + e[1]))])
 
-    origins, headings = sonar.transducer_poses(x, y, th)
-    sonar_mm = sonar.measure(origins, headings, boxes, walls.mask, k_noise,
+
+def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller.Gains,
+          carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
+    """One 100 ms control cycle of one robot (pure; jit and vmap it from outside).
+
+    ``touched``: whether MuJoCo found the robot in contact at the last move's target.
+    """
+    key, k_noise, k_early, k_odom = jax.random.split(carry.key, 4)
+    move = carry.move
+    blocked = touched & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
+    pose = jnp.where(blocked, move.start, move.target)
+    vel = jnp.where(blocked, 0.0, move.vel)
+    odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error)
+
+    origins, headings = sonar.transducer_poses(pose[0], pose[1], pose[2])
+    sonar_mm = sonar.measure(w.field, scn.grid, origins, headings, k_noise,
                              cfg.sonar_noise_mm)
-    obs = observe(carry.origin, readout.qpos, sonar_mm, carry.cycle)
-    fsm, command, readings = controller.step(gains, cfg.fsm, carry.fsm, obs, k_draw,
-                                             cfg.variant)
+    obs = observe(odom, sonar_mm, carry.cycle, cfg.timing)
+    fsm, command, readings = controller.step(gains, cfg.fsm, carry.fsm, obs, cfg.variant)
+    sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
 
-    pending = carry.pending
-    speed = readout.qvel[0] * jnp.cos(th) + readout.qvel[1] * jnp.sin(th)
-    turn_rate = readout.qvel[2]
-    new_speed, new_turn = motion.drive(
-        units.mm_to_m(pending.vel_mm_s.astype(jnp.float32)),
-        units.deg_to_rad(pending.heading_deg.astype(jnp.float32)), pending.rot_stopped,
-        motion.wrap_angle(th - carry.origin[2]), speed, turn_rate, PERIOD_S, cfg.limits)
-    next_pending = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
+    # This update acts on the oldest command in flight, or for stretches on the next one.
+    t = cfg.timing
+    early = jax.random.uniform(k_early) < jnp.where(carry.early, t.early_stay, t.early_enter)
+    acting = jax.tree.map(lambda q: jnp.where(early & (q.shape[0] > 1), q[-1], q[0]),
+                          carry.queue)
+    queue = jax.tree.map(lambda q, s: jnp.concatenate([q[1:], s[None]]), carry.queue, sent)
+    vel_next = motion.velocity(
+        units.mm_to_m(acting.vel_mm_s.astype(jnp.float32)),
+        units.deg_to_rad(acting.heading_deg.astype(jnp.float32)), acting.rot_stopped,
+        odom[2], vel, PERIOD_S, cfg.limits)
+    target = motion.move(pose, vel_next, PERIOD_S)
 
-    footprint = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), x, y, th)
-    clearances = geometry.footprint_clearances(footprint, walls, WALL_HALF_THICKNESS_M)
-    slots, in_reach = robot.neighbourhood(walls, clearances, cfg.physics.contact_walls)
-
-    def true_distance_mm(index):
-        return units.m_to_mm(geometry.point_wall_distance(origins[index], walls,
-                                                          WALL_HALF_THICKNESS_M))
-
-    clearance = jnp.min(clearances)
+    near = surroundings(w, scn, pose[0], pose[1])
+    slots, missed = robot.slots_for(near.lo, near.hi, gaps(near, target),
+                                    cfg.physics.contact_slots)
+    true_left_mm, true_right_mm, clearance_mm = ground_truth(near, pose)
     record = metrics.CycleRecord(
         mode=carry.fsm.mode, readings=readings,
-        true_left_mm=true_distance_mm(pb.LEFT_SIDE_SONAR),
-        true_right_mm=true_distance_mm(pb.RIGHT_SIDE_SONAR),
-        clearance_mm=units.m_to_mm(clearance),
-        turn_rate_deg_s=units.rad_to_deg(turn_rate),
-        overflow=in_reach > cfg.physics.contact_walls,
-        failure=_failure(readout, clearance, scn.bounds))
-    acc = metrics.account_contact(carry.metrics, readout.touched)
+        true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance_mm,
+        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed,
+        failure=_failure(pose, vel, clearance_mm, scn.bounds), stalled=blocked,
+        pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
+                        units.rad_to_deg(pose[2])]))
+    acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, cfg.fsm.follow_wall_distance_mm)
 
-    carry = Carry(fsm=fsm, pending=next_pending, origin=carry.origin, key=key,
-                  cycle=carry.cycle + 1, metrics=acc)
-    ctrl = jnp.stack([new_speed, jnp.zeros_like(new_speed), new_turn]).astype(jnp.float32)
-    info = CycleInfo(readout.qpos, record.mode, command, readings, sonar_mm)
-    return carry, Actuation(ctrl, slots), info
+    carry = Carry(fsm=fsm, queue=queue, early=early, move=Move(pose, target, vel_next),
+                  odom=odom,
+                  key=key, cycle=carry.cycle + 1, metrics=acc)
+    info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
+    return carry, Actuation(target, slots), info
 
 
-def finish(cfg: SimConfig, carry: Carry, readout: Readout) -> dict:
-    """Per-robot metrics after the last cycle (its interval's contact included)."""
-    acc = metrics.account_contact(carry.metrics, readout.touched)
-    return metrics.finalize(acc, cfg.fsm.follow_wall_distance_mm, PERIOD_S)
+def finish(cfg: SimConfig, carry: Carry) -> dict:
+    """Per-robot metrics after the last cycle."""
+    return metrics.finalize(carry.metrics, cfg.fsm.follow_wall_distance_mm, PERIOD_S)
 
 
 # --- MJX ------------------------------------------------------------------------------------
 
-def put_model(rb: robot.Robot):
+class Physics(NamedTuple):
+    """The robot's MJX model, a data template and the ids of its contact slots."""
+
+    model: object  # mjx.Model
+    data: object  # mjx.Data
+    slot_ids: jnp.ndarray
+
+
+def put_physics(rb: robot.Robot) -> Physics:
     """The robot's model on this process's first device."""
-    return mjx.put_model(rb.model, device=jax.local_devices()[0])
+    device = jax.local_devices()[0]
+    mx = mjx.put_model(rb.model, device=device)
+    return Physics(mx, mjx.make_data(mx), jax.device_put(jnp.asarray(rb.slot_geoms), device))
 
 
-def physics_mjx(mx, slots_ids, data, act: Actuation, substeps: int, unroll: int = 1):
-    """``substeps`` MJX steps with the actuation; returns the data and the next readout."""
-    pos, quat, size = robot.wall_slot_fields(mx.geom_pos, mx.geom_quat, mx.geom_size,
-                                             slots_ids, act.slots)
-    m = mx.replace(geom_pos=pos, geom_quat=quat, geom_size=size)
-    data = data.replace(ctrl=act.ctrl.astype(data.ctrl.dtype))
-
-    def substep(state, _):
-        d, touched = state
-        d = mjx.step(m, d)
-        return (d, touched | jnp.any(d._impl.contact.dist < 0.0)), None
-
-    (data, touched), _ = jax.lax.scan(substep, (data, jnp.bool_(False)), None,
-                                      length=substeps, unroll=unroll)
-    # The physics runs in MJX's dtype (float64 under JAX_ENABLE_X64); the rest in float32.
-    return data, Readout(data.qpos.astype(jnp.float32), data.qvel.astype(jnp.float32),
-                         touched)
+def contact_mjx(physics: Physics, act: Actuation):
+    """Whether the robot at ``act.qpos`` touches a slot (MJX kinematics and collision)."""
+    mx = physics.model
+    pos, size = robot.slot_fields(mx.geom_pos, mx.geom_size, physics.slot_ids, act.slots)
+    m = mx.replace(geom_pos=pos.astype(mx.geom_pos.dtype),
+                   geom_size=size.astype(mx.geom_size.dtype))
+    d = physics.data.replace(qpos=act.qpos.astype(physics.data.qpos.dtype))
+    d = mjx.collision(m, mjx.kinematics(m, d))
+    return jnp.any(d._impl.contact.dist < 0.0)
 
 
 class BatchState(NamedTuple):
     """A batch of robots between calls of `advance` (leading axis: robots)."""
 
     carry: Carry
-    readout: Readout
-    data: object  # mjx.Data
+    touched: jnp.ndarray  # (B,) bool
 
 
-def _robot_scenarios(scenarios: world.Scenario, map_index) -> world.Scenario:
-    return jax.tree.map(lambda a: a[map_index], scenarios)
+def _robot_scenarios(w: world.World, map_index) -> world.Scenario:
+    return jax.tree.map(lambda a: a[map_index], w.scenarios)
 
 
 @functools.partial(jax.jit, static_argnames=("cfg",))
-def start(cfg: SimConfig, mx, scenarios: world.Scenario, map_index, keys) -> BatchState:
-    """Robots at their start poses (drawn from their keys), standing still."""
-    scn = _robot_scenarios(scenarios, map_index)
-    carry, readout = jax.vmap(functools.partial(init, cfg))(scn, keys)
-    data0 = mjx.make_data(mx)
-    data = jax.vmap(lambda q: data0.replace(qpos=q.astype(data0.qpos.dtype)))(readout.qpos)
-    return BatchState(carry, readout, data)
+def start(cfg: SimConfig, w: world.World, map_index, keys, poses=None,
+          srands=None) -> BatchState:
+    """Robots at their start poses, standing still: ``poses`` (B, 3) where given (rows of
+    NaN: none), else drawn from their keys; ``srands`` (B,) seed their ``rand()``."""
+    scn = _robot_scenarios(w, map_index)
+    carry, touched = jax.vmap(functools.partial(init, cfg))(scn, keys, poses, srands)
+    return BatchState(carry, touched)
 
 
-def advance_batch(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
-                  gains: controller.Gains, state: BatchState, n_cycles, unroll: int = 1
-                  ) -> BatchState:
+def advance_batch(cfg: SimConfig, physics: Physics, w: world.World, map_index,
+                  gains: controller.Gains, state: BatchState, n_cycles) -> BatchState:
     """``n_cycles`` more control cycles for every robot of the batch.
 
     Gains, maps and the number of cycles are traced: changing them never recompiles.
     `advance` is this function jitted, with the state donated.
     """
-    scn = _robot_scenarios(scenarios, map_index)
+    scn = _robot_scenarios(w, map_index)
 
-    def one(scn, gains, carry, readout, data):
+    def one(scn, gains, carry, touched):
         def body(_, s):
-            carry, readout, data = s
-            carry, act, _ = cycle(cfg, scn, gains, carry, readout)
-            data, readout = physics_mjx(mx, slot_ids, data, act, cfg.physics.substeps,
-                                        unroll)
-            return carry, readout, data
+            carry, touched = s
+            carry, act, _ = cycle(cfg, w, scn, gains, carry, touched)
+            return carry, contact_mjx(physics, act)
 
-        return jax.lax.fori_loop(0, n_cycles, body, (carry, readout, data))
+        return jax.lax.fori_loop(0, n_cycles, body, (carry, touched))
 
     return BatchState(*jax.vmap(one)(scn, gains, *state))
 
 
 # The batch's state is donated: each call reuses the memory of the last.
-advance = jax.jit(advance_batch, static_argnames=("cfg", "unroll"),
-                  donate_argnames=("state",))
+advance = jax.jit(advance_batch, static_argnames=("cfg",), donate_argnames=("state",))
 
 
 @functools.partial(jax.jit, static_argnames=("cfg",))
 def results(cfg: SimConfig, state: BatchState) -> dict:
     """Per-robot metrics of a batch, with its final poses under ``"pose"``."""
-    out = jax.vmap(functools.partial(finish, cfg))(state.carry, state.readout)
-    return {**out, "pose": state.readout.qpos}
-
-
-def simulate(cfg: SimConfig, mx, slot_ids, scenarios: world.Scenario, map_index,
-             gains: controller.Gains, keys, n_cycles: int, unroll: int = 1) -> dict:
-    """Start, run ``n_cycles`` and score a batch in one go (see `advance`)."""
-    state = start(cfg, mx, scenarios, map_index, keys)
-    state = advance(cfg, mx, slot_ids, scenarios, map_index, gains, state, n_cycles,
-                    unroll)
-    return results(cfg, state)
+    out = jax.vmap(functools.partial(finish, cfg))(state.carry)
+    return {**out, "pose": state.carry.move.start}
 
 
 class Batch(NamedTuple):

@@ -1,54 +1,63 @@
-"""Scenarios: maps turned into padded arrays (SI) that a jitted rollout takes as input.
+"""The world of a batch: maps turned into the arrays (SI) a jitted rollout takes as input.
 
-Every map in a batch is padded to the same number of walls, so mixing or changing maps
-never recompiles. A scenario also carries the map's start poses and a sample of the free
-space reachable from them, from which start poses are drawn.
+Per map (`MapGeometry`, NumPy, built once):
+
+- Stage's 20 mm grid of the map (`mjxbot.raster`) as a distance field, which the sonar
+  casts its rays through;
+- *solids*: the occupied cells merged into axis-aligned boxes (each line's cells in runs
+  along its main direction, then the remaining point cells in runs along x). They are
+  what the robot can bump into: its clearance is measured to them and the nearest ones
+  become the physics' wall slots. They are exactly the cells Stage tests collisions with;
+- *surfaces*: the map's lines and points themselves, to which the metrics measure true
+  distances (the walls as the map draws them, not their cells);
+- an index over a coarse grid (`INDEX_CELL_M`): for each coarse cell, the solids and the
+  surfaces within reach of a robot anywhere in it, so a cycle looks at a few of them
+  whatever the map's size;
+- the free space a start pose may be drawn from: cells where the robot can turn, reachable
+  from the map's starts.
+
+`build` lays the maps of a batch end to end in flat arrays (`World`), so maps of very
+different sizes batch together without padding each to the largest; a robot's `Scenario`
+says where its map's part of each array lies.
 """
 
 from __future__ import annotations
 
+import collections
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import geometry, units
 from mjxbot import peoplebot as pb
+from mjxbot import raster, sonar, units
 from mjxbot.errors import InputError
-from mjxbot.maps import MAX_STARTS, MAX_WALLS, Map
+from mjxbot.maps import MAX_STARTS, Map
 
-WALL_HALF_THICKNESS_M = 0.010  # MobileSim rasterises lines into 20 mm cells
-FREE_CELL_M = 0.1  # free-space grid cell; coarser for maps over 40 m across
-MAX_FREE_GRID = 400  # cells along the longer side at most
-MAX_FREE_POINTS = 1024
-MIN_PADDED_WALLS = 16
+INDEX_CELL_M = 0.5  # coarse cells of the solid/surface index
+# A solid can be touched within a cycle if it is within the footprint's reach: the robot
+# moves at most 75 mm and its farthest corner sweeps 55 mm in one update.
+REACH_M = 0.15
+SURFACE_REACH_M = 1.35  # true distances matter up to twice the setpoint + offsets
+MAX_INDEXED = 1024  # the most solids or surfaces listed for one coarse cell
+FREE_CELL_M = 0.1  # free-space cell; coarser for large maps
+MAX_FREE_GRID = 1000  # free-space cells along the longer side at most
+MAX_FREE_POINTS = 4096
 START_MODES = ("free", "map")
 
 
-class Scenario(NamedTuple):
-    """One map as arrays (leading axes added when maps are stacked)."""
-
-    walls: geometry.Walls  # (W, 4) m and (W,) mask
-    starts: jnp.ndarray  # (S, 3) x m, y m, heading rad
-    n_starts: jnp.ndarray  # int32
-    free_points: jnp.ndarray  # (P, 2) m
-    n_free: jnp.ndarray  # int32
-    free_cell: jnp.ndarray  # size of a free-space cell, m
-    bounds: jnp.ndarray  # (4,) x_min, y_min, x_max, y_max of the walls, m
-
-
 def footprint_m() -> np.ndarray:
-    """The robot's physical outline: the two collision boxes' corners, (2, 4, 2) in m.
+    """The robot's collision shape: two boxes' corners (2, 4, 2) in m, robot frame.
 
-    Against a straight wall the pair behaves exactly like the PeopleBot's octagon (their
-    convex hull); only a convex corner, such as a wall's end, can reach up to 76 mm into
-    one of the octagon's chamfers before it touches.
+    Their union is the cross whose convex hull is MobileSim's octagon, centred on the
+    centre of rotation as Stage tests it: against a straight wall it behaves exactly like
+    the octagon; only a convex corner can reach up to 76 mm into a chamfer.
     """
     boxes = []
     for hx, hy in pb.collision_boxes_mm():
         corners = np.array([(hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)])  # ccw
-        boxes.append(units.mm_to_m(corners + np.array([pb.BODY_OFFSET_X_MM, 0.0])))
+        boxes.append(units.mm_to_m(corners))
     return np.stack(boxes)
 
 
@@ -57,105 +66,229 @@ def turning_radius_m() -> float:
     return float(np.linalg.norm(footprint_m(), axis=-1).max())
 
 
-def padded_wall_count(n: int) -> int:
-    """The padded size for ``n`` walls: a power of two, so few shapes are ever compiled."""
-    size = MIN_PADDED_WALLS
-    while size < n:
-        size *= 2
-    if size > MAX_WALLS:
-        raise InputError(f"{n} walls exceed the padded size limit of {MAX_WALLS}")
-    return size
+class Solids(NamedTuple):
+    """Axis-aligned boxes (lower and upper corners, m)."""
+
+    lo: np.ndarray  # (N, 2)
+    hi: np.ndarray  # (N, 2)
 
 
-def padded_walls(walls_mm: np.ndarray) -> geometry.Walls:
-    """A map's walls (mm) as padded, masked arrays (m)."""
-    n = len(walls_mm)
-    segments = np.zeros((padded_wall_count(n), 4), np.float32)
-    segments[:n] = units.mm_to_m(walls_mm)
-    return geometry.Walls(segments, np.arange(len(segments)) < n)
+class Surfaces(NamedTuple):
+    """Line segments (a point is a segment of zero length), m."""
+
+    a: np.ndarray  # (N, 2)
+    b: np.ndarray  # (N, 2)
 
 
-@jax.jit
-def _start_clearance(walls: geometry.Walls, pose):
-    outline = geometry.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
-    return jnp.min(geometry.footprint_clearances(outline, walls, WALL_HALF_THICKNESS_M))
+class Index(NamedTuple):
+    """Per coarse cell, the solids and surfaces within reach (-1: none)."""
+
+    origin: np.ndarray  # (2,) m, lower-left corner of cell (0, 0)
+    shape: tuple[int, int]
+    solids: np.ndarray  # (cells, Ks) int32, indices into the map's solids
+    surfaces: np.ndarray  # (cells, Kf) int32
 
 
-def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:
-    """Gap between the robot placed at a pose and the nearest wall (negative: overlap)."""
-    pose = jnp.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)],
-                     jnp.float32)
-    return float(units.m_to_mm(_start_clearance(padded_walls(m.walls_mm), pose)))
+class MapGeometry(NamedTuple):
+    """Everything the simulation derives from one map (NumPy)."""
+
+    grid: raster.Raster
+    field: np.ndarray  # (nx, ny) uint8 distance field
+    solids: Solids
+    surfaces: Surfaces
+    index: Index
+    free_mm: np.ndarray  # (P, 2) centres of free cells reachable from the starts
+    free_cell_m: float
+    overfull_cells: int  # coarse cells that listed more than MAX_INDEXED items
+
+    @property
+    def nbytes(self) -> int:
+        """Memory of the arrays a batch holds for this map."""
+        return int(self.field.nbytes + self.solids.lo.nbytes * 2 + self.surfaces.a.nbytes * 2
+                   + self.index.solids.nbytes + self.index.surfaces.nbytes)
 
 
-def _wall_distance_grid(walls_m: np.ndarray, points: np.ndarray) -> np.ndarray:
-    best = np.full(len(points), np.inf)
-    for start in range(0, len(walls_m), 64):
-        w = walls_m[start:start + 64]
-        a, b = w[None, :, :2], w[None, :, 2:]
-        ab = b - a
-        p = points[:, None, :]
-        t = np.clip(((p - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1)
-        dist = np.linalg.norm(p - (a + t[..., None] * ab), axis=-1).min(axis=1)
-        best = np.minimum(best, dist)
-    return best - WALL_HALF_THICKNESS_M
+def _runs(cells: np.ndarray, along: int) -> np.ndarray:
+    """Cells (n, 2) merged into runs of consecutive cells along axis ``along``:
+    (runs, 4) first_i, first_j, last_i, last_j."""
+    if len(cells) == 0:
+        return np.zeros((0, 4), np.int64)
+    across = 1 - along
+    order = np.lexsort((cells[:, along], cells[:, across]))
+    c = cells[order]
+    new = np.ones(len(c), bool)
+    new[1:] = (c[1:, across] != c[:-1, across]) | (c[1:, along] != c[:-1, along] + 1)
+    starts = np.flatnonzero(new)
+    ends = np.append(starts[1:], len(c)) - 1
+    return np.concatenate([c[starts], c[ends]], axis=1)
 
 
-def free_cell_m(m: Map) -> float:
-    x0, y0, x1, y1 = m.bounds_mm
-    return max(FREE_CELL_M, units.mm_to_m(max(x1 - x0, y1 - y0)) / MAX_FREE_GRID)
+def solids_of(grid: raster.Raster, segments_m: np.ndarray) -> Solids:
+    """The occupied cells as boxes: each line's cells in runs along its main direction,
+    then the cells no line marked (points) in runs along x."""
+    runs = []
+    for seg, cells in zip(np.asarray(segments_m).reshape(-1, 4), grid.line_cells):
+        along = 0 if abs(seg[2] - seg[0]) >= abs(seg[3] - seg[1]) else 1
+        runs.append(_runs(np.unique(cells, axis=0), along))
+    marked = np.concatenate(grid.line_cells) if grid.line_cells else np.zeros((0, 2), int)
+    occupied = np.argwhere(grid.occupied) + np.array(grid.origin)
+    if len(marked):
+        occupied_keys = occupied[:, 0] * (1 << 32) + occupied[:, 1]
+        marked_keys = marked[:, 0] * (1 << 32) + marked[:, 1]
+        occupied = occupied[~np.isin(occupied_keys, marked_keys)]
+    runs.append(_runs(occupied, 0))
+    runs = np.concatenate(runs).reshape(-1, 4)
+    res = grid.res
+    return Solids(lo=(runs[:, :2] * res).astype(np.float32),
+                  hi=((runs[:, 2:] + 1) * res).astype(np.float32))
 
 
-def free_space_mm(m: Map) -> np.ndarray:
-    """Centres (P, 2) of the grid cells the robot can reach from the map's starts (mm).
+def _box_distance(lo, hi, cell_lo, cell_hi):
+    """Distance between axis-aligned boxes (..., 2) (0 where they overlap)."""
+    gap = np.maximum(0.0, np.maximum(lo - cell_hi, cell_lo - hi))
+    return np.hypot(gap[..., 0], gap[..., 1])
 
-    A cell is free when its centre is clear of every wall by the robot's turning radius
-    plus three quarters of a cell, so any heading anywhere in the cell is clear.
-    """
-    cell = free_cell_m(m)
-    walls = units.mm_to_m(m.walls_mm)
+
+def _index(origin: np.ndarray, shape: tuple[int, int], lo: np.ndarray, hi: np.ndarray,
+           reach: float) -> tuple[list[list[int]], int]:
+    """Per coarse cell (row-major over ``shape``), the boxes within ``reach`` of it,
+    nearest first, at most MAX_INDEXED; and how many cells had more."""
+    cell = INDEX_CELL_M
+    nx, ny = shape
+    listed: list[list[tuple[float, int]]] = [[] for _ in range(nx * ny)]
+    first = np.floor((lo - reach - origin) / cell).astype(int)
+    last = np.floor((hi + reach - origin) / cell).astype(int)
+    first, last = np.clip(first, 0, [nx - 1, ny - 1]), np.clip(last, 0, [nx - 1, ny - 1])
+    for k in range(len(lo)):
+        ii, jj = np.meshgrid(np.arange(first[k, 0], last[k, 0] + 1),
+                             np.arange(first[k, 1], last[k, 1] + 1), indexing="ij")
+        ii, jj = ii.ravel(), jj.ravel()
+        cell_lo = origin + np.stack([ii, jj], axis=1) * cell
+        d = _box_distance(lo[k], hi[k], cell_lo, cell_lo + cell)
+        centre = cell_lo + cell / 2
+        dc = np.hypot(*(np.clip(centre, lo[k], hi[k]) - centre).T)
+        for i, j, dist, near in zip(ii, jj, d, dc):
+            if dist <= reach:
+                listed[i * ny + j].append((near, k))
+    overfull = sum(1 for items in listed if len(items) > MAX_INDEXED)
+    return [[k for _, k in sorted(items)[:MAX_INDEXED]] for items in listed], overfull
+
+
+def _table(lists: list[list[int]]) -> np.ndarray:
+    width = max(8, max((len(items) for items in lists), default=0))
+    table = np.full((len(lists), width), -1, np.int32)
+    for row, items in enumerate(lists):
+        table[row, : len(items)] = items
+    return table
+
+
+def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndarray, float]:
+    """Centres (P, 2) of the cells from which the robot can turn in place, reachable from
+    the map's starts (mm), on a grid of at most MAX_FREE_GRID cells a side."""
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
-    xs = np.arange(x0 + cell / 2, x1, cell)
-    ys = np.arange(y0 + cell / 2, y1, cell)
+    cell = max(FREE_CELL_M, max(x1 - x0, y1 - y0) / MAX_FREE_GRID)
+    xs, ys = np.arange(x0 + cell / 2, x1, cell), np.arange(y0 + cell / 2, y1, cell)
     if len(xs) == 0 or len(ys) == 0:
         raise InputError("the map has no free space (its walls span no area)", m.source)
-    grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
-    clear = _wall_distance_grid(walls, grid.reshape(-1, 2)).reshape(grid.shape[:2])
-    free = clear > turning_radius_m() + 0.75 * cell
+    # Free: every raster cell within the turning radius (and 3/4 of a free cell, for
+    # anywhere in it) of the centre is free, in Chebyshev distance (a square holds a disc).
+    need = int(np.ceil((turning_radius_m() + 0.75 * cell) / grid.res)) + 1
+    ii = np.floor(xs / grid.res).astype(int) - grid.origin[0]
+    jj = np.floor(ys / grid.res).astype(int) - grid.origin[1]
+    free = field[np.ix_(ii, jj)] >= min(need, raster.FIELD_CAP)
+    centres = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
     starts = units.mm_to_m(m.starts[:, :2])
     near = np.zeros_like(free)
     for sx, sy in starts:
-        near |= np.hypot(grid[..., 0] - sx, grid[..., 1] - sy) <= 0.5
+        near |= np.hypot(centres[..., 0] - sx, centres[..., 1] - sy) <= 0.5
     reached = free & near
     if not reached.any():
         raise InputError("the map has no free space around its start poses: no room to "
-                         "turn within 0.5 m of any start", m.source)
-    while True:
-        grown = reached.copy()
-        grown[1:] |= reached[:-1]
-        grown[:-1] |= reached[1:]
-        grown[:, 1:] |= reached[:, :-1]
-        grown[:, :-1] |= reached[:, 1:]
-        grown &= free
-        if (grown == reached).all():
-            break
-        reached = grown
-    return units.m_to_mm(grid[reached])
+                         "turn within 0.5 m of any start", m.source, m.start_line(0))
+    queue = collections.deque(zip(*np.nonzero(reached)))
+    while queue:
+        i, j = queue.popleft()
+        for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+            if 0 <= a < len(xs) and 0 <= b < len(ys) and free[a, b] and not reached[a, b]:
+                reached[a, b] = True
+                queue.append((a, b))
+    return units.m_to_mm(centres[reached]), cell
 
 
-def scenario(m: Map, n_walls: int) -> Scenario:
-    """A map padded to ``n_walls`` walls, as NumPy arrays (SI)."""
-    if len(m.walls_mm) > n_walls:
-        raise InputError(f"the map has {len(m.walls_mm)} walls, more than the padded size "
-                         f"{n_walls}", m.source)
-    segments = np.zeros((n_walls, 4), np.float32)
-    segments[: len(m.walls_mm)] = units.mm_to_m(m.walls_mm)
-    mask = np.arange(n_walls) < len(m.walls_mm)
+def _geometry(m: Map) -> MapGeometry:
+    segments = units.mm_to_m(m.walls_mm)
+    points = units.mm_to_m(m.points_mm)
+    bounds = tuple(units.mm_to_m(v) for v in m.bounds_mm)
+    grid = raster.rasterize(segments, points, bounds)
+    field = raster.distance_field(grid.occupied)
+    solids = solids_of(grid, segments)
+    surfaces = Surfaces(
+        a=np.concatenate([segments[:, :2], points]).astype(np.float32),
+        b=np.concatenate([segments[:, 2:], points]).astype(np.float32))
+    origin = np.array(bounds[:2]) - raster.PAD_M
+    shape = tuple(int(v) for v in np.ceil((np.array(bounds[2:]) + raster.PAD_M - origin)
+                                          / INDEX_CELL_M))
+    solid_lists, over_solids = _index(origin, shape, solids.lo, solids.hi,
+                                      turning_radius_m() + REACH_M)
+    surface_lists, over_surfaces = _index(
+        origin, shape, np.minimum(surfaces.a, surfaces.b),
+        np.maximum(surfaces.a, surfaces.b), SURFACE_REACH_M)
+    index = Index(origin.astype(np.float32), shape, _table(solid_lists),
+                  _table(surface_lists))
+    free, cell = _free_space(m, field, grid)
+    return MapGeometry(grid, field, solids, surfaces, index, free, cell,
+                       over_solids + over_surfaces)
+
+
+_CACHE: dict[tuple, MapGeometry] = {}
+
+
+def geometry(m: Map) -> MapGeometry:
+    """The map's grid, solids, surfaces, index and free space (cached per map content)."""
+    key = (m.name, m.source, m.walls_mm.tobytes(), m.points_mm.tobytes(),
+           m.starts.tobytes())
+    if key not in _CACHE:
+        if len(_CACHE) >= 64:
+            _CACHE.clear()
+        _CACHE[key] = _geometry(m)
+    return _CACHE[key]
+
+
+class Scenario(NamedTuple):
+    """One map's small per-map arrays (stacked with a leading map axis in `World`)."""
+
+    grid: sonar.Grid  # where its distance field lies in `World.field`
+    index_origin: jnp.ndarray  # (2,) m
+    index_shape: jnp.ndarray  # (2,) int32
+    index_offset: jnp.ndarray  # int32: its first row in the index tables
+    solid_offset: jnp.ndarray  # int32: its first solid in `World.solids`
+    surface_offset: jnp.ndarray  # int32
+    starts: jnp.ndarray  # (S, 3) x m, y m, heading rad
+    n_starts: jnp.ndarray  # int32
+    free_points: jnp.ndarray  # (P, 2) m
+    n_free: jnp.ndarray  # int32
+    free_cell: jnp.ndarray  # m
+    bounds: jnp.ndarray  # (4,) x_min, y_min, x_max, y_max, m
+
+
+class World(NamedTuple):
+    """The maps of a batch, their big arrays laid end to end."""
+
+    scenarios: Scenario  # leading axis: maps
+    field: jnp.ndarray  # (cells,) uint8, all maps' distance fields
+    solids: Solids  # all maps' solids
+    surfaces: Surfaces
+    solid_index: jnp.ndarray  # (rows, Ks) int32, global solid indices, -1 none
+    surface_index: jnp.ndarray  # (rows, Kf) int32
+
+
+def _scenario(m: Map, g: MapGeometry, offsets: tuple[int, int, int, int]) -> Scenario:
+    field_offset, index_offset, solid_offset, surface_offset = offsets
     starts = np.zeros((MAX_STARTS, 3), np.float32)
     chosen = m.starts[:MAX_STARTS]
     starts[: len(chosen), :2] = units.mm_to_m(chosen[:, :2])
     starts[: len(chosen), 2] = units.deg_to_rad(chosen[:, 2])
-    free = units.mm_to_m(m.free_mm)
+    free = units.mm_to_m(g.free_mm)
     if len(free) > MAX_FREE_POINTS:
         pick = np.random.default_rng(0).choice(len(free), MAX_FREE_POINTS, replace=False)
         free = free[np.sort(pick)]
@@ -163,19 +296,55 @@ def scenario(m: Map, n_walls: int) -> Scenario:
     points[: len(free)] = free
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
     return Scenario(
-        walls=geometry.Walls(segments, mask),
-        starts=starts, n_starts=np.int32(len(chosen)),
-        free_points=points, n_free=np.int32(len(free)),
-        free_cell=np.float32(free_cell_m(m)),
-        bounds=np.array([x0, y0, x1, y1], np.float32),
-    )
+        grid=sonar.Grid(np.int32(field_offset), np.array(g.field.shape, np.int32),
+                        np.array(g.grid.origin, np.int32)),
+        index_origin=g.index.origin, index_shape=np.array(g.index.shape, np.int32),
+        index_offset=np.int32(index_offset), solid_offset=np.int32(solid_offset),
+        surface_offset=np.int32(surface_offset),
+        starts=starts, n_starts=np.int32(len(chosen)), free_points=points,
+        n_free=np.int32(len(free)), free_cell=np.float32(g.free_cell_m),
+        bounds=np.array([x0, y0, x1, y1], np.float32))
 
 
-def stack(maps: list[Map]) -> Scenario:
-    """Maps as one scenario with a leading map axis, padded to a common wall count."""
-    n_walls = padded_wall_count(max(len(m.walls_mm) for m in maps))
-    parts = [scenario(m, n_walls) for m in maps]
-    return jax.tree.map(lambda *xs: np.stack(xs), *parts)
+def _pad_columns(table: np.ndarray, width: int) -> np.ndarray:
+    out = np.full((len(table), width), -1, np.int32)
+    out[:, : table.shape[1]] = table
+    return out
+
+
+def build(maps: list[Map]) -> World:
+    """The batch's world (NumPy arrays), maps in the given order."""
+    geometries = [geometry(m) for m in maps]
+    offsets = np.zeros((len(maps), 4), np.int64)
+    for k, g in enumerate(geometries[:-1]):
+        offsets[k + 1] = offsets[k] + (g.field.size, len(g.index.solids),
+                                       len(g.solids.lo), len(g.surfaces.a))
+    scenarios = [_scenario(m, g, tuple(int(v) for v in o))
+                 for m, g, o in zip(maps, geometries, offsets)]
+    ks = max(g.index.solids.shape[1] for g in geometries)
+    kf = max(g.index.surfaces.shape[1] for g in geometries)
+
+    def shifted(table, offset):
+        return np.where(table >= 0, table + offset, -1).astype(np.int32)
+
+    return World(
+        scenarios=jax.tree.map(lambda *xs: np.stack(xs), *scenarios),
+        field=np.concatenate([g.field.ravel() for g in geometries]),
+        solids=Solids(np.concatenate([g.solids.lo for g in geometries]),
+                      np.concatenate([g.solids.hi for g in geometries])),
+        surfaces=Surfaces(np.concatenate([g.surfaces.a for g in geometries]),
+                          np.concatenate([g.surfaces.b for g in geometries])),
+        solid_index=np.concatenate([_pad_columns(shifted(g.index.solids, o[2]), ks)
+                                    for g, o in zip(geometries, offsets)]),
+        surface_index=np.concatenate([_pad_columns(shifted(g.index.surfaces, o[3]), kf)
+                                      for g, o in zip(geometries, offsets)]))
+
+
+def index_row(scn: Scenario, x, y):
+    """The row of the index tables for a robot at (x, y) m (JAX)."""
+    cell = jnp.floor((jnp.stack([x, y]) - scn.index_origin) / INDEX_CELL_M).astype(jnp.int32)
+    cell = jnp.clip(cell, 0, scn.index_shape - 1)
+    return scn.index_offset + cell[0] * scn.index_shape[1] + cell[1]
 
 
 def sample_start(scn: Scenario, key: jax.Array, mode: str = "free") -> jnp.ndarray:
@@ -189,3 +358,28 @@ def sample_start(scn: Scenario, key: jax.Array, mode: str = "free") -> jnp.ndarr
     heading = jax.random.uniform(k_heading, (), minval=-jnp.pi, maxval=jnp.pi)
     xy = scn.free_points[index] + jitter
     return jnp.concatenate([xy, heading[None]])
+
+
+def check_starts(m: Map) -> None:
+    """Every start of the map leaves the robot clear of the solids (one-line error)."""
+    for k, (x, y, th) in enumerate(m.starts):
+        clearance = start_clearance_mm(m, x, y, th)
+        if clearance <= 0.0:
+            line = m.start_line(k)
+            why = "" if line else " (no RobotHome or Dock cairn: MobileSim starts at 0 0 0)"
+            raise InputError(f"start {x:g} {y:g} {th:g}: the robot would overlap a wall "
+                             f"(by {-clearance:.0f} mm){why}", m.source, line)
+
+
+def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:
+    """Gap between the robot placed at a pose and the nearest solid (negative: overlap)."""
+    from mjxbot import geometry as geo
+
+    g = geometry(m)
+    pose = np.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)])
+    distance = _box_distance(g.solids.lo, g.solids.hi, pose[:2], pose[:2])
+    nearest = np.argsort(distance)[:64]
+    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
+    gaps = geo.footprint_box_gaps(outline, jnp.asarray(g.solids.lo[nearest]),
+                                  jnp.asarray(g.solids.hi[nearest]))
+    return float(units.m_to_mm(jnp.min(gaps)))

@@ -1,6 +1,7 @@
 """Our JAX seed controller against the report's own C++, cycle by cycle.
 
-``tests/seed_cpp`` holds the report's Appendix A/B transcribed verbatim, a minimal stand-in
+``mjxbot/aria_cpp`` holds the report's Appendix A/B transcribed verbatim (the same files
+`mjxbot mobilesim` builds against the real ARIA); ``tests/seed_cpp`` holds a minimal stand-in
 for the ARIA classes it uses (``Aria.h``) and a harness that feeds it cycles from stdin and
 routes its ``rand()`` calls to draws given with each cycle. The same cycles go through
 `mjxbot.controller.transition` (``variant="seed"``) inside one jitted `jax.lax.scan`, and
@@ -37,6 +38,7 @@ from mjxbot.controller import (
 from mjxbot.peoplebot import SONAR_TABLE
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
+SEED_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
 PARAMS = controller.FsmParams()
 RAND_MAX = controller.RAND_MAX
 NUM_SONAR = 32
@@ -81,8 +83,8 @@ def harness(tmp_path_factory) -> Path:
                     "controller cannot be checked against it (install g++)")
     exe = tmp_path_factory.mktemp("seed_cpp") / "harness"
     proc = subprocess.run(
-        [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(CPP_DIR), "-o", str(exe),
-         str(CPP_DIR / "harness.cpp")], capture_output=True, text=True, check=False)
+        [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(CPP_DIR), "-I", str(SEED_DIR), "-o",
+         str(exe), str(CPP_DIR / "harness.cpp")], capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         pytest.fail(f"compiling the seed harness failed:\n{proc.stderr}")
     return exe
@@ -387,7 +389,7 @@ def branch_details(seqs, ours, initial) -> dict:
 
 def test_harness_sectors_match_reference(harness):
     """The stand-in's getClosestSonarRange selects the sonars the reference lists."""
-    expected = {  # /work/shared/reference/aria-mobilesim.md §1.5, PeopleBot-SH
+    expected = {  # reference notes aria-mobilesim.md §1.5, PeopleBot-SH
         (-20, 20): [3, 4, 19, 20], (80, 100): [0, 15, 16, 31], (-100, -80): [7, 8, 23, 24],
         (-90, 90): [1, 2, 3, 4, 5, 6, 17, 18, 19, 20, 21, 22],
         (20, 100): [0, 1, 2, 15, 16, 17, 18, 31], (-100, -20): [5, 6, 7, 8, 21, 22, 23, 24],

@@ -1,6 +1,6 @@
 // A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp)
 // uses, for the cycle-by-cycle comparison in tests/test_seed_faithful.py. Written for these
-// tests from the documented semantics (/work/shared/reference/aria-mobilesim.md §1); it is
+// tests from the documented semantics (the reference notes aria-mobilesim.md, §1); it is
 // not ARIA. Units are ARIA's: mm, degrees, ms.
 #ifndef MJXBOT_TESTS_ARIA_STUB_H
 #define MJXBOT_TESTS_ARIA_STUB_H

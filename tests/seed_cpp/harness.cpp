@@ -1,5 +1,5 @@
-// Drives the seed's FSM (wanderAndAvoid.cpp, compiled as-is against the Aria.h stand-in) one
-// cycle per input line, for tests/test_seed_faithful.py. Modes:
+// Drives the seed's FSM (mjxbot/aria_cpp/wanderAndAvoid.cpp, compiled as-is against the
+// Aria.h stand-in) one cycle per input line, for tests/test_seed_faithful.py. Modes:
 //   harness run [P I D I_MIN I_MAX]  stdin: the raw draw for the constructor's wanderDistance,
 //       then per cycle 32 sonar ranges, x_mm, y_mm, th_deg, time_ms and three raw draws
 //       (turn_angle, turn_sign, wander_distance). Optional args override the seed's gains and

@@ -1,5 +1,5 @@
 // The seed report's Appendix B (Header File), transcribed verbatim from
-// /work/shared/seed/robot-controller-report.txt with the PDF line numbers stripped; the only
+// robot-controller-report.txt with the PDF line numbers stripped; the only
 // change: the two comments the PDF wrapped onto a second line are re-joined onto one line.
 // Signatures
 

@@ -1,5 +1,5 @@
 // The seed report's Appendix A (Source File), transcribed verbatim from
-// /work/shared/seed/robot-controller-report.txt with the PDF line numbers stripped; the only
+// robot-controller-report.txt with the PDF line numbers stripped; the only
 // change: comments the PDF wrapped onto a second (or third) line are re-joined onto one line.
 #include <iostream>
 #include <stdlib.h>

@@ -1,0 +1,91 @@
+"""MobileSim's runs beside mjxbot's prediction: the same metrics, their spread, and the
+differences that exceed what MobileSim's own run-to-run spread allows.
+
+A metric is flagged where |mjxbot - MobileSim| > max(15 % of MobileSim's mean, 1.5 x the
+standard deviation of MobileSim's runs). Means are over runs (MobileSim) and over robots
+(mjxbot); standard deviations are sample ones (n - 1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mjxbot import controller
+
+RELATIVE_TOLERANCE = 0.15
+SD_TOLERANCE = 1.5
+COMPARED = (
+    ("rmse_mm", "rmse mm"),
+    ("settled_rmse_mm", "settled rmse mm"),
+    ("seed_rmse_mm", "report-style rmse mm"),
+    ("true_rmse_mm", "true rmse mm"),
+    ("follow_fraction", "follow fraction"),
+    ("stalled_fraction", "stalled fraction"),
+    ("stuck", "stuck runs"),
+    *((f"time_{name}_s", f"time {name} s") for name in controller.STATE_NAMES),
+)
+
+
+def metric_columns(per_run: dict) -> dict[str, np.ndarray]:
+    """The compared metrics of a set of runs (or robots): name -> (n,) values."""
+    out = {name: np.asarray(per_run[name], np.float64) for name, _ in COMPARED
+           if not name.startswith("time_")}
+    times = np.asarray(per_run["time_in_state_s"], np.float64).reshape(-1, 5)
+    for k, name in enumerate(controller.STATE_NAMES):
+        out[f"time_{name}_s"] = times[:, k]
+    return out
+
+
+def stack_runs(scores: list[dict]) -> dict:
+    """Per-run metric dicts as one dict of arrays with a leading run axis."""
+    return {k: np.stack([np.asarray(s[k]) for s in scores]) for k in scores[0]}
+
+
+def statistics(values: np.ndarray) -> dict:
+    """Mean, sample standard deviation and count of the finite values."""
+    values = np.asarray(values, np.float64)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return {"mean": None, "sd": None, "n": 0}
+    sd = float(values.std(ddof=1)) if values.size > 1 else 0.0
+    return {"mean": float(values.mean()), "sd": sd, "n": int(values.size)}
+
+
+def compare(mobilesim: dict, predicted: dict) -> list[dict]:
+    """One row per compared metric: both sides' statistics, the difference, the tolerance
+    and whether it is exceeded (``flagged``; None where a side has no value)."""
+    ms, mj = metric_columns(mobilesim), metric_columns(predicted)
+    rows = []
+    for name, label in COMPARED:
+        a, b = statistics(ms[name]), statistics(mj[name])
+        row = {"metric": name, "label": label, "mobilesim": a, "mjxbot": b,
+               "difference": None, "tolerance": None, "flagged": None}
+        if a["mean"] is not None and b["mean"] is not None:
+            tolerance = max(RELATIVE_TOLERANCE * abs(a["mean"]), SD_TOLERANCE * a["sd"])
+            difference = b["mean"] - a["mean"]
+            row.update(difference=difference, tolerance=tolerance,
+                       flagged=bool(abs(difference) > tolerance))
+        rows.append(row)
+    return rows
+
+
+def _stat(s: dict, digits: int) -> str:
+    if s["mean"] is None:
+        return "n/a"
+    return f"{s['mean']:.{digits}f} ± {s['sd']:.{digits}f}"
+
+
+def table(name: str, rows: list[dict], runs: int, robots: int) -> str:
+    """A map's comparison as text: one line per metric, '!!' where flagged."""
+    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s); '!!': differs by "
+            f"more than max(15 %, 1.5 sd of MobileSim's runs)")
+    lines = [head, f"  {'metric':<22}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
+    for row in rows:
+        digits = 3 if row["metric"].endswith(("fraction", "stuck")) else 1
+        a, b = row["mobilesim"], row["mjxbot"]
+        ratio = ("-" if a["mean"] in (None, 0) or b["mean"] is None
+                 else f"{b['mean'] / a['mean']:.2f}")
+        flag = "  !!" if row["flagged"] else ""
+        lines.append(f"  {row['label']:<22}{_stat(a, digits):>18}{_stat(b, digits):>18}"
+                     f"{ratio:>11}{flag}")
+    return "\n".join(lines)

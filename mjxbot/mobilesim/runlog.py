@@ -1,0 +1,196 @@
+"""The controller's per-cycle log from a MobileSim run, parsed and scored.
+
+The log (written by ``aria_cpp/mobilesim_controller.cpp``) is text: ``#`` lines first
+(``mjxbot-mobilesim-log 1``, ``gains: P I D I_MIN I_MAX``, ``key: value`` notes written by
+`mjxbot.mobilesim.runner`, ``columns: ...``), one whitespace-separated line per cycle, and
+``# end: N cycles`` once the run finished. A log without the end line is a run that was
+cut short; its cycles still count.
+
+`records` turns a log into the `metrics.CycleRecord` that the simulator produces each
+cycle, from MobileSim's own view: the FSM state each cycle started in, the controller's
+sector readings, the true pose (MobileSim's SIM_STAT, map frame) for true distances and
+clearance, the stall flags. `score` runs mjxbot's own metric accumulator over them.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbot import controller, metrics, sim, units, world
+from mjxbot.config import CONTROL_PERIOD_S
+from mjxbot.errors import InputError
+from mjxbot.maps import Map
+
+FORMAT = "mjxbot-mobilesim-log"
+VERSION = 1
+COLUMNS = ("cycle", "t_ms", "odom_x", "odom_y", "odom_th", "true_x", "true_y", "true_th",
+           "sim_stats", "state", "left", "right", "front", "speed", "delta_heading", "vel",
+           "rot_vel", "stall_left", "stall_right", *(f"sonar{i}" for i in range(24)))
+MAX_LOG_BYTES = 256 * 2**20
+
+
+class RunLog(NamedTuple):
+    """One run: its header and one array per column (cycles in order)."""
+
+    source: str
+    header: dict[str, str]
+    gains: tuple[float, float, float, float, float]
+    columns: dict[str, np.ndarray]
+    complete: bool  # the run reached its last cycle
+
+    @property
+    def cycles(self) -> int:
+        return len(self.columns["cycle"])
+
+    @property
+    def sonar_mm(self) -> np.ndarray:
+        """(T, 24) the ranges of the simulated transducers."""
+        return np.stack([self.columns[f"sonar{i}"] for i in range(24)], axis=1)
+
+    def true_pose(self) -> np.ndarray:
+        """(T, 3) MobileSim's true pose per cycle: x mm, y mm, heading deg in (-180, 180].
+
+        The first cycle comes before MobileSim's first SIM_STAT packet; it takes the
+        pose of the first cycle that has one (the robot has not moved yet).
+        """
+        c = self.columns
+        pose = np.stack([c["true_x"], c["true_y"], c["true_th"]], axis=1).astype(float)
+        have = c["sim_stats"] > 0
+        if not have.any():
+            raise InputError("the log has no true pose (MobileSim sent no SIM_STAT)",
+                             self.source)
+        first = int(np.argmax(have))
+        pose[:first] = pose[first]
+        pose[:, 2] = (pose[:, 2] + 180.0) % 360.0 - 180.0
+        pose[pose[:, 2] == -180.0, 2] = 180.0
+        return pose
+
+
+def parse(text: str, source: str) -> RunLog:
+    """Parses and validates a log; problems raise `InputError` with the line."""
+    lines = text.split("\n")
+    if not lines or lines[0].strip() != f"# {FORMAT} {VERSION}":
+        raise InputError(f"not an mjxbot MobileSim log: the first line must be "
+                         f"'# {FORMAT} {VERSION}'", source, 1)
+    header: dict[str, str] = {}
+    gains = None
+    columns = None
+    rows: list[list[float]] = []
+    complete = False
+    for number, raw in enumerate(lines[1:], start=2):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            key, _, value = line[1:].strip().partition(":")
+            key, value = key.strip(), value.strip()
+            if key == "columns":
+                columns = tuple(value.split())
+                if columns != COLUMNS:
+                    raise InputError("unexpected columns (written by another version of "
+                                     "the controller?)", source, number)
+            elif key == "gains":
+                try:
+                    gains = tuple(float(v) for v in value.split())
+                except ValueError:
+                    gains = ()
+                if len(gains) != 5 or not np.all(np.isfinite(gains)):
+                    raise InputError("gains: expected five finite numbers", source, number)
+            elif key == "end":
+                complete = True
+            else:
+                header[key] = value
+            continue
+        if columns is None:
+            raise InputError("a cycle line before the '# columns:' line", source, number)
+        if complete:
+            raise InputError("a cycle line after '# end'", source, number)
+        fields = line.split()
+        if len(fields) != len(COLUMNS):
+            if number == len(lines) or (number == len(lines) - 1 and not lines[-1]):
+                break  # the last line of a run cut short may be incomplete
+            raise InputError(f"expected {len(COLUMNS)} fields, got {len(fields)}", source,
+                             number)
+        try:
+            row = [float(v) for v in fields]
+        except ValueError:
+            raise InputError("a field is not a number", source, number) from None
+        if row[0] != len(rows):
+            raise InputError(f"cycle {row[0]:g} out of order (expected {len(rows)})",
+                             source, number)
+        rows.append(row)
+    if gains is None or columns is None:
+        raise InputError("the log has no '# gains:' or '# columns:' line", source)
+    if not rows:
+        raise InputError("the log has no cycles", source)
+    table = np.array(rows)
+    if not np.all(np.isfinite(table)):
+        raise InputError("the log holds a value that is not finite", source)
+    data = {name: table[:, k] for k, name in enumerate(COLUMNS)}
+    return RunLog(source, header, gains, data, complete)
+
+
+def load(path: str | Path) -> RunLog:
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_LOG_BYTES:
+            raise InputError(f"is {size} bytes, too large for a log", path)
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such log file", path) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"cannot read the log: {err}", path) from None
+    return parse(text, str(path))
+
+
+def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
+    """The log's cycles as the simulator's `metrics.CycleRecord` (NumPy, leading axis:
+    cycles; the fields measured from the true pose left as None), the true pose in SI,
+    and each cycle's stall flag, which counts as its contact."""
+    c = log.columns
+    pose = log.true_pose()
+    state = c["state"].astype(np.int32)
+    # The log holds each cycle's state after fire(); a cycle starts in the one before.
+    mode = np.concatenate([[controller.WANDER], state[:-1]]).astype(np.int32)
+    stalled = (c["stall_left"] > 0) | (c["stall_right"] > 0)
+    qpos = np.stack([units.mm_to_m(pose[:, 0]), units.mm_to_m(pose[:, 1]),
+                     units.deg_to_rad(pose[:, 2])], axis=1).astype(np.float32)
+    f32 = np.float32
+    record = metrics.CycleRecord(
+        mode=mode,
+        readings=controller.Readings(c["left"].astype(f32), c["right"].astype(f32),
+                                     c["front"].astype(f32)),
+        true_left_mm=None, true_right_mm=None, clearance_mm=None,
+        turn_rate_deg_s=c["rot_vel"].astype(f32),
+        overflow=np.zeros(log.cycles, bool), failure=np.zeros(log.cycles, np.int32),
+        stalled=stalled, pose=pose.astype(f32))
+    return record, qpos, stalled
+
+
+@functools.partial(jax.jit, static_argnames=("setpoint_mm",))
+def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
+           setpoint_mm: float) -> dict:
+    scn = jax.tree.map(lambda a: a[0], w.scenarios)
+
+    def truth(pose):
+        return sim.ground_truth(sim.surroundings(w, scn, pose[0], pose[1]), pose)
+
+    left, right, clearance = jax.vmap(truth)(qpos)
+    record = record._replace(true_left_mm=left, true_right_mm=right, clearance_mm=clearance)
+    return metrics.over_cycles(record, stalled, setpoint_mm, CONTROL_PERIOD_S)
+
+
+def score(log: RunLog, m: Map) -> dict:
+    """mjxbot's metrics of a MobileSim run on map ``m``."""
+    record, qpos, stalled = records(log)
+    w = jax.tree.map(jnp.asarray, world.build([m]))
+    out = _score(w, record, qpos, stalled,
+                 setpoint_mm=controller.FsmParams().follow_wall_distance_mm)
+    return {k: np.asarray(v) for k, v in jax.device_get(out).items()}

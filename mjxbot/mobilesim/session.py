@@ -1,0 +1,265 @@
+"""A MobileSim comparison: maps x starts x repeats in MobileSim, the same maps, starts and
+gains predicted by the MJX batch, and the two set side by side.
+
+Each run's map is written as an ARIA ``.map`` whose first RobotHome is the run's start;
+the controller is built once per gains file, with the gains compiled in through the
+exported ARIA header (the path users take), or passed at run time. Repeat ``r`` seeds the
+controller's ``rand()`` with ``srand(r + 1)``: repeat 0 is the report's default seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbot import evaluate, gains, maps, sim, units, world
+from mjxbot.config import CONTROL_PERIOD_S
+from mjxbot.errors import InputError
+from mjxbot.mobilesim import compare, runlog, runner, tools
+from tuning import export
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One MobileSim run: a map, one of its starts, one repeat."""
+
+    map_index: int
+    start_index: int
+    repeat: int
+    start: tuple[float, float, float]  # x mm, y mm, heading deg
+
+    def name(self, m: maps.Map) -> str:
+        return f"{m.name}-s{self.start_index}-r{self.repeat}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    maps: list[maps.Map]
+    starts: list[np.ndarray]  # per map: (S, 3) x mm, y mm, heading deg
+    repeats: int
+    seconds: float
+    chosen: gains.GainsFile
+    gains_label: str  # 'seed' or the gains file's path
+    runtime_gains: bool = False
+
+    @property
+    def cycles(self) -> int:
+        return evaluate.n_cycles(self.seconds)
+
+    def runs(self) -> list[Run]:
+        return [Run(i, k, r, tuple(float(v) for v in pose))
+                for i, starts in enumerate(self.starts)
+                for k, pose in enumerate(starts) for r in range(self.repeats)]
+
+
+def choose_starts(m: maps.Map, n: int, seed: int) -> np.ndarray:
+    """The map's first ``n`` start poses, then poses drawn from its free space (seeded),
+    in whole millimetres (as ARIA's map stores them)."""
+    chosen = [tuple(p) for p in m.starts[:n]]
+    if len(chosen) < n:
+        scn = jax.tree.map(lambda a: jnp.asarray(a)[0], world.build([m]).scenarios)
+        keys = jax.random.split(jax.random.key(seed), n - len(chosen))
+        drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
+        chosen += [(units.m_to_mm(x), units.m_to_mm(y), units.rad_to_deg(th))
+                   for x, y, th in drawn]
+    starts = np.array(chosen, np.float64)
+    starts[:, :2] = np.rint(starts[:, :2])
+    return starts
+
+
+def _spec_notes(plan: Plan, run: Run) -> tuple[str, ...]:
+    m = plan.maps[run.map_index]
+    x, y, th = run.start
+    return (f"run: {run.name(m)}", f"map: {m.name}", f"map_source: {m.source}",
+            f"start: {x:.0f} {y:.0f} {th:.6f}", f"start_index: {run.start_index}",
+            f"repeat: {run.repeat}", f"srand: {run.repeat + 1}",
+            f"gains_label: {plan.gains_label}", f"cycles: {plan.cycles}")
+
+
+def _reusable(log_path: Path, notes: tuple[str, ...], expected_gains) -> bool:
+    """A complete log of the same run (map, start, repeat, gains, length)."""
+    try:
+        log = runlog.load(log_path)
+    except InputError:
+        return False
+    wanted = dict(note.split(": ", 1) for note in notes)
+    return (log.complete and all(log.header.get(k) == v for k, v in wanted.items())
+            and np.allclose(log.gains, expected_gains, rtol=1e-12, atol=0.0))
+
+
+def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool,
+                  progress: Callable[[float, float], None] | None = None
+                  ) -> tuple[list[Run], list[runner.RunStatus], int]:
+    """Runs in MobileSim every run of the plan not already logged (with ``reuse``).
+
+    Returns the runs, their statuses and how many were reused. Ctrl-C stops the runs in
+    flight (KeyboardInterrupt is re-raised); complete logs stay for a later ``reuse``.
+    """
+    logs.mkdir(parents=True, exist_ok=True)
+    header = None
+    if plan.chosen.record and not plan.runtime_gains:
+        header = logs / "tuned_gains.h"
+        gains.write_atomic(header, export.aria_header(plan.chosen, plan.gains_label)
+                           .encode())
+    controller = tools.build_controller(toolchain, logs / "build", header)
+    g = plan.chosen.gains
+    expected = tuple(float(v) for v in (g.p, g.i, g.d, g.i_min, g.i_max))
+    runtime = expected if plan.runtime_gains else None
+    specs, statuses, todo = [], [], []
+    reused = 0
+    for run in plan.runs():
+        m = plan.maps[run.map_index]
+        map_file = logs / f"{m.name}-s{run.start_index}.map"
+        starts = np.array([run.start])
+        gains.write_atomic(map_file, maps.aria_map_text(m, starts).encode())
+        notes = _spec_notes(plan, run)
+        log = logs / f"{run.name(m)}.log"
+        spec = runner.RunSpec(
+            name=run.name(m), map_file=map_file, log=log, cycles=plan.cycles,
+            command=runner.controller_command(controller, log, plan.cycles,
+                                              srand=run.repeat + 1, gains=runtime,
+                                              notes=notes))
+        specs.append(spec)
+        if reuse and _reusable(spec.log, notes, expected):
+            statuses.append(runner.RunStatus(spec, cycles=plan.cycles, done=True))
+            reused += 1
+        else:
+            statuses.append(None)
+            todo.append(len(specs) - 1)
+    if todo:
+        base = reused * plan.cycles * CONTROL_PERIOD_S
+        total = len(specs) * plan.cycles * CONTROL_PERIOD_S
+        done = runner.run_all(toolchain, [specs[i] for i in todo],
+                              None if progress is None else
+                              (lambda robot_s: progress(base + robot_s, total)))
+        for i, status in zip(todo, done):
+            statuses[i] = status
+    return plan.runs(), statuses, reused
+
+
+def score_runs(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
+               ) -> list[dict | None]:
+    """mjxbot's metrics of each complete MobileSim log (None for runs that failed)."""
+    scores = []
+    for run, status in zip(runs, statuses):
+        if status.error is not None:
+            scores.append(None)
+            continue
+        log = runlog.load(status.spec.log)
+        scores.append(runlog.score(log, plan.maps[run.map_index]))
+    return scores
+
+
+def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
+            progress=None) -> dict:
+    """The MJX batch on the plan's maps, gains and starts: ``robots_per_start`` robots at
+    each start (their random draws differ). Per-robot metrics, axes (map, robot)."""
+    n_starts = max(len(s) for s in plan.starts)
+    robots = n_starts * robots_per_start
+    poses = np.zeros((len(plan.maps), robots, 3), np.float32)
+    for i, starts in enumerate(plan.starts):
+        pick = starts[np.arange(robots) % len(starts)]
+        poses[i] = np.stack([units.mm_to_m(pick[:, 0]), units.mm_to_m(pick[:, 1]),
+                             units.deg_to_rad(pick[:, 2])], axis=1)
+    # Robot j at a start seeds rand() as repeat j does in MobileSim: srand(j + 1).
+    srands = np.arange(robots) // n_starts + 1
+    evaluator = evaluate.Evaluator(plan.maps, cfg, robots)
+    out = evaluator.run(evaluate.gain_sets_of([plan.chosen.gains]), plan.seconds, seed,
+                        progress, starts=poses, srands=srands)
+    return {k: v[0] for k, v in out.items()}
+
+
+def report(plan: Plan, runs: list[Run], scores: list[dict | None], predicted: dict
+           ) -> dict:
+    """Per map: MobileSim's runs and mjxbot's robots, compared metric by metric."""
+    per_map = {}
+    for i, m in enumerate(plan.maps):
+        done = [s for run, s in zip(runs, scores) if run.map_index == i and s is not None]
+        robots = {k: v[i] for k, v in predicted.items()}
+        rows = compare.compare(compare.stack_runs(done), robots) if done else []
+        per_map[m.name] = {"runs": len(done), "robots": int(np.size(robots["failure"])),
+                           "failed_robots": int(np.count_nonzero(robots["failure"])),
+                           "rows": rows}
+    return per_map
+
+
+def per_run_json(plan: Plan, runs, statuses, scores) -> list[dict]:
+    out = []
+    for run, status, score in zip(runs, statuses, scores):
+        out.append({
+            "name": run.name(plan.maps[run.map_index]), "map": plan.maps[run.map_index].name,
+            "start_index": run.start_index, "start": list(run.start), "repeat": run.repeat,
+            "log": str(status.spec.log), "cycles": status.cycles, "error": status.error,
+            "metrics": None if score is None else json.loads(json.dumps(
+                {k: np.asarray(v).tolist() for k, v in score.items()}))})
+    return out
+
+
+def logged_paths(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
+                 ) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Per map: (true pose (T, 3) in m and rad, FSM state per cycle) of each logged run."""
+    out: list[list] = [[] for _ in plan.maps]
+    for run, status in zip(runs, statuses):
+        if status.error is not None:
+            continue
+        record, qpos, _ = runlog.records(runlog.load(status.spec.log))
+        out[run.map_index].append((qpos, record.mode))
+    return out
+
+
+def replayed_paths(plan: Plan, cfg: sim.SimConfig, seed: int
+                   ) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Per map: one C MuJoCo replay from each start, as (pose, FSM state per cycle)."""
+    from mjxbot import replay
+
+    out = []
+    for i, m in enumerate(plan.maps):
+        paths = []
+        for k, (x, y, th) in enumerate(plan.starts[i]):
+            start = np.array([units.mm_to_m(x), units.mm_to_m(y), units.deg_to_rad(th)],
+                             np.float32)
+            runner_ = replay.Replay(cfg, m, plan.chosen.gains, seed, start, i, k)
+            _, trace = runner_.run(plan.cycles)
+            paths.append((trace.pose, trace.mode))
+        out.append(paths)
+    return out
+
+
+def probe_poses(m: maps.Map, n: int, seed: int) -> np.ndarray:
+    """``n`` poses (whole mm and degrees) drawn from the map's free space."""
+    scn = jax.tree.map(lambda a: jnp.asarray(a)[0], world.build([m]).scenarios)
+    keys = jax.random.split(jax.random.key(seed), n)
+    drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
+    return np.stack([np.rint(units.m_to_mm(drawn[:, 0])), np.rint(units.m_to_mm(drawn[:, 1])),
+                     np.rint(units.rad_to_deg(drawn[:, 2]))], axis=1).astype(int)
+
+
+def run_probes(toolchain: tools.Toolchain, plan_maps: list[maps.Map], n: int, seed: int,
+               logs: Path) -> list[tuple[maps.Map, Path]]:
+    """MobileSim's 24 sonar ranges at ``n`` free poses of each map (one run per map)."""
+    exe = tools.build_probe(toolchain, logs / "build")
+    specs = []
+    for m in plan_maps:
+        poses = probe_poses(m, n, seed)
+        pose_file = logs / f"{m.name}-probe-poses.txt"
+        gains.write_atomic(pose_file, "".join(f"{x} {y} {th}\n" for x, y, th in poses)
+                           .encode())
+        map_file = logs / f"{m.name}-probe.map"
+        gains.write_atomic(map_file, maps.aria_map_text(m).encode())
+        log = logs / f"{m.name}-probe.log"
+        specs.append(runner.RunSpec(
+            name=f"{m.name}-probe", map_file=map_file, log=log, cycles=n,
+            command=(str(exe), "-mjxbotPoses", str(pose_file.resolve()), "-mjxbotLog",
+                     str(log.resolve()))))
+    statuses = runner.run_all(toolchain, specs)
+    for status in statuses:
+        if status.error is not None:
+            raise InputError(f"the sonar probe failed: {status.error}",
+                             status.spec.log)
+    return [(m, s.spec.log) for m, s in zip(plan_maps, statuses)]

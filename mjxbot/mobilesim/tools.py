@@ -1,0 +1,163 @@
+"""Finding ARIA, MobileSim, Xvfb and g++, and building the report's controller against ARIA.
+
+ARIA is a folder with ``include/`` (``Aria.h`` directly, as the official package installs
+it, or under ``include/Aria/`` as AriaCoda builds it) and ``lib/libAria.so``. MobileSim is
+its executable; the folder holding it must also hold ``PioneerRobotModels.world.inc``.
+Both are looked for where given (``--aria``, ``--mobilesim``), then in the environment
+(``ARIA``, ``MOBILESIM``: the folders, as ARIA's and MobileSim's own builds name them), then
+where the official packages install them (``/usr/local/Aria``, ``/usr/local/MobileSim``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import shutil
+import subprocess
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+
+from mjxbot.errors import InputError
+
+OFFICIAL_ARIA = Path("/usr/local/Aria")
+OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
+CONTROLLER_SOURCES = ("mobilesim_controller.cpp", "wanderAndAvoid.cpp")
+HEADERS = ("wanderAndAvoid.h", "mjxbot_sim.h", "linux_prelude.h")
+INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR, or install "
+                "the official packages")
+
+
+@dataclasses.dataclass(frozen=True)
+class Toolchain:
+    """Where everything a MobileSim run needs lives."""
+
+    aria: Path  # ARIA's folder
+    mobilesim: Path  # the MobileSim executable
+    xvfb: Path
+    gxx: Path
+
+    @property
+    def mobilesim_dir(self) -> Path:
+        """The folder MobileSim reads its robot models from (its MOBILESIM variable)."""
+        return self.mobilesim.parent
+
+    def include_flags(self) -> list[str]:
+        include = self.aria / "include"
+        return [f"-I{include}", f"-I{include / 'Aria'}"]
+
+
+def _aria_ok(folder: Path) -> bool:
+    include = folder / "include"
+    has_header = (include / "Aria.h").is_file() or (include / "Aria" / "Aria.h").is_file()
+    return has_header and (folder / "lib" / "libAria.so").exists()
+
+
+def find_aria(given: str | None, environ: Mapping[str, str]) -> Path:
+    """ARIA's folder: ``given``, else ``$ARIA``, else /usr/local/Aria."""
+    if given:
+        folder = Path(given).expanduser()
+        if not _aria_ok(folder):
+            raise InputError(f"--aria {given}: no ARIA there (expected include/Aria.h or "
+                             f"include/Aria/Aria.h and lib/libAria.so); {INSTALL_HINT}")
+        return folder.resolve()
+    candidates = [Path(environ["ARIA"])] if environ.get("ARIA") else []
+    candidates.append(OFFICIAL_ARIA)
+    for folder in candidates:
+        if _aria_ok(folder):
+            return folder.resolve()
+    looked = ", ".join(str(c) for c in candidates)
+    raise InputError(f"ARIA not found (looked in {looked}; give --aria DIR or set ARIA); "
+                     f"{INSTALL_HINT}")
+
+
+def _mobilesim_ok(exe: Path) -> bool:
+    return (exe.is_file() and os.access(exe, os.X_OK)
+            and (exe.parent / "PioneerRobotModels.world.inc").is_file())
+
+
+def find_mobilesim(given: str | None, environ: Mapping[str, str]) -> Path:
+    """MobileSim's executable: ``given``, else in ``$MOBILESIM``, on PATH, /usr/local."""
+    if given:
+        exe = Path(given).expanduser()
+        if exe.is_dir():
+            exe = exe / "MobileSim"
+        if not _mobilesim_ok(exe):
+            raise InputError(f"--mobilesim {given}: not a MobileSim executable with "
+                             f"PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
+        return exe.resolve()
+    candidates = [Path(environ["MOBILESIM"]) / "MobileSim"] if environ.get("MOBILESIM") else []
+    on_path = shutil.which("MobileSim")
+    if on_path:
+        candidates.append(Path(on_path).resolve())
+    candidates.append(OFFICIAL_MOBILESIM / "MobileSim")
+    for exe in candidates:
+        if _mobilesim_ok(exe):
+            return exe.resolve()
+    looked = ", ".join(str(c) for c in candidates)
+    raise InputError(f"MobileSim not found (looked for {looked}; give --mobilesim PATH or "
+                     f"set MOBILESIM); {INSTALL_HINT}")
+
+
+def find(aria: str | None = None, mobilesim: str | None = None,
+         environ: Mapping[str, str] | None = None) -> Toolchain:
+    """Everything a MobileSim run needs, or one `InputError` saying what to install."""
+    environ = os.environ if environ is None else environ
+    gxx = shutil.which("g++")
+    if gxx is None:
+        raise InputError("g++ not found: the report's controller is C++ (install g++, "
+                         "e.g. apt-get install g++)")
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        raise InputError("Xvfb not found: MobileSim needs a display even with --nogui "
+                         "(install it, e.g. apt-get install xvfb)")
+    return Toolchain(aria=find_aria(aria, environ), mobilesim=find_mobilesim(mobilesim, environ),
+                     xvfb=Path(xvfb), gxx=Path(gxx))
+
+
+def _source_dir():
+    return resources.files("mjxbot") / "aria_cpp"
+
+
+def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...],
+           gains_header: Path | None = None) -> Path:
+    """A program of ``sources`` linked against ARIA, cached by content."""
+    src_dir = _source_dir()
+    digest = hashlib.sha256(str(tools.aria).encode())
+    for source in sources + HEADERS:
+        digest.update((src_dir / source).read_bytes())
+    if gains_header is not None:
+        digest.update(gains_header.read_bytes())
+    exe = Path(build_dir).resolve() / f"{name}-{digest.hexdigest()[:12]}"
+    if exe.exists():
+        return exe
+    exe.parent.mkdir(parents=True, exist_ok=True)
+    with resources.as_file(src_dir) as src:
+        command = [str(tools.gxx), "-O2", "-std=c++14", "-include",
+                   str(src / "linux_prelude.h"), f"-I{src}", *tools.include_flags()]
+        if gains_header is not None:
+            command.append(f'-DMJXBOT_GAINS_HEADER="{Path(gains_header).resolve()}"')
+        partial = exe.with_name(exe.name + ".partial")
+        command += ["-o", str(partial), *(str(src / n) for n in sources),
+                    f"-L{tools.aria / 'lib'}", "-lAria", "-lpthread", "-ldl", "-lrt",
+                    f"-Wl,-rpath,{tools.aria / 'lib'}"]
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        first = next((line for line in done.stderr.splitlines() if "error" in line),
+                     done.stderr.strip()[-300:])
+        raise InputError(f"building {name} against ARIA in {tools.aria} failed: {first}")
+    partial.replace(exe)
+    return exe
+
+
+def build_controller(tools: Toolchain, build_dir: Path, gains_header: Path | None = None
+                     ) -> Path:
+    """The report's controller linked against ARIA, with the gains of an `mjxbot export`
+    header compiled in (or the seed's own gains without one)."""
+    return _build(tools, build_dir, "controller", CONTROLLER_SOURCES, gains_header)
+
+
+def build_probe(tools: Toolchain, build_dir: Path) -> Path:
+    """The sonar probe (``aria_cpp/mobilesim_probe.cpp``) linked against ARIA."""
+    return _build(tools, build_dir, "probe", ("mobilesim_probe.cpp",))
