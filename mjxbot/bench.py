@@ -1,14 +1,25 @@
-"""Throughput of the full rollout (physics, sonar, FSM, metrics) against the number of
-robots, the variants of the physics settings side by side, and the baseline a user would
-otherwise write: the same robot and controller stepped one at a time in C MuJoCo.
+"""Throughput of the full rollout against the number of robots, for each engine, beside
+the baselines a user would otherwise have, and the variants of the settings.
 
-A robot-step is one MuJoCo step of one robot (``substeps`` of them per 100 ms cycle);
-simulated robot-seconds per wall second are the same measure in the robots' own time.
-Compilation is timed apart; each measurement is the best of ``repeats`` runs.
+A robot-cycle is one 100 ms control cycle of one robot: sonar, controller, motion model,
+MuJoCo's contact check, metrics. Simulated robot-seconds per wall second are the same
+measure in the robots' own time (a tenth of it). Compilation is timed apart; each
+measurement is the best of ``repeats`` runs after a warm-up.
+
+Baselines, measured in the same run:
+
+- ``physics, one robot, one core``: C MuJoCo's per-cycle physics of one robot (setting
+  the pose, ``mj_kinematics`` and ``mj_collision``, as the engines do) in a loop on one
+  core: what a robot costs when MuJoCo alone runs it;
+- ``physics, batch, all cores``: the same for a batch, on MuJoCo's own thread pool
+  (`mujoco.batch`): the ceiling the C engine can reach on this machine;
+- ``full pipeline, one robot``: `mjxbot replay`'s path (C MuJoCo, the cycle jitted for
+  one robot), the simplest way to run one robot with mjxbot's model.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -17,71 +28,64 @@ import time
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
+from mujoco import batch as mj_batch
 
-from mjxbot import controller, evaluate, provenance, sim
-from mjxbot.config import PhysicsConfig
+from mjxbot import config, controller, engines, evaluate, files, provenance, robot, sim
+from mjxbot.errors import EXIT_OK, InputError
 from mjxbot.maps import Map
 
+ROBOTS = {"cpu": "1,8,64,512,2048", "gpu": "1,64,1024,8192,32768,131072,262144"}
+VARIANT_ROBOTS = {"cpu": 512, "gpu": 32768}
 # name -> (what changes, what we expect); each is measured against "default".
 VARIANTS = {
     "default": ({}, "-"),
-    "iterations=2": ({"iterations": 2}, "slightly faster: solver iterations are cheap at nv=3"),
-    "iterations=4": ({"iterations": 4}, "slightly slower"),
-    "ls_iterations=8": ({"ls_iterations": 8}, "slightly slower"),
-    "solver=CG": ({"solver": "CG"}, "about the same: Newton's 3x3 Hessian is cheap"),
-    "integrator=Euler": ({"integrator": "Euler"},
-                         "a little faster; the 10 ms drive servo rings at a 20 ms step"),
-    "timestep=0.01": ({"timestep": 0.01}, "0.5x: twice the steps per cycle"),
-    "timestep=0.025": ({"timestep": 0.025}, "1.25x per cycle (4 steps instead of 5)"),
-    "timestep=0.05": ({"timestep": 0.05}, "2.5x per cycle, softer contact"),
-    "contact_walls=1": ({"contact_walls": 1}, "faster: half the box-box pairs"),
-    "contact_walls=4": ({"contact_walls": 4}, "slower: twice the box-box pairs"),
-    "unroll=5": ({"unroll": 5}, "a little faster: one fused cycle of 5 steps"),
-    "no donation": ({"donate": False}, "same speed, more memory"),
+    "contact_slots=1": ({"contact_slots": 1}, "faster: half the box-box pairs"),
+    "contact_slots=4": ({"contact_slots": 4}, "slower: twice the box-box pairs"),
+    "no sonar noise": ({"sonar_noise_mm": 0.0}, "about the same"),
 }
 # Variants that need a fresh process: (environment, expectation).
 PROCESS_VARIANTS = {
-    "float64 physics": ({"JAX_ENABLE_X64": "1"}, "about 2x slower on a GPU"),
+    "float64": ({"JAX_ENABLE_X64": "1"}, "about 2x slower on a GPU"),
     "xla_gpu_triton_gemm_any": ({"XLA_FLAGS": "--xla_gpu_triton_gemm_any=true"},
                                 "MJX docs: up to 30 % on NVIDIA GPUs (matrix-heavy models)"),
 }
 
 
-def _batch(maps: list[Map], n: int, cfg: sim.SimConfig, seed: int = 0):
-    ev = evaluate.Evaluator(maps, cfg, 1)
+def _batch(maps: list[Map], n: int, cfg: sim.SimConfig, engine: str, seed: int = 0):
+    ev = evaluate.Evaluator(maps, cfg, 1, engine)
     map_index = jnp.asarray(np.arange(n) % len(maps), jnp.int32)
-    keys = jax.vmap(sim.robot_key, in_axes=(None, 0, 0))(seed, map_index,
-                                                         jnp.arange(n))
+    keys = jax.vmap(sim.robot_key, in_axes=(None, 0, 0))(seed, map_index, jnp.arange(n))
     gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), controller.SEED_GAINS)
-    return ev, map_index, keys, gains
+    state = sim.start(cfg, ev.world, map_index, keys, jnp.full((n, 3), jnp.nan))
+    return ev, map_index, gains, state
 
 
-def measure(maps: list[Map], n: int, physics: PhysicsConfig, cycles: int, repeats: int,
-            unroll: int = 1, donate: bool = True) -> dict:
+def measure(maps: list[Map], n: int, cfg: sim.SimConfig, cycles: int, repeats: int,
+            engine: str = "auto") -> dict:
     """Throughput of ``n`` robots running ``cycles`` control cycles per call."""
-    cfg = sim.SimConfig(physics=physics)
-    ev, map_index, keys, gains = _batch(maps, n, cfg)
-    fn = sim.advance if donate else jax.jit(sim.advance_batch,
-                                            static_argnames=("cfg", "unroll"))
-    state = sim.start(cfg, ev.mx, ev.scenarios, map_index, keys,
-                      jnp.full((n, 3), jnp.nan, jnp.float32))
-    args = (cfg, ev.mx, ev.slot_ids, ev.scenarios, map_index, gains)
+    ev, map_index, gains, state = _batch(maps, n, cfg, engine)
+    chosen = engines.make(engine, ev.robot, n)
+    memory = None
     began = time.perf_counter()
-    compiled = fn.lower(*args, state, cycles, unroll).compile()
+    if chosen.name == "mjx":
+        args = (cfg, chosen.physics, ev.world, map_index, gains)
+        compiled = sim.advance.lower(*args, state, cycles).compile()
+        memory = compiled.memory_analysis()
+    state = chosen.advance(cfg, ev.world, map_index, gains, state, 1)
+    jax.block_until_ready(state.touched)
     compile_s = time.perf_counter() - began
-    memory = compiled.memory_analysis()
     times = []
     for _ in range(repeats + 1):  # the first run warms up
         began = time.perf_counter()
-        state = fn(*args, state, cycles, unroll)
-        jax.block_until_ready(state.readout.qpos)
+        state = chosen.advance(cfg, ev.world, map_index, gains, state, cycles)
+        jax.block_until_ready(state.touched)
         times.append(time.perf_counter() - began)
     best = min(times[1:])
-    steps = n * cycles * physics.substeps
     failed = int(np.count_nonzero(np.asarray(state.carry.metrics.failure)))
-    out = {"robots": n, "cycles": cycles, "substeps": physics.substeps,
-           "compile_s": compile_s, "run_s": best, "robot_steps_per_s": steps / best,
+    out = {"engine": chosen.name, "robots": n, "cycles": cycles, "compile_s": compile_s,
+           "run_s": best, "robot_cycles_per_s": n * cycles / best,
            "sim_seconds_per_s": n * cycles * sim.PERIOD_S / best, "failed_robots": failed}
     if memory is not None:
         total = (memory.argument_size_in_bytes + memory.output_size_in_bytes
@@ -90,36 +94,77 @@ def measure(maps: list[Map], n: int, physics: PhysicsConfig, cycles: int, repeat
     return out
 
 
-def baseline(maps: list[Map], cycles: int) -> dict:
-    """One robot in C MuJoCo through the replay path, after a warm-up (compile apart)."""
-    from mjxbot import replay, world
+def _contact_model() -> tuple[mujoco.MjModel, np.ndarray]:
+    rb = robot.build()
+    model = mujoco.MjModel.from_xml_string(robot.mjcf(rb.physics, contact_sensor=True))
+    return model, rb.slot_geoms
 
-    m = maps[0]
-    scn = world.scenario(m, world.padded_wall_count(len(m.walls_mm)))
-    runner = replay.Replay(sim.SimConfig(), scn, controller.SEED_GAINS, 0)
-    runner.run(20)  # compiles the jitted cycle
+
+def _scene(n: int, slots: int, seed: int = 0):
+    """Poses and slot boxes for ``n`` robots, about a third of them touching a box."""
+    rng = np.random.default_rng(seed)
+    qpos = np.c_[rng.uniform(0.0, 1.0, (n, 2)), rng.uniform(-np.pi, np.pi, n)]
+    pos = np.concatenate([rng.uniform(0.0, 1.0, (n, slots, 2)),
+                          np.full((n, slots, 1), robot.SLOT_HALF_HEIGHT_M)], axis=2)
+    size = np.concatenate([rng.uniform(0.01, 0.3, (n, slots, 2)),
+                           np.full((n, slots, 1), robot.SLOT_HALF_HEIGHT_M)], axis=2)
+    return qpos, pos, size
+
+
+def physics_one_core(cycles: int) -> dict:
+    """One robot's per-cycle physics (pose, kinematics, collision) in a loop, here."""
+    model, slot_ids = _contact_model()
+    data = mujoco.MjData(model)
+    qpos, pos, size = _scene(cycles, len(slot_ids))
+    began = time.perf_counter()
+    for k in range(cycles):
+        model.geom_pos[slot_ids] = pos[k]
+        model.geom_size[slot_ids] = size[k]
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+    elapsed = time.perf_counter() - began
+    return {"baseline": "physics, one robot, one core", "robots": 1, "cycles": cycles,
+            "robot_cycles_per_s": cycles / elapsed}
+
+
+def physics_batch(n: int, cycles: int) -> dict:
+    """The same for ``n`` robots on MuJoCo's thread pool over all cores."""
+    model, slot_ids = _contact_model()
+    b = mj_batch.Batch(model, nsim=n, nthread=0)
+    geom_pos, geom_size = b.expand("geom_pos"), b.expand("geom_size")
+    qpos_field = b.bind("qpos")
+    qpos, pos, size = _scene(n, len(slot_ids))
+    geom_pos[:, slot_ids], geom_size[:, slot_ids] = pos, size
+    b.forward(stage=mujoco.mjtStage.mjSTAGE_POS.value)
+    began = time.perf_counter()
+    for _ in range(cycles):
+        qpos_field[:] = qpos
+        b.forward(stage=mujoco.mjtStage.mjSTAGE_POS.value)
+    elapsed = time.perf_counter() - began
+    return {"baseline": "physics, batch, all cores", "robots": n, "cycles": cycles,
+            "threads": b.nthread, "robot_cycles_per_s": n * cycles / elapsed}
+
+
+def replay_one_robot(map_spec: str, cycles: int) -> dict:
+    """One robot through `mjxbot replay`'s path, after a warm-up (compile apart)."""
+    from mjxbot import replay
+    from mjxbot.commands import load_maps
+
+    runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controller.SEED_GAINS, 0)
+    runner.run(20)
     began = time.perf_counter()
     runner.run(cycles)
     elapsed = time.perf_counter() - began
-    physics = PhysicsConfig()
-    import mujoco
-
-    model, data = runner.model, runner.data
-    began = time.perf_counter()
-    for _ in range(cycles * physics.substeps):
-        mujoco.mj_step(model, data)
-    physics_only = time.perf_counter() - began
-    steps = cycles * physics.substeps
-    return {"robots": 1, "cycles": cycles, "robot_steps_per_s": steps / elapsed,
-            "sim_seconds_per_s": cycles * sim.PERIOD_S / elapsed,
-            "mj_step_only_steps_per_s": steps / physics_only, "map": m.name}
+    return {"baseline": "full pipeline, one robot (replay)", "robots": 1, "cycles": cycles,
+            "robot_cycles_per_s": cycles / elapsed}
 
 
-def baseline_on_one_core(map_spec: str, cycles: int) -> dict:
-    """`baseline` in a fresh CPU-only process pinned to one core."""
+def on_one_core(function: str, *args) -> dict:
+    """A baseline of this module run in a fresh CPU-only process pinned to one core."""
     code = ("import json, os; os.sched_setaffinity(0, {min(os.sched_getaffinity(0))});"
-            "from mjxbot import bench, maps;"
-            f"print(json.dumps(bench.baseline([maps.load_map({map_spec!r})], {cycles})))")
+            "from mjxbot import bench;"
+            f"print(json.dumps(bench.{function}(*{args!r})))")
     env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS":
            "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -127,13 +172,13 @@ def baseline_on_one_core(map_spec: str, cycles: int) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def variant_in_process(env: dict, map_specs: str, n: int, cycles: int, repeats: int) -> dict:
+def variant_in_process(env: dict, map_specs: list[str], n: int, cycles: int, repeats: int,
+                       engine: str) -> dict:
     """`measure` with the default settings in a fresh process with ``env`` set."""
-    code = ("import json; from mjxbot import bench, maps; from mjxbot.config import "
-            "PhysicsConfig;"
-            f"ms = [maps.load_map(s) for s in {map_specs.split(',')!r}];"
-            f"print(json.dumps(bench.measure(ms, {n}, PhysicsConfig(), {cycles}, "
-            f"{repeats})))")
+    code = ("import json; from mjxbot import bench, maps, sim;"
+            f"ms = [maps.load_map(s) for s in {map_specs!r}];"
+            f"print(json.dumps(bench.measure(ms, {n}, sim.SimConfig(), {cycles}, {repeats},"
+            f" {engine!r})))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, **env})
     if done.returncode != 0:
@@ -144,3 +189,116 @@ def variant_in_process(env: dict, map_specs: str, n: int, cycles: int, repeats: 
 def device_summary() -> dict:
     return {"device": provenance.device_description(),
             "software": provenance.software_versions(), "created": provenance.now()}
+
+
+def _int_list(text: str, flag: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"{flag} '{text}' must be whole numbers separated by commas"
+                         ) from None
+    if not values or min(values) < 1:
+        raise InputError(f"{flag} '{text}' must list robot counts of at least 1")
+    return values
+
+
+def _line(label: str, row: dict) -> str:
+    if "robot_cycles_per_s" not in row:
+        return f"  {label:<34} failed: {row.get('error')}"
+    note = (f"  ({row['failed_robots']} of {row['robots']} robots failed)"
+            if row.get("failed_robots") else "")
+    return f"  {label:<34}{row['robot_cycles_per_s']:>14.3g} robot-cycles/s{note}"
+
+
+def run_command(args) -> int:
+    """``mjxbot bench``: the sweep, the baselines, the variants; JSON and a figure."""
+    from mjxbot import plots
+    from mjxbot.commands import load_maps, physics_config
+
+    backend = "cpu" if jax.default_backend() == "cpu" else "gpu"
+    sizes = _int_list(args.robots or ROBOTS[backend], "--robots")
+    engine_names = ["mjx", "mujoco"] if args.engine == "both" else [
+        engines.resolve(args.engine)]
+    loaded = load_maps(args.maps)
+    cfg = sim.SimConfig(physics=physics_config(args))
+    cycles = config.cycles(args.seconds)
+    result = {**device_summary(), "command": provenance.command_line(),
+              "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
+                           "repeats": args.repeats, "engines": engine_names,
+                           "physics": dataclasses.asdict(cfg.physics)}}
+    print(f"bench: full pipeline on {result['device']}, {args.seconds:g} s per run, best "
+          f"of {args.repeats}, {cfg.physics.contact_slots} contact slots", flush=True)
+    print(f"{'engine':>8}{'robots':>8}{'robot-cycles/s':>16}{'sim s/s':>12}"
+          f"{'compile s':>11}{'KiB/robot':>11}", flush=True)
+    sweep = []
+    for name in engine_names:
+        for n in sizes:
+            try:
+                row = measure(loaded, n, cfg, cycles, args.repeats, name)
+            except Exception as err:  # out of device memory ends the sweep, reported
+                if "RESOURCE_EXHAUSTED" not in str(err) and "out of memory" not in str(err):
+                    raise
+                sweep.append({"engine": name, "robots": n, "error": "out of memory"})
+                print(f"{name:>8}{n:>8}  out of memory: the largest batch is below this",
+                      flush=True)
+                break
+            sweep.append(row)
+            kib = row.get("bytes_per_robot", float("nan")) / 1024
+            print(f"{name:>8}{n:>8}{row['robot_cycles_per_s']:>16.3g}"
+                  f"{row['sim_seconds_per_s']:>12.3g}{row['compile_s']:>11.1f}{kib:>11.1f}",
+                  flush=True)
+    result["sweep"] = sweep
+    if args.baseline_seconds:
+        base_cycles = config.cycles(args.baseline_seconds, "baseline_seconds")
+        largest = max(sizes)
+        result["baselines"] = baselines = [
+            on_one_core("physics_one_core", base_cycles),
+            physics_batch(largest, max(1, base_cycles // 10)),
+            on_one_core("replay_one_robot", args.maps, base_cycles)]
+        print("baselines (same run):", flush=True)
+        for row in baselines:
+            print(_line(f"{row['baseline']} ({row['robots']})", row), flush=True)
+    if args.variants:
+        n = args.variant_robots or VARIANT_ROBOTS[backend]
+        result["variants"] = _variants(loaded, args.maps, n, cfg, cycles, args.repeats,
+                                       engine_names[0])
+    if args.json:
+        files.write_json_atomic(args.json, result)
+        print(f"wrote {args.json}")
+    if args.plot:
+        plots.throughput(args.plot, sweep, result.get("baselines", []),
+                         f"mjxbot full pipeline on {result['device']}")
+        print(f"wrote {args.plot}")
+    return EXIT_OK
+
+
+def _variants(loaded, map_specs: str, n: int, cfg: sim.SimConfig, cycles: int, repeats: int,
+              engine: str) -> list[dict]:
+    print(f"variants at {n} robots, {engine} engine (ratio to default, this run):",
+          flush=True)
+    rows, default = [], None
+    for name, (change, expected) in VARIANTS.items():
+        change = dict(change)
+        physics = dataclasses.replace(cfg.physics, **{k: v for k, v in change.items()
+                                                      if k in ("contact_slots",)})
+        noise = change.get("sonar_noise_mm", cfg.sonar_noise_mm)
+        row = measure(loaded, n, cfg._replace(physics=physics, sonar_noise_mm=noise),
+                      cycles, repeats, engine)
+        default = default or row
+        rows.append(_variant_row(name, expected, row, default))
+    for name, (env, expected) in PROCESS_VARIANTS.items():
+        row = variant_in_process(env, [s.strip() for s in map_specs.split(",")], n, cycles,
+                                 repeats, engine)
+        rows.append(_variant_row(name, expected, row, default))
+    return rows
+
+
+def _variant_row(name, expected, row, default) -> dict:
+    out = {"variant": name, "expected": expected, **row}
+    if "robot_cycles_per_s" in row:
+        out["ratio"] = row["robot_cycles_per_s"] / default["robot_cycles_per_s"]
+        print(f"{_line(name, row)}  {out['ratio']:>5.2f}x  (expected: {expected})",
+              flush=True)
+    else:
+        print(_line(name, row), flush=True)
+    return out

@@ -7,15 +7,21 @@ Exit codes: 0 success, 1 the run failed (e.g. numerical failure of every robot),
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import warnings
 from collections.abc import Sequence
 
 from mjxbot.config import PhysicsConfig
-from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError
+from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError, SettingError
 
 PHYSICS = PhysicsConfig()
+# Where each subcommand's work is done.
+COMMANDS = {"replay": "mjxbot.commands:run_replay", "eval": "mjxbot.commands:run_eval",
+            "maps": "mjxbot.commands:run_maps", "export": "mjxbot.commands:run_export",
+            "tune": "tuning.command:run", "bench": "mjxbot.bench:run_command",
+            "mobilesim": "mjxbot.mobilesim.command:run"}
 
 EPILOG_REPLAY = """example:
   mjxbot replay --map map1 --gains seed --seconds 600 --seed 0 --plot map1.png
@@ -89,6 +95,12 @@ def add_physics_options(p: argparse.ArgumentParser, defaults: bool = True) -> No
                               f"cycle (default {PHYSICS.contact_slots})")
 
 
+def add_engine_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--engine", choices=("auto", "mjx", "mujoco"), default="auto",
+                   help="who computes the contacts: MJX, or C MuJoCo on all cores (default "
+                        "auto: mujoco on a CPU, mjx on a GPU or TPU)")
+
+
 def add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gains", default="seed",
                    help="'seed' (P=0.02 I=0 D=2, the report's) or a gains file "
@@ -102,6 +114,7 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.5,
                    help="uniform sonar noise, peak to peak (default 0.5, MobileSim's)")
     add_physics_options(p)
+    add_engine_option(p)
 
 
 def build_parser() -> Parser:
@@ -128,9 +141,9 @@ def build_parser() -> Parser:
                         help="watch in MuJoCo's viewer (needs a display)")
 
     ev = sub.add_parser(
-        "eval", help="many robots on several maps in MJX: one row per map",
-        description="Run the batch in MJX (CPU or GPU) and report each metric's mean and "
-                    "spread over robots, per map.", epilog=EPILOG_EVAL,
+        "eval", help="many robots on several maps: one row per map",
+        description="Run a batch of robots (MJX, or C MuJoCo on a CPU) and report each "
+                    "metric's mean and spread over robots, per map.", epilog=EPILOG_EVAL,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ev.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps: built-in names or files (default: all "
@@ -149,29 +162,24 @@ def build_parser() -> Parser:
                     "gains with the seed's on fresh seeds and long episodes. Options left "
                     "out take defaults sized for the device (--scale).",
         epilog=EPILOG_TUNE, formatter_class=argparse.RawDescriptionHelpFormatter)
-    tune.add_argument("--maps", help="maps to tune on (default map1,map2,map3); random:N "
-                                     "draws N procedural rooms from --seed")
-    tune.add_argument("--robots", type=positive_int, help="robots per map and candidate")
-    tune.add_argument("--generations", type=positive_int, help="generations to run")
-    tune.add_argument("--seconds", type=positive_float,
-                      help="simulated seconds per robot in a generation")
-    tune.add_argument("--optimizer", choices=("es", "cmaes", "grid"),
-                      help="evolution strategy (default), CMA-ES, or P x D grid")
-    tune.add_argument("--population", type=positive_int,
-                      help="candidates per generation (grid: points per axis)")
-    tune.add_argument("--seed", type=non_negative_int, help="random seed (default 0)")
-    tune.add_argument("--controller", choices=("seed", "fixed"),
-                      help="controller variant to tune (default seed)")
-    tune.add_argument("--objective", metavar="METRIC[+METRIC]",
-                      help="wall-follow error to minimise: rmse_mm (default), "
-                           "true_rmse_mm, settled_rmse_mm, seed_rmse_mm, or a sum such as "
-                           "rmse_mm+settled_rmse_mm")
+    from tuning.settings import HELP, OPTIMIZERS
+
+    tune.add_argument("--maps", help=HELP["maps"])
+    tune.add_argument("--robots", type=positive_int, help=HELP["robots"])
+    tune.add_argument("--generations", type=positive_int, help=HELP["generations"])
+    tune.add_argument("--seconds", type=positive_float, help=HELP["seconds"])
+    tune.add_argument("--optimizer", choices=OPTIMIZERS, help=HELP["optimizer"])
+    tune.add_argument("--population", type=positive_int, help=HELP["population"])
+    tune.add_argument("--seed", type=non_negative_int, help=HELP["seed"])
+    tune.add_argument("--controller", choices=("seed", "fixed"), help=HELP["controller"])
+    tune.add_argument("--objective", metavar="METRIC[+METRIC]", help=HELP["objective"])
+    tune.add_argument("--error-scale", choices=("relative", "mm"),
+                      help=HELP["relative_error"])
+    tune.add_argument("--grid-offsets", type=positive_int, help=HELP["grid_offsets"])
     tune.add_argument("--start-gains", metavar="GAINS",
                       help="where the search starts: 'seed' (default) or a gains file")
-    tune.add_argument("--eval-robots", type=positive_int,
-                      help="robots per map in the final comparison")
-    tune.add_argument("--eval-seconds", type=positive_float,
-                      help="episode length of the final comparison (default 600)")
+    tune.add_argument("--eval-robots", type=positive_int, help=HELP["eval_robots"])
+    tune.add_argument("--eval-seconds", type=positive_float, help=HELP["eval_seconds"])
     tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                       help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
                            "uses tens of thousands of robots; auto picks by the JAX device")
@@ -182,7 +190,10 @@ def build_parser() -> Parser:
                       help="continue the run saved in this checkpoint")
     weights = tune.add_argument_group("objective weights (see the README)")
     weights.add_argument("--collision-mm", type=non_negative_float,
-                         help="penalty per robot-wall contact event (default 200)")
+                         help="penalty per stall, a move a wall blocked (default 200)")
+    weights.add_argument("--stuck-mm", type=non_negative_float,
+                         help="penalty per robot that stopped moving for 10 s or more "
+                              "(default 2000)")
     weights.add_argument("--clearance-mm-per-mm", type=non_negative_float,
                          help="penalty per mm closer than 100 mm to a wall (default 2)")
     weights.add_argument("--coverage-mm-per-percent", type=non_negative_float,
@@ -194,6 +205,7 @@ def build_parser() -> Parser:
     weights.add_argument("--oscillation-mm-per-deg-s", type=non_negative_float,
                          help="penalty per deg/s of RMS heading rate (default 0)")
     add_physics_options(tune, defaults=False)
+    add_engine_option(tune)
 
     export = sub.add_parser(
         "export", help="write a gains file in another form (an ARIA C++ header)",
@@ -210,6 +222,8 @@ def build_parser() -> Parser:
                     "same robot stepped one at a time in C MuJoCo on one core.",
         epilog=EPILOG_BENCH, formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("--robots", help="comma-separated batch sizes (default: by device)")
+    bench.add_argument("--engine", choices=("auto", "mjx", "mujoco", "both"), default="both",
+                       help="who computes the contacts (default both, side by side)")
     bench.add_argument("--maps", default="map1,map2,map3",
                        help="maps the robots are spread over (default: the built-in three)")
     bench.add_argument("--seconds", type=positive_float, default=10.0,
@@ -217,11 +231,11 @@ def build_parser() -> Parser:
     bench.add_argument("--repeats", type=positive_int, default=2,
                        help="timed runs per size, best kept (default 2)")
     bench.add_argument("--baseline-seconds", type=non_negative_float, default=60.0,
-                       help="simulated seconds of the C MuJoCo baseline (0: skip)")
+                       help="simulated seconds of each baseline (0: skip them)")
     bench.add_argument("--variants", action="store_true",
-                       help="also measure each physics/compilation variant side by side")
+                       help="also measure each setting's variant side by side")
     bench.add_argument("--variant-robots", type=positive_int,
-                       help="batch size for the variants (default: 512 CPU, 16384 GPU)")
+                       help="batch size for the variants (default: 512 CPU, 32768 GPU)")
     bench.add_argument("--json", metavar="PATH", help="write all numbers as JSON")
     bench.add_argument("--plot", metavar="PATH.png", help="plot throughput against robots")
     add_physics_options(bench)
@@ -262,10 +276,14 @@ def build_parser() -> Parser:
     ms.add_argument("--runtime-gains", action="store_true",
                     help="pass the gains on the controller's command line instead of "
                          "compiling in the exported ARIA header")
+    ms.add_argument("--probe", type=positive_int, metavar="N",
+                    help="instead: place the robot at N poses per map and compare "
+                         "MobileSim's 24 sonar ranges with mjxbot's")
     ms.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
     ms.add_argument("--plot", metavar="PATH.png",
                     help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
     add_physics_options(ms)
+    add_engine_option(ms)
 
     maps_cmd = sub.add_parser(
         "maps", help="list the built-in maps or check a map file",
@@ -288,10 +306,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
     try:
-        from mjxbot import commands, evaluate
+        from mjxbot import evaluate
 
         evaluate.start_distributed(os.environ)
-        return getattr(commands, f"run_{args.command}")(args)
+        module, function = COMMANDS[args.command].split(":")
+        return getattr(importlib.import_module(module), function)(args)
+    except SettingError as err:
+        value = getattr(args, err.field.rsplit(".", 1)[-1], None)
+        shown = f" {value:g}" if isinstance(value, float) else f" {value}" if value else ""
+        sys.stderr.write(f"mjxbot {args.command}: error: {err.flag}{shown}: {err}\n")
+        return EXIT_USAGE
     except InputError as err:
         sys.stderr.write(f"mjxbot {args.command}: error: {err}\n")
         return EXIT_USAGE

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from mjxbot import units
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, SettingError
 from mjxbot.peoplebot import CONTROL_PERIOD_MS
 
 CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)  # ARIA's cycle, MobileSim's update
@@ -21,3 +21,13 @@ class PhysicsConfig:
         """Refuses settings the model cannot run, with one line saying why."""
         if not 1 <= self.contact_slots <= 64:
             raise InputError(f"contact slots {self.contact_slots} is outside 1..64")
+
+
+def cycles(seconds: float, field: str = "seconds") -> int:
+    """The number of control cycles in ``seconds``; a `SettingError` on ``field`` unless
+    it is a positive multiple of the control period."""
+    n = round(seconds / CONTROL_PERIOD_S)
+    if not n >= 1 or abs(n * CONTROL_PERIOD_S - seconds) > 1e-6:
+        raise SettingError(field, f"{seconds:g} s is not a positive multiple of the "
+                                  f"{CONTROL_PERIOD_S:g} s control period")
+    return n

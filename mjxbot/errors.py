@@ -25,3 +25,16 @@ class InputError(Exception):
         if self.path and self.line is not None:
             where += f":{self.line}"
         return f"{where}: {self.message}" if where else self.message
+
+
+class SettingError(InputError):
+    """A setting's value is wrong; ``field`` names the setting (e.g. ``eval_seconds``), so
+    the command line can name its flag."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.field.rsplit(".", 1)[-1].replace("_", "-")

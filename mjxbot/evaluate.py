@@ -11,21 +11,13 @@ import numpy as np
 from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from mjxbot import controller, robot, sim, world
+from mjxbot import config, controller, engines, robot, sim, world
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
 
 # Chunks of cycles per call of `sim.advance`: small enough for a live progress bar, large
 # enough that the calls' overhead does not show.
 CHUNKS = 20
-
-
-def n_cycles(seconds: float) -> int:
-    cycles = round(seconds / sim.PERIOD_S)
-    if cycles < 1 or abs(cycles * sim.PERIOD_S - seconds) > 1e-6:
-        raise InputError(f"--seconds {seconds:g} must be a positive multiple of "
-                         f"{sim.PERIOD_S:g} s (the control period)")
-    return cycles
 
 
 def start_distributed(environ: Mapping[str, str]) -> None:
@@ -97,14 +89,16 @@ def gather(tree):
 class Evaluator:
     """A compiled batch for fixed maps, robots per map and settings; gains vary freely."""
 
-    def __init__(self, maps: list[Map], cfg: sim.SimConfig, n_robots: int):
+    def __init__(self, maps: list[Map], cfg: sim.SimConfig, n_robots: int,
+                 engine: str = "auto"):
         cfg.physics.validate()
         if n_robots < 1:
             raise InputError(f"--robots must be at least 1, got {n_robots}")
         self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
         self.robot = robot.build(cfg.physics)
-        self.physics, self.world = replicate((
-            sim.put_physics(self.robot), jax.tree.map(jnp.asarray, world.build(maps))))
+        self.engine_name = engines.resolve(engine)
+        self.world = replicate(jax.tree.map(jnp.asarray, world.build(maps)))
+        self.engines: dict[int, object] = {}  # by batch size
         self.compile_s = self.run_s = 0.0  # of the last run
         self.sharding = None  # how the last run's robots were spread over devices
 
@@ -121,7 +115,7 @@ class Evaluator:
         ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk;
         ``elapsed_s`` and `run_s` leave out compilation, which `compile_s` holds.
         """
-        total = n_cycles(seconds)
+        total = config.cycles(seconds)
         gain_sets = jax.tree.map(lambda a: jnp.atleast_1d(jnp.asarray(a, jnp.float32)),
                                  gain_sets)
         n_sets = int(gain_sets.p.shape[0])
@@ -144,17 +138,21 @@ class Evaluator:
              jax.random.key_data(batch.keys), jnp.asarray(poses), seeds), n)
         keys = jax.random.wrap_key_data(key_data)
         state = sim.start(self.cfg, self.world, map_index, keys, poses, seeds)
+        size = int(map_index.shape[0])
+        if size not in self.engines:
+            self.engines[size] = engines.make(self.engine_name, self.robot, size, replicate)
+        engine = self.engines[size]
         began = time.perf_counter()
-        state = sim.advance(self.cfg, self.physics, self.world, map_index, gains, state,
-                            0)  # compiles (once per shape), runs nothing
+        state = engine.advance(self.cfg, self.world, map_index, gains, state,
+                               1 if engine.name == "mujoco" else 0)  # compiles
         jax.block_until_ready(state.touched)
         self.compile_s = time.perf_counter() - began
+        done = 1 if engine.name == "mujoco" else 0  # the compiling call ran one cycle
         chunk = max(1, -(-total // CHUNKS))
-        done, began = 0, time.perf_counter()
+        began = time.perf_counter()
         while done < total:
             step = min(chunk, total - done)
-            state = sim.advance(self.cfg, self.physics, self.world, map_index, gains, state,
-                                step)
+            state = engine.advance(self.cfg, self.world, map_index, gains, state, step)
             done += step
             if progress is not None:
                 jax.block_until_ready(state.touched)

@@ -1,23 +1,23 @@
-"""The gains file: tuned PID gains and how they were obtained (versioned JSON).
+"""The gains file: tuned PID gains and how they were obtained (versioned JSON). This
+module owns the format both ways: `record` and `write` make one, `load` reads one.
 
 Required fields: ``schema`` ("mjxbot-gains"), ``schema_version``, ``controller`` (a
 controller variant) and ``gains`` with finite numbers ``p``, ``i``, ``d``, ``i_min``,
 ``i_max`` in the seed's units (degrees of heading change per cycle per mm of error).
-Everything else is a record of provenance (setpoint, FSM parameters, maps, seeds,
-optimiser, metrics, software, device, date, command). Files are written atomically.
+Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, how the
+gains were tuned, their evaluation, software, device, date, command). Files are written
+atomically.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import warnings
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from mjxbot import controller
+from mjxbot import controller, files
 from mjxbot.errors import InputError
 
 SCHEMA = "mjxbot-gains"
@@ -33,9 +33,9 @@ UNITS = {
     "i_min": "mm (integrator clamp)",
     "i_max": "mm (integrator clamp)",
 }
-KNOWN_FIELDS = {"schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
-                "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
-                "created", "command", "resumed_with"}
+FIELDS = ("schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
+          "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
+          "created", "command", "resumed_with")
 
 
 class GainsFile(NamedTuple):
@@ -95,7 +95,7 @@ def load(path: str | Path) -> GainsFile:
         gains[name] = float(value)
     if gains["i_min"] > gains["i_max"]:
         raise InputError("gains.i_min is greater than gains.i_max", path)
-    unknown = sorted(set(record) - KNOWN_FIELDS) + sorted(
+    unknown = sorted(set(record) - set(FIELDS)) + sorted(
         f"gains.{k}" for k in set(values) - set(GAIN_FIELDS))
     if unknown:
         warnings.warn(f"{path}: ignoring unknown field(s) {', '.join(unknown)}",
@@ -103,29 +103,22 @@ def load(path: str | Path) -> GainsFile:
     return GainsFile(controller.Gains(**gains), variant, record)
 
 
-def write_atomic(path: str | Path, data: bytes) -> None:
-    """Writes ``data`` to a temporary file of its own beside ``path``, then renames it into
-    place: a reader (or another process writing the same file) never sees half of it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # as open() would have made it, not mkstemp's 0600
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def record(g: controller.Gains, variant: str, fsm: controller.FsmParams,
+           control_period_ms: int, tuning: dict | None, evaluation: dict | None,
+           provenance: dict[str, Any], command: str, resumed_with: list[str]) -> dict:
+    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``."""
+    content = {
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "controller": variant,
+        "gains": {k: float(v) for k, v in g._asdict().items()}, "units": UNITS,
+        "setpoint_mm": fsm.follow_wall_distance_mm, "control_period_ms": control_period_ms,
+        "fsm": fsm._asdict(), "tuning": tuning, "evaluation": evaluation,
+        "software": provenance["software"], "device": provenance["device"],
+        "created": provenance["created"], "command": command, "resumed_with": resumed_with,
+    }
+    assert tuple(content) == FIELDS
+    return content
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_json_atomic(path: str | Path, payload: dict) -> None:
-    write_atomic(path, (json.dumps(payload, indent=2) + "\n").encode("utf-8"))
+def write(path: str | Path, content: dict) -> None:
+    """Writes a gains file (atomically)."""
+    files.write_json_atomic(path, content)

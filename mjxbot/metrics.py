@@ -12,9 +12,10 @@ contiguous follow cycles on one side.
   (sonar 0 or 7) to the nearest wall surface;
 - ``follow_fraction``: share of cycles that started in a FOLLOW state;
 - ``collisions``: robot-wall contact events (cycles in contact after cycles free);
-- ``min_clearance_mm``: smallest gap between the footprint and any wall, leaving out the
-  cycles before the robot first gets farther from the walls than it started in which it is
-  no closer than it started (a start near a wall is not the controller's doing);
+- ``min_clearance_mm``: smallest gap between the footprint and any solid, leaving out the
+  cycles before the robot first gets `RELEASE_MM` farther from the walls than it started
+  in which it is no closer than it started (a start near a wall is not the controller's
+  doing); gaps are measured up to 150 mm (`world.REACH_M`), larger ones read as 150;
   ``start_clearance_mm``: the gap at the start;
 - ``stalled_fraction``: share of cycles in which the robot could not move as commanded
   (MobileSim's stall flag; in mjxbot, a move blocked by a wall);
@@ -40,11 +41,15 @@ EPISODE_MIN_CYCLES = 30
 STUCK_CYCLES = 100  # 10 s without motion
 STILL_MM = 20.0  # motion smaller than this (and than STILL_DEG) is no motion
 STILL_DEG = 5.0
+RELEASE_MM = 50.0
 FAILURES = ("", "NaN in the physics state", "left the map", "inside a wall",
             "flung faster than the robot can drive")
 # Thresholds of the failure checks (SI).
 LEFT_MAP_MARGIN_M = 1.0
-INSIDE_WALL_M = 0.05
+# Stage turns a robot in place even into a wall (only translation is checked), which can
+# sink a corner of the octagon up to 119 mm (its 332 mm reach less its 212.5 mm side);
+# deeper than this is no motion MobileSim makes: a bug.
+INSIDE_WALL_M = 0.15
 FLUNG_SPEED_M_S = 1.5
 FLUNG_TURN_RAD_S = 4.0
 
@@ -146,7 +151,7 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     f = jnp.float32
     first = acc.cycles == 0
     start_clearance = jnp.where(first, rec.clearance_mm, acc.start_clearance_mm)
-    released = acc.released | (rec.clearance_mm > start_clearance)
+    released = acc.released | (rec.clearance_mm > start_clearance + RELEASE_MM)
     turned = jnp.abs((rec.pose[2] - acc.still_pose[2] + 180.0) % 360.0 - 180.0)
     shift = jnp.hypot(rec.pose[0] - acc.still_pose[0], rec.pose[1] - acc.still_pose[1])
     moved = first | (shift > STILL_MM) | (turned > STILL_DEG)

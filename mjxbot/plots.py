@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
 
-from mjxbot import controller, gains, units
+from mjxbot import controller, files, units
 from mjxbot.maps import Map
 
 STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e")
@@ -107,7 +107,7 @@ def save(fig, path: str | Path) -> None:
     png = io.BytesIO()
     fig.savefig(png, format="png")
     plt.close(fig)
-    gains.write_atomic(path, png.getvalue())
+    files.write_atomic(path, png.getvalue())
 
 
 def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
@@ -178,23 +178,26 @@ def heatmap(path: str | Path, p: np.ndarray, d: np.ndarray, values: np.ndarray,
     save(fig, path)
 
 
-def throughput(path: str | Path, sweep: list[dict], baseline: dict | None, title: str) -> None:
-    """Robot-steps per second against robots (log-log), with the C MuJoCo baseline."""
-    ok = [row for row in sweep if "robot_steps_per_s" in row]
+def throughput(path: str | Path, sweep: list[dict], baselines: list[dict],
+               title: str) -> None:
+    """Robot-cycles per second against robots (log-log), one line per engine, with the
+    baselines as horizontal lines."""
     fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
-    ax.plot([r["robots"] for r in ok], [r["robot_steps_per_s"] for r in ok], "-o",
-            label="MJX batch: full rollout")
-    if baseline:
-        ax.axhline(baseline["robot_steps_per_s"], color="black", linestyle="--",
-                   label="C MuJoCo, one robot, one core (replay path)")
-    for row in ok:
-        ax.annotate(f"{row['robot_steps_per_s']:.2g}", (row["robots"],
-                                                      row["robot_steps_per_s"]),
-                    textcoords="offset points", xytext=(0, 6), fontsize=7, ha="center")
+    for engine in sorted({row["engine"] for row in sweep}):
+        ok = [r for r in sweep if r["engine"] == engine and "robot_cycles_per_s" in r]
+        ax.plot([r["robots"] for r in ok], [r["robot_cycles_per_s"] for r in ok], "-o",
+                label=f"full pipeline, {engine} engine")
+        for row in ok:
+            ax.annotate(f"{row['robot_cycles_per_s']:.2g}",
+                        (row["robots"], row["robot_cycles_per_s"]), textcoords="offset points",
+                        xytext=(0, 6), fontsize=7, ha="center")
+    for row, style in zip(baselines, ("--", ":", "-.")):
+        ax.axhline(row["robot_cycles_per_s"], color="black", linestyle=style,
+                   label=f"{row['baseline']} ({row['robots']} robots)")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("robots in the batch")
-    ax.set_ylabel("robot-steps per second")
+    ax.set_ylabel("robot-cycles per second (100 ms of robot time each)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)

@@ -129,7 +129,7 @@ def rasterize(segments_m: np.ndarray, points_m: np.ndarray,
     half = world_half_size(bounds_m, res)
     per_line = [np.array(line_cells(*seg, half, res), np.int64).reshape(-1, 2)
                 for seg in np.asarray(segments_m, np.float64).reshape(-1, 4)]
-    cells = np.concatenate(per_line + [point_cells(points_m, half, res)])
+    cells = np.concatenate([*per_line, point_cells(points_m, half, res)])
     x0, y0, x1, y1 = bounds_m
     pad = round(PAD_M / res)
     lo = np.array([cell_index(x0, res), cell_index(y0, res)]) - pad
@@ -146,21 +146,23 @@ def rasterize(segments_m: np.ndarray, points_m: np.ndarray,
 def distance_field(occupied: np.ndarray, cap: int = FIELD_CAP) -> np.ndarray:
     """Each cell's Chebyshev distance (in cells) to the nearest occupied cell, capped:
     0 on occupied cells; every cell closer than ``d`` (in both axes) to a cell of value ``d``
-    is free. As uint8."""
-    nx, ny = occupied.shape
-    big = np.iinfo(np.int32).max // 2
-    # Along x: distance to the nearest occupied cell in the same row of constant j.
-    along = np.where(occupied, 0, big).astype(np.int64)
-    for i in range(1, nx):
-        along[i] = np.minimum(along[i], along[i - 1] + 1)
-    for i in range(nx - 2, -1, -1):
-        along[i] = np.minimum(along[i], along[i + 1] + 1)
-    # Then in y: min over offsets k of max(along[., j + k], |k|), up to the cap.
-    field = np.minimum(along, cap)
-    for k in range(1, cap):
-        shifted_up = np.full_like(along, big)
-        shifted_up[:, :-k] = along[:, k:]
-        shifted_down = np.full_like(along, big)
-        shifted_down[:, k:] = along[:, :-k]
-        field = np.minimum(field, np.maximum(np.minimum(shifted_up, shifted_down), k))
-    return np.minimum(field, cap).astype(np.uint8)
+    is free. As uint8.
+
+    Grows the occupied set by one cell (a 3 x 3 dilation) ``cap`` times and counts, per
+    cell, the rounds it was still free: boolean work only, a fraction of a second for a
+    50 m map."""
+    reach = np.array(occupied, bool)
+    grown = np.empty_like(reach)
+    field = np.zeros(reach.shape, np.uint8)
+    for _ in range(cap):
+        free = ~reach
+        if not free.any():
+            break
+        field += free
+        grown[...] = reach
+        grown[1:] |= reach[:-1]
+        grown[:-1] |= reach[1:]
+        reach[...] = grown
+        reach[:, 1:] |= grown[:, :-1]
+        reach[:, :-1] |= grown[:, 1:]
+    return field

@@ -19,8 +19,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjxbot import units
 from mjxbot import peoplebot as pb
+from mjxbot import units
 from mjxbot.config import PhysicsConfig
 
 SLOT_HALF_HEIGHT_M = 0.3
@@ -29,8 +29,9 @@ BODY_CENTRE_Z_M = units.mm_to_m(pb.SONAR_HEIGHT_MM)
 PARKED_SLOT_M = 1000.0  # where unused slots wait, far from any robot
 
 
-def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
-    """The MJCF text of the PeopleBot world."""
+def mjcf(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False) -> str:
+    """The MJCF text of the PeopleBot world; with ``contact_sensor``, a sensor reporting
+    the robot's contacts and the deepest one's distance (for C MuJoCo's batch)."""
     physics.validate()
     hz = BODY_HALF_HEIGHT_M
     boxes = [tuple(units.mm_to_m(v) for v in half) for half in pb.collision_boxes_mm()]
@@ -51,6 +52,8 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
     inertia = pb.MASS_KG * (units.mm_to_m(pb.LENGTH_MM) ** 2
                             + units.mm_to_m(pb.WIDTH_MM) ** 2) / 12.0
     period = units.ms_to_s(pb.CONTROL_PERIOD_MS)
+    sensor = ('  <sensor>\n    <contact name="touch" body1="robot" data="found dist" '
+              'reduce="mindist" num="1"/>\n  </sensor>\n') if contact_sensor else ""
     return f"""<mujoco model="peoplebot">
   <compiler angle="degree"/>
   <option timestep="{period}" gravity="0 0 0">
@@ -76,7 +79,7 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig()) -> str:
 {sonars}
     </body>
   </worldbody>
-</mujoco>
+{sensor}</mujoco>
 """
 
 

@@ -68,6 +68,7 @@ class Move(NamedTuple):
     start: jnp.ndarray  # (3,) pose before: x m, y m, heading rad
     target: jnp.ndarray  # (3,) pose after
     vel: jnp.ndarray  # (2,) forward m/s, turn rad/s that Stage computed for it
+    target_clearance_mm: jnp.ndarray  # gap between the robot at the target and a solid
 
 
 class Carry(NamedTuple):
@@ -78,6 +79,7 @@ class Carry(NamedTuple):
     early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
     move: Move
     odom: jnp.ndarray  # (3,) MobileSim's odometric pose (m, rad), zero at the start
+    clearance_mm: jnp.ndarray  # gap between the robot where it is and the nearest solid
     key: jax.Array
     cycle: jnp.ndarray  # int32
     metrics: metrics.Accumulator
@@ -101,7 +103,7 @@ class Actuation(NamedTuple):
     slots: robot.SlotGeometry
 
 
-def init(cfg: SimConfig, scn: world.Scenario, key: jax.Array,
+def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
          start: jnp.ndarray | None = None, srand=None) -> tuple[Carry, jnp.ndarray]:
     """A robot at a start pose drawn from ``key`` (or at ``start``, unless it is NaN),
     standing still, its controller's ``rand()`` seeded with ``srand`` (else a value drawn
@@ -117,9 +119,12 @@ def init(cfg: SimConfig, scn: world.Scenario, key: jax.Array,
     still = aria.initial_command()
     queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
     zeros = jnp.zeros(2, jnp.float32)
+    near = surroundings(w, scn, pose[0], pose[1])
+    clearance = clearance_mm(near, pose, separations(near, pose))
     carry = Carry(fsm=controller.init(srand, cfg.fsm), queue=queue, early=jnp.bool_(False),
-                  move=Move(pose, pose, zeros), odom=jnp.zeros(3, jnp.float32), key=k_run,
-                  cycle=jnp.int32(0), metrics=metrics.init())
+                  move=Move(pose, pose, zeros, clearance), odom=jnp.zeros(3, jnp.float32),
+                  clearance_mm=clearance, key=k_run, cycle=jnp.int32(0),
+                  metrics=metrics.init())
     return carry, jnp.bool_(False)
 
 
@@ -150,17 +155,28 @@ def surroundings(w: world.World, scn: world.Scenario, x, y) -> Surroundings:
                         w.surfaces.a[f], w.surfaces.b[f], surfaces >= 0)
 
 
-def gaps(near: Surroundings, pose):
-    """Signed gap (m) between the robot at ``pose`` and each nearby solid (inf: none)."""
+def separations(near: Surroundings, pose):
+    """The separating-axis separation (m) of the robot at ``pose`` and each nearby solid
+    (`geometry.polygon_box_separation`; inf where there is none)."""
     outline = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), *pose)
-    return jnp.where(near.solid, geometry.footprint_box_gaps(outline, near.lo, near.hi),
-                     jnp.inf)
+    return jnp.where(near.solid,
+                     geometry.footprint_box_separations(outline, near.lo, near.hi), jnp.inf)
 
 
-def ground_truth(near: Surroundings, pose):
-    """What the metrics measure from the true pose: the distances from the side
-    transducers (sonars 0 and 7) to the nearest of the map's lines and points (mm), and
-    the gap between the footprint and the nearest solid (mm)."""
+def clearance_mm(near: Surroundings, pose, seps):
+    """The gap (mm) between the robot at ``pose`` and the nearest solid (negative: the
+    depth of an overlap), exact for the two solids whose separations ``seps`` are least;
+    gaps beyond the solids' reach (`world.REACH_M`) read as that reach."""
+    outline = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), *pose)
+    _, two = jax.lax.top_k(-seps, min(2, seps.shape[0]))
+    exact = geometry.footprint_box_gaps(outline, near.lo[two], near.hi[two])
+    gap = jnp.min(jnp.where(jnp.isfinite(seps[two]), exact, jnp.inf))
+    return units.m_to_mm(jnp.minimum(gap, world.REACH_M))
+
+
+def true_distances(near: Surroundings, pose):
+    """The distances (mm) from the side transducers (sonars 0 and 7) at ``pose`` to the
+    nearest of the map's lines and points: what the metrics call true distances."""
     origins, _ = sonar.transducer_poses(pose[0], pose[1], pose[2])
 
     def side_mm(index):
@@ -168,8 +184,14 @@ def ground_truth(near: Surroundings, pose):
             origins[index], near.a, near.b)
         return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
 
-    clearance = units.m_to_mm(jnp.min(gaps(near, pose)))
-    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR), clearance
+    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR)
+
+
+def ground_truth(near: Surroundings, pose):
+    """What the metrics measure from a true pose: the true distances (mm) of both sides
+    and the clearance (mm)."""
+    left, right = true_distances(near, pose)
+    return left, right, clearance_mm(near, pose, separations(near, pose))
 
 
 def _failure(pose, vel, clearance_mm, bounds):
@@ -209,6 +231,7 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     blocked = touched & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
     pose = jnp.where(blocked, move.start, move.target)
     vel = jnp.where(blocked, 0.0, move.vel)
+    clearance = jnp.where(blocked, carry.clearance_mm, move.target_clearance_mm)
     odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error)
 
     origins, headings = sonar.transducer_poses(pose[0], pose[1], pose[2])
@@ -231,22 +254,22 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     target = motion.move(pose, vel_next, PERIOD_S)
 
     near = surroundings(w, scn, pose[0], pose[1])
-    slots, missed = robot.slots_for(near.lo, near.hi, gaps(near, target),
-                                    cfg.physics.contact_slots)
-    true_left_mm, true_right_mm, clearance_mm = ground_truth(near, pose)
+    seps = separations(near, target)
+    slots, missed = robot.slots_for(near.lo, near.hi, seps, cfg.physics.contact_slots)
+    true_left_mm, true_right_mm = true_distances(near, pose)
     record = metrics.CycleRecord(
         mode=carry.fsm.mode, readings=readings,
-        true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance_mm,
+        true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
         turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed,
-        failure=_failure(pose, vel, clearance_mm, scn.bounds), stalled=blocked,
+        failure=_failure(pose, vel, clearance, scn.bounds), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
                         units.rad_to_deg(pose[2])]))
     acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, cfg.fsm.follow_wall_distance_mm)
 
-    carry = Carry(fsm=fsm, queue=queue, early=early, move=Move(pose, target, vel_next),
-                  odom=odom,
-                  key=key, cycle=carry.cycle + 1, metrics=acc)
+    move = Move(pose, target, vel_next, clearance_mm(near, target, seps))
+    carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
+                  clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
     return carry, Actuation(target, slots), info
 
@@ -270,7 +293,8 @@ def put_physics(rb: robot.Robot) -> Physics:
     """The robot's model on this process's first device."""
     device = jax.local_devices()[0]
     mx = mjx.put_model(rb.model, device=device)
-    return Physics(mx, mjx.make_data(mx), jax.device_put(jnp.asarray(rb.slot_geoms), device))
+    slots = jax.device_put(jnp.asarray(rb.slot_geoms), device)
+    return Physics(mx, mjx.make_data(mx, device=device), slots)
 
 
 def contact_mjx(physics: Physics, act: Actuation):
@@ -301,7 +325,7 @@ def start(cfg: SimConfig, w: world.World, map_index, keys, poses=None,
     """Robots at their start poses, standing still: ``poses`` (B, 3) where given (rows of
     NaN: none), else drawn from their keys; ``srands`` (B,) seed their ``rand()``."""
     scn = _robot_scenarios(w, map_index)
-    carry, touched = jax.vmap(functools.partial(init, cfg))(scn, keys, poses, srands)
+    carry, touched = jax.vmap(functools.partial(init, cfg, w))(scn, keys, poses, srands)
     return BatchState(carry, touched)
 
 
@@ -327,6 +351,28 @@ def advance_batch(cfg: SimConfig, physics: Physics, w: world.World, map_index,
 
 # The batch's state is donated: each call reuses the memory of the last.
 advance = jax.jit(advance_batch, static_argnames=("cfg",), donate_argnames=("state",))
+
+
+@functools.partial(jax.jit, static_argnames=("cfg",))
+def step_mjx(cfg: SimConfig, physics: Physics, w: world.World, map_index,
+             gains: controller.Gains, carry: Carry, touched):
+    """One cycle of every robot with MJX's contacts, and its trace."""
+    scn = _robot_scenarios(w, map_index)
+
+    def one(scn, gains, carry, touched):
+        carry, act, info = cycle(cfg, w, scn, gains, carry, touched)
+        return carry, contact_mjx(physics, act), info
+
+    return jax.vmap(one)(scn, gains, carry, touched)
+
+
+@functools.partial(jax.jit, static_argnames=("cfg",), donate_argnames=("carry",))
+def cycle_batch(cfg: SimConfig, w: world.World, map_index, gains: controller.Gains,
+                carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
+    """One cycle of every robot of a batch, for an engine that computes the contacts
+    outside the jitted program (`engines.MujocoEngine`)."""
+    scn = _robot_scenarios(w, map_index)
+    return jax.vmap(functools.partial(cycle, cfg, w))(scn, gains, carry, touched)
 
 
 @functools.partial(jax.jit, static_argnames=("cfg",))

@@ -20,8 +20,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from mjxbot import units
 from mjxbot import peoplebot as pb
+from mjxbot import units
 from mjxbot.raster import RES_M
 
 MAX_ITERATIONS = 2048  # a bound no ray reaches: <= 2 steps per cell crossed within 5 m

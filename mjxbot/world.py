@@ -24,12 +24,14 @@ says where its map's part of each array lies.
 from __future__ import annotations
 
 import collections
+import dataclasses
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjxbot import geometry as geo
 from mjxbot import peoplebot as pb
 from mjxbot import raster, sonar, units
 from mjxbot.errors import InputError
@@ -42,23 +44,16 @@ REACH_M = 0.15
 SURFACE_REACH_M = 1.35  # true distances matter up to twice the setpoint + offsets
 MAX_INDEXED = 1024  # the most solids or surfaces listed for one coarse cell
 FREE_CELL_M = 0.1  # free-space cell; coarser for large maps
-MAX_FREE_GRID = 1000  # free-space cells along the longer side at most
+MAX_FREE_CELLS = 1_000_000  # free-space cells per map at most
+MAX_GRID_CELLS = 50_000_000  # Stage cells per map, a byte each: about 140 m x 140 m
 MAX_FREE_POINTS = 4096
 START_MODES = ("free", "map")
 
 
 def footprint_m() -> np.ndarray:
-    """The robot's collision shape: two boxes' corners (2, 4, 2) in m, robot frame.
-
-    Their union is the cross whose convex hull is MobileSim's octagon, centred on the
-    centre of rotation as Stage tests it: against a straight wall it behaves exactly like
-    the octagon; only a convex corner can reach up to 76 mm into a chamfer.
-    """
-    boxes = []
-    for hx, hy in pb.collision_boxes_mm():
-        corners = np.array([(hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)])  # ccw
-        boxes.append(units.mm_to_m(corners))
-    return np.stack(boxes)
+    """The robot's outline as Stage tests it: MobileSim's octagon, (1, 8, 2) in m, robot
+    frame, counter-clockwise, centred on the centre of rotation."""
+    return units.mm_to_m(pb.footprint_polygon_mm())[None]
 
 
 def turning_radius_m() -> float:
@@ -123,20 +118,23 @@ def _runs(cells: np.ndarray, along: int) -> np.ndarray:
     return np.concatenate([c[starts], c[ends]], axis=1)
 
 
+def _keys(cells: np.ndarray) -> np.ndarray:
+    return cells[:, 0] * (1 << 32) + cells[:, 1]
+
+
 def solids_of(grid: raster.Raster, segments_m: np.ndarray) -> Solids:
-    """The occupied cells as boxes: each line's cells in runs along its main direction,
-    then the cells no line marked (points) in runs along x."""
-    runs = []
+    """The occupied cells as disjoint boxes: each line's cells (those no earlier line took)
+    in runs along its main direction, then the cells no line marked (points) in runs
+    along x."""
+    runs, taken = [], np.zeros(0, np.int64)
     for seg, cells in zip(np.asarray(segments_m).reshape(-1, 4), grid.line_cells):
+        cells = np.unique(cells, axis=0)
+        cells = cells[~np.isin(_keys(cells), taken)]
+        taken = np.concatenate([taken, _keys(cells)])
         along = 0 if abs(seg[2] - seg[0]) >= abs(seg[3] - seg[1]) else 1
-        runs.append(_runs(np.unique(cells, axis=0), along))
-    marked = np.concatenate(grid.line_cells) if grid.line_cells else np.zeros((0, 2), int)
+        runs.append(_runs(cells, along))
     occupied = np.argwhere(grid.occupied) + np.array(grid.origin)
-    if len(marked):
-        occupied_keys = occupied[:, 0] * (1 << 32) + occupied[:, 1]
-        marked_keys = marked[:, 0] * (1 << 32) + marked[:, 1]
-        occupied = occupied[~np.isin(occupied_keys, marked_keys)]
-    runs.append(_runs(occupied, 0))
+    runs.append(_runs(occupied[~np.isin(_keys(occupied), taken)], 0))
     runs = np.concatenate(runs).reshape(-1, 4)
     res = grid.res
     return Solids(lo=(runs[:, :2] * res).astype(np.float32),
@@ -184,9 +182,9 @@ def _table(lists: list[list[int]]) -> np.ndarray:
 
 def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndarray, float]:
     """Centres (P, 2) of the cells from which the robot can turn in place, reachable from
-    the map's starts (mm), on a grid of at most MAX_FREE_GRID cells a side."""
+    the map's starts (mm), on a grid of at most MAX_FREE_CELLS cells."""
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
-    cell = max(FREE_CELL_M, max(x1 - x0, y1 - y0) / MAX_FREE_GRID)
+    cell = max(FREE_CELL_M, float(np.sqrt((x1 - x0) * (y1 - y0) / MAX_FREE_CELLS)))
     xs, ys = np.arange(x0 + cell / 2, x1, cell), np.arange(y0 + cell / 2, y1, cell)
     if len(xs) == 0 or len(ys) == 0:
         raise InputError("the map has no free space (its walls span no area)", m.source)
@@ -219,6 +217,7 @@ def _geometry(m: Map) -> MapGeometry:
     segments = units.mm_to_m(m.walls_mm)
     points = units.mm_to_m(m.points_mm)
     bounds = tuple(units.mm_to_m(v) for v in m.bounds_mm)
+    _check_size(m, bounds)
     grid = raster.rasterize(segments, points, bounds)
     field = raster.distance_field(grid.occupied)
     solids = solids_of(grid, segments)
@@ -235,6 +234,7 @@ def _geometry(m: Map) -> MapGeometry:
         np.maximum(surfaces.a, surfaces.b), SURFACE_REACH_M)
     index = Index(origin.astype(np.float32), shape, _table(solid_lists),
                   _table(surface_lists))
+    _check_starts(m, solids)
     free, cell = _free_space(m, field, grid)
     return MapGeometry(grid, field, solids, surfaces, index, free, cell,
                        over_solids + over_surfaces)
@@ -360,10 +360,22 @@ def sample_start(scn: Scenario, key: jax.Array, mode: str = "free") -> jnp.ndarr
     return jnp.concatenate([xy, heading[None]])
 
 
-def check_starts(m: Map) -> None:
+def _check_size(m: Map, bounds: tuple[float, float, float, float]) -> None:
+    """The map's grid fits in memory (one-line error otherwise)."""
+    x0, y0, x1, y1 = bounds
+    width, height = x1 - x0 + 2 * raster.PAD_M, y1 - y0 + 2 * raster.PAD_M
+    cells = (width / raster.RES_M) * (height / raster.RES_M)
+    if cells > MAX_GRID_CELLS:
+        raise InputError(f"spans {x1 - x0:.0f} m x {y1 - y0:.0f} m: its "
+                         f"{units.m_to_mm(raster.RES_M):.0f} mm grid would have "
+                         f"{cells / 1e6:.0f} million cells, more than "
+                         f"{MAX_GRID_CELLS / 1e6:.0f} million", m.source)
+
+
+def _check_starts(m: Map, solids: Solids) -> None:
     """Every start of the map leaves the robot clear of the solids (one-line error)."""
     for k, (x, y, th) in enumerate(m.starts):
-        clearance = start_clearance_mm(m, x, y, th)
+        clearance = _clearance_mm(solids, x, y, th)
         if clearance <= 0.0:
             line = m.start_line(k)
             why = "" if line else " (no RobotHome or Dock cairn: MobileSim starts at 0 0 0)"
@@ -371,15 +383,27 @@ def check_starts(m: Map) -> None:
                              f"(by {-clearance:.0f} mm){why}", m.source, line)
 
 
+def _clearance_mm(solids: Solids, x_mm: float, y_mm: float, th_deg: float) -> float:
+    pose = np.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)])
+    if len(solids.lo) == 0:
+        return np.inf
+    distance = _box_distance(solids.lo, solids.hi, pose[:2], pose[:2])
+    nearest = np.resize(np.argsort(distance)[:64], 64)  # one shape: compiled once
+    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
+    gaps = geo.footprint_box_gaps(outline, jnp.asarray(solids.lo[nearest]),
+                                  jnp.asarray(solids.hi[nearest]))
+    return float(units.m_to_mm(jnp.min(gaps)))
+
+
 def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:
     """Gap between the robot placed at a pose and the nearest solid (negative: overlap)."""
-    from mjxbot import geometry as geo
+    return _clearance_mm(geometry(m).solids, x_mm, y_mm, th_deg)
 
-    g = geometry(m)
-    pose = np.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)])
-    distance = _box_distance(g.solids.lo, g.solids.hi, pose[:2], pose[:2])
-    nearest = np.argsort(distance)[:64]
-    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
-    gaps = geo.footprint_box_gaps(outline, jnp.asarray(g.solids.lo[nearest]),
-                                  jnp.asarray(g.solids.hi[nearest]))
-    return float(units.m_to_mm(jnp.min(gaps)))
+
+def shifted(m: Map, dx_mm: float, dy_mm: float) -> Map:
+    """The map moved by (dx, dy) mm: the same room lying differently on Stage's grid."""
+    move = np.array([dx_mm, dy_mm])
+    return dataclasses.replace(
+        m, name=f"{m.name}@{dx_mm:+.0f}{dy_mm:+.0f}",
+        walls_mm=m.walls_mm + np.tile(move, 2), points_mm=m.points_mm + move,
+        starts=m.starts + np.array([dx_mm, dy_mm, 0.0]))

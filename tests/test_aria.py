@@ -55,13 +55,26 @@ def test_reflect_targets_heading_plus_delta_in_whole_degrees():
     assert int(cmd.heading_deg) == -177  # 182.7 wraps to -177.3, rounds to -177
 
 
-@pytest.mark.parametrize("delta, stopped", [(0.49, True), (-0.49, True), (0.5, False),
-                                            (-0.5, False), (0.0, True), (30.0, False)])
-def test_reflect_stops_rotation_for_deltas_under_half_a_degree(delta, stopped):
+@pytest.mark.parametrize("delta, stopped", [(0.49, True), (-0.49, True), (0.5, True),
+                                            (0.51, False), (-0.5, False), (0.0, True),
+                                            (30.0, False)])
+def test_reflect_stops_rotation_when_the_delta_rounds_to_zero(delta, stopped):
+    """ARIA rounds with floor(x + 0.49): -0.49 <= delta < 0.51 sends a rotation stop."""
     cmd = aria.reflect(jnp.int32(0), jnp.float32(delta), jnp.float32(10.0))
     assert bool(cmd.rot_stopped) == stopped
 
 
-def test_round_half_away_from_zero_like_c():
-    x = jnp.array([0.5, 1.5, 2.5, -0.5, -2.5, 2.49])
-    assert np.asarray(aria.round_half_away(x)).tolist() == [1, 2, 3, -1, -3, 2]
+def test_round_is_arias_floor_of_x_plus_0_49():
+    x = jnp.array([0.5, 0.51, 1.5, 2.5, -0.5, -0.49, -2.5, 2.49])
+    assert np.asarray(aria.round_aria(x)).tolist() == [0, 1, 1, 2, -1, 0, -3, 2]
+
+
+@pytest.mark.parametrize("odom_deg, aria_deg", [
+    # MobileSim sends whole degrees in its units (0.001534 rad, truncated); ARIA reads them
+    # back with peoplebot-sh.p's 0.00153: 90 deg is 1023 units, read as 89.679 deg.
+    (0.0, 0.0), (90.0, 89.6788), (-90.0, -89.6788), (45.4, 44.7956), (179.8, 179.4452),
+    (-179.8, -179.4452), (10.2, 9.9059)])
+def test_aria_sees_odometry_in_whole_degrees_and_its_own_units(odom_deg, aria_deg):
+    x, y, th = aria.odometry(jnp.array([1.2344, -0.0005, np.deg2rad(odom_deg)]))
+    assert float(th) == pytest.approx(aria_deg, abs=1e-3)
+    assert (float(x), float(y)) == (1234.0, -1.0)  # floor(-0.5 + 0.49)

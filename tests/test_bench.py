@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from mjxbot import cli
 
@@ -14,7 +15,8 @@ import os
 os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=4"
 import json, jax, numpy as np
 from mjxbot import controller, evaluate, maps, sim
-ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")], sim.SimConfig(), 3)
+ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")], sim.SimConfig(), 3,
+                        "mjx")
 out = ev.run(evaluate.gain_sets_of([controller.SEED_GAINS]), 3.0, 4)
 print(json.dumps({"devices": len(jax.devices()),
                   "used": len(ev.sharding.device_set),
@@ -32,23 +34,34 @@ def test_batch_is_sharded_over_all_local_devices_with_the_same_results():
     from mjxbot import controller, evaluate, maps, sim
 
     ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")],
-                            sim.SimConfig(), 3)
+                            sim.SimConfig(), 3, "mjx")
     single = ev.run(evaluate.gain_sets_of([controller.SEED_GAINS]), 3.0, 4)
     np.testing.assert_allclose(sharded["pose"], single["pose"], atol=1e-5)
 
 
-def test_bench_reports_throughput_baseline_and_memory(tmp_path, capsys):
+def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
     out, png = tmp_path / "bench.json", tmp_path / "bench.png"
     assert cli.main(["bench", "--robots", "1,6", "--seconds", "1", "--repeats", "1",
-                     "--baseline-seconds", "2", "--json", str(out), "--plot", str(png)]) == 0
+                     "--engine", "both", "--baseline-seconds", "2", "--json", str(out),
+                     "--plot", str(png)]) == 0
     record = json.loads(out.read_text())
-    assert [row["robots"] for row in record["sweep"]] == [1, 6]
+    assert [(row["engine"], row["robots"]) for row in record["sweep"]] == [
+        ("mjx", 1), ("mjx", 6), ("mujoco", 1), ("mujoco", 6)]
     for row in record["sweep"]:
-        assert row["robot_steps_per_s"] > 0 and row["compile_s"] > 0
-        assert row["bytes_per_robot"] > 1000
-        assert row["robot_steps_per_s"] == row["robots"] * row["cycles"] * row[
-            "substeps"] / row["run_s"]
-    assert record["baseline"]["robots"] == 1 and record["baseline"]["robot_steps_per_s"] > 0
-    assert record["speedup"] > 0 and record["device"].startswith("CPU")
+        assert row["compile_s"] > 0 and row["failed_robots"] == 0
+        assert row["robot_cycles_per_s"] == pytest.approx(
+            row["robots"] * row["cycles"] / row["run_s"])
+        assert row["sim_seconds_per_s"] == pytest.approx(row["robot_cycles_per_s"] / 10,
+                                                         rel=0.01)
+    # MJX's compiled program reports its memory: more than the robot's state per robot
+    assert all(row["bytes_per_robot"] > 1000 for row in record["sweep"]
+               if row["engine"] == "mjx")
+    names = [row["baseline"] for row in record["baselines"]]
+    assert names == ["physics, one robot, one core", "physics, batch, all cores",
+                     "full pipeline, one robot (replay)"]
+    assert all(row["robot_cycles_per_s"] > 0 for row in record["baselines"])
+    assert record["baselines"][1]["robots"] == 6  # the sweep's largest batch
+    assert record["device"].startswith("CPU")
     assert png.stat().st_size > 10_000
-    assert "baseline" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "baselines (same run):" in printed and "robot-cycles/s" in printed

@@ -95,8 +95,9 @@ def test_malformed_maps_name_file_and_line(tmp_path):
 def test_other_bad_inputs_give_one_line(tmp_path):
     assert_one_line_error(mjxbot("replay", "--map", "map1", "--start", "7"), "--start 7")
     assert_one_line_error(mjxbot("replay", "--map", "map1", "--seconds", "0.05"),
-                          "multiple of 0.1")
-    assert_one_line_error(mjxbot("eval", "--timestep", "0.03"), "does not divide")
+                          "multiple of the 0.1 s control period")
+    assert_one_line_error(mjxbot("eval", "--contact-slots", "0"), "--contact-slots",
+                          "at least 1")
     assert_one_line_error(mjxbot("eval", "--gains", str(tmp_path / "none.json")),
                           "no such gains file")
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjxbot import maps
+from mjxbot import maps, world
 from mjxbot.errors import InputError
 
 DATA = Path(__file__).parent / "data" / "maps"
@@ -45,10 +45,17 @@ def edit(text: str, line: int, new: str | None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def load(path: Path | str) -> maps.Map:
+    """A map as the commands load it: parsed, then its world built and its starts checked."""
+    m = maps.load_map(str(path))
+    world.geometry(m)
+    return m
+
+
 def expect_error(path: Path | str, line: int | None, *words: str) -> str:
     """Loads ``path``, which must fail at ``line`` with a message containing ``words``."""
     with pytest.raises(InputError) as info:
-        maps.load_map(str(path))
+        load(path)
     message = str(info.value)
     where = f"{path}:{line}: " if line is not None else f"{path}: "
     assert message.startswith(where), message
@@ -71,7 +78,8 @@ def test_builtin_maps_load(name):
     assert m.starts.shape[1] == 3 and len(m.starts) >= 1
     assert len(m.wall_lines) == len(m.walls_mm) and all(m.wall_lines)
     assert len(m.start_lines) == len(m.starts) and all(m.start_lines)
-    assert m.free_mm is not None and len(m.free_mm) > 100
+    assert m.points_mm.shape == (0, 2)
+    assert len(world.geometry(m).free_mm) > 100
     assert re.search(r"\b10 m x 8 m\b", m.description), m.description
     assert m.notes == ()
 
@@ -91,7 +99,7 @@ def test_fixture_room_comments_blank_lines_several_starts():
     assert m.wall_lines == (12, 13, 14, 15, 17, 18, 19, 20)
     assert m.bounds_mm == (0.0, 0.0, 5000.0, 4000.0)
     # free space all around the block, none inside it
-    free = m.free_mm
+    free = world.geometry(m).free_mm
     assert len(free) > 100
     inside = (free[:, 0] > 2000) & (free[:, 0] < 3000) & (free[:, 1] > 1500) & (
         free[:, 1] < 2500)
@@ -225,12 +233,16 @@ wall: 0 500 0 0
     expect_error(write(tmp_path, text), 3, "no free space")
 
 
-def test_too_many_walls(tmp_path):
-    header = "mjxbot-map 1\nname: many\nstart: 2000 1500 0\n"
-    walls = [f"wall: {x} 0 {x} 10" for x in range(5000, 5000 + maps.MAX_WALLS + 1)]
-    text = header + "\n".join(walls) + "\n"
-    expect_error(write(tmp_path, text), 3 + maps.MAX_WALLS + 1, "too many walls",
-                 str(maps.MAX_WALLS))
+def test_too_many_records(tmp_path, monkeypatch):
+    monkeypatch.setattr(maps, "MAX_RECORDS", 5)
+    text = ROOM + "point: 1000 1000\npoint: 1200 1000\n"
+    expect_error(write(tmp_path, text), 11, "too many walls and points", "at most 5")
+
+
+def test_points_in_mjxbot_maps(tmp_path):
+    m = load(write(tmp_path, ROOM + "point: 1000 1000  # a post\npoint: 3000 2500\n"))
+    np.testing.assert_array_equal(m.points_mm, [[1000, 1000], [3000, 2500]])
+    expect_error(write(tmp_path, ROOM + "wall: 1 1 1 1\n"), 10, "zero length", "point:")
 
 
 def test_too_many_starts(tmp_path):
@@ -275,22 +287,26 @@ def test_file_too_large(tmp_path):
 
 
 def test_aria_fixture():
+    """Every line is a wall, as the file gives it (Stage draws a line and its reverse
+    differently, and a zero-length one not at all); every DATA point is an obstacle."""
     path = DATA / "lab.map"
-    m = maps.load_map(str(path))
+    m = load(path)
     assert m.name == "lab" and "lab.map" in m.description
-    # 4 walls from LINES, then the one DATA point away from them
     np.testing.assert_array_equal(m.walls_mm, [[0, 0, 6000, 0], [6000, 0, 6000, 4000],
                                                [6000, 4000, 0, 4000], [0, 4000, 0, 0],
-                                               [3000, 1000, 3000, 1000]])
-    assert m.wall_lines == (14, 15, 16, 17, 23)
-    # RobotHome is the start; the Dock and the Goal are not
-    np.testing.assert_array_equal(m.starts, [[1500, 2000, 90]])
+                                               [3000, 3000, 3000, 3000], [6000, 0, 0, 0]])
+    np.testing.assert_array_equal(m.points_mm, [[10, 2000], [3000, 40], [3000, 1000]])
+    assert m.wall_lines == (14, 15, 16, 17, 18, 19)
+    # RobotHome is the start, its heading read as MobileSim reads it (90 rad); the Dock and
+    # the Goal are not starts.
+    assert m.starts[0, :2].tolist() == [1500, 2000]
+    assert m.starts[0, 2] == pytest.approx(np.rad2deg(90.0) % 360.0 - 360.0 * (
+        np.rad2deg(90.0) % 360.0 > 180.0))
     assert m.start_lines == (9,)
     notes = "\n".join(m.notes)
-    assert f"{path}:18: zero-length line skipped" in notes
-    assert f"{path}:19: duplicate of line 14, skipped" in notes
-    assert "2 DATA point(s) within 50 mm" in notes
-    assert "1 DATA point(s) away from the lines" in notes
+    assert "1 zero-length line(s)" in notes
+    assert "read as radians" in notes
+    assert "no obstacle in MobileSim, left out: 1 Goal" in notes
 
 
 def test_aria_dock_when_no_robot_home(tmp_path):
@@ -321,21 +337,58 @@ DATA
 
 
 def test_aria_ex_headers_and_sensor_sections(tmp_path):
-    m = maps.load_map(str(DATA / "lab_ex2.map"))
-    assert len(m.walls_mm) == 6  # 3 LINES, 1 SICK_LINES, 1 URG_LINES, 1 URG_DATA point
-    np.testing.assert_array_equal(m.walls_mm[3], [0, 4000, 0, 0])
-    np.testing.assert_array_equal(m.walls_mm[5], [5000, 1000, 5000, 1000])
-    np.testing.assert_array_equal(m.starts, [[1500, 1000, 0], [4500, 3000, 180]])
+    """MobileSim loads its first sensor's lines and points (here SickLaser, unprefixed)."""
+    m = load(DATA / "lab_ex2.map")
+    assert len(m.walls_mm) == 4 and m.points_mm.tolist() == [[3000, 1500]]
+    # headings are in radians here, as MobileSim reads them: 3.141592654 rad is half a turn
+    np.testing.assert_allclose(m.starts[:, :2], [[1500, 1000], [4500, 3000]])
+    np.testing.assert_allclose(np.cos(np.radians(m.starts[:, 2])), [1, -1], atol=1e-9)
+    notes = "\n".join(m.notes)
+    assert "1 record(s) of section URG_LINES left out" in notes
+    assert "1 record(s) of section URG_DATA left out" in notes
     text = (DATA / "lab_ex2.map").read_text()
     for header in ("2D-Map-Ex", "2D-Map-Ex3", "2D-Map-Ex4"):
-        other = maps.load_map(str(write(tmp_path, text.replace("2D-Map-Ex2", header),
-                                        "ex.map")))
+        other = load(write(tmp_path, text.replace("2D-Map-Ex2", header), "ex.map"))
         np.testing.assert_array_equal(other.walls_mm, m.walls_mm)
+    # With URG first, its sections are the map (the start then lies outside it).
+    urg_first = text.replace("Sources: SickLaser URG", "Sources: URG SickLaser")
+    expect_error(write(tmp_path, urg_first, "urg.map"), 7, "outside the map")
+
+
+def test_aria_cairn_obstacles_as_mobilesim_makes_them(tmp_path):
+    """A MapInfo type declared Sim.Obstacle=yes and a Reflector become boxes; a
+    ForbiddenArea is no obstacle for MobileSim and is left out."""
+    text = (DATA / "lab.map").read_text().replace("VendorThing: anything at all 1 2 3", (
+        'MapInfo: SectorType Name=Sim.BoxObstacle "Label=Box" "Sim.Obstacle=yes"\n'
+        'Cairn: Sim.BoxObstacle 0 0 0 "" ICON "box" 1000 1000 1400 1200\n'
+        'Cairn: Reflector 0 0 0 "" ICON "r" 5000 3000 5500 3000\n'
+        'Cairn: ForbiddenArea 0 0 0 "" ICON "no" 2000 2000 2500 2500'))
+    m = load(write(tmp_path, text, "objects.map"))
+    box = m.walls_mm[6:10]
+    assert box[:, [0, 2]].min() == 1000 and box[:, [0, 2]].max() == 1400
+    assert box[:, [1, 3]].min() == 1000 and box[:, [1, 3]].max() == 1200
+    reflector = m.walls_mm[10:14]
+    assert reflector[:, [1, 3]].min() == pytest.approx(2980) and len(m.walls_mm) == 14
+    assert "1 ForbiddenArea" in "\n".join(m.notes)
+
+
+def test_export_round_trip(tmp_path):
+    """A map written as an ARIA .map and read back: the same walls, points and starts
+    (whole mm; headings as MobileSim reads them)."""
+    room = load(write(tmp_path, ROOM.replace("start: 2000 1500 0", "start: 2000 1500 0\n"
+                                             "start: 1200 900 -135.5")
+                      + "point: 3000 2500\n"))
+    path = write(tmp_path, maps.aria_map_text(room), "room.map")
+    back = load(path)
+    np.testing.assert_array_equal(back.walls_mm, room.walls_mm)
+    np.testing.assert_array_equal(back.points_mm, room.points_mm)
+    np.testing.assert_allclose(back.starts, room.starts, atol=1e-6)
+    assert "RobotHome 2000 1500 0.000000000" in path.read_text()
 
 
 def test_aria_header_detected_without_map_suffix(tmp_path):
     m = maps.load_map(str(write(tmp_path, (DATA / "lab.map").read_bytes(), "lab.txt")))
-    assert len(m.walls_mm) == 5
+    assert len(m.walls_mm) == 6 and len(m.points_mm) == 3
 
 
 def test_aria_crlf(tmp_path):
@@ -383,8 +436,9 @@ def _aria_errors():
     ]
     for line, new, error_line, words in cases:
         yield pytest.param(edit(lab, line, new), error_line, words, id=f"{line}:{new}")
-    lines_only = "2D-Map\nLINES\n3000 3000 3000 3000\nDATA\n"
-    yield pytest.param(lines_only, None, ["no walls"], id="no-walls")
+    yield pytest.param("2D-Map\nLINES\nDATA\n", None, ["no walls"], id="no-walls")
+    dot = "2D-Map\nLINES\n3000 3000 3000 3000\nDATA\n"
+    yield pytest.param(dot, None, ["outside the map", "no RobotHome"], id="one-dot")
     yield pytest.param("", None, ["empty"], id="empty")
     yield pytest.param("\n\n", None, ["empty"], id="blank")
 
@@ -394,25 +448,13 @@ def test_aria_errors(tmp_path, text, line, words):
     expect_error(write(tmp_path, text, "lab.map"), line, *words)
 
 
-def test_aria_too_many_obstacles(tmp_path):
-    # 4 walls and MAX_WALLS point obstacles: the point past the limit is the error.
-    head = "2D-Map\nCairn: RobotHome 1000 1000 0 \"\" ICON \"\"\nLINES\n"
-    walls = "0 0 90000 0\n90000 0 90000 90000\n90000 90000 0 90000\n0 90000 0 0\n"
-    points = [f"{3000 + 100 * (i % 800)} {3000 + 100 * (i // 800)}"
-              for i in range(maps.MAX_WALLS)]
-    text = head + walls + "DATA\n" + "\n".join(points) + "\n"
-    first_point_line = 3 + 4 + 2
-    expect_error(write(tmp_path, text, "cloud.map"),
-                 first_point_line + maps.MAX_WALLS - 4, "too many obstacles")
+def test_aria_too_many_records(tmp_path, monkeypatch):
+    monkeypatch.setattr(maps, "MAX_RECORDS", 8)
+    expect_error(DATA / "lab.map", 23, "too many lines and points", "at most 8")
 
 
-def test_aria_too_many_data_points(tmp_path, monkeypatch):
-    monkeypatch.setattr(maps, "MAX_DATA_POINTS", 2)
-    expect_error(DATA / "lab.map", 23, "too many DATA points", "at most 2")
-
-
-def test_aria_real_layout_is_fast(tmp_path):
-    # Many DATA points all covered by a few long lines: dropped in well under 2 s.
+def test_aria_large_scans_load_fast(tmp_path):
+    """A 90 m scan: 4 lines and 18,000 DATA points along them, parsed in well under 2 s."""
     head = "2D-Map\nCairn: RobotHome 1000 1000 0 \"\" ICON \"\"\nLINES\n"
     walls = "0 0 90000 0\n90000 0 90000 90000\n90000 90000 0 90000\n0 90000 0 0\n"
     xs = np.arange(0, 90000, 20)
@@ -421,14 +463,15 @@ def test_aria_real_layout_is_fast(tmp_path):
     begin = time.perf_counter()
     m = maps.load_map(str(write(tmp_path, text, "scan.map")))
     assert time.perf_counter() - begin < 2.0
-    assert len(m.walls_mm) == 4
-    assert any(f"{4 * len(xs)} DATA point(s) within 50 mm" in note for note in m.notes)
+    assert len(m.walls_mm) == 4 and len(m.points_mm) == 4 * len(xs)
 
 
 # --- fuzz ---------------------------------------------------------------------------
 
 FUZZ_PER_FORMAT = 320
-FUZZ_SECONDS_PER_FILE = 2.0
+# A map 1 km long (coordinates up to 1e6 mm are accepted) builds in about 2 s alone,
+# twice that beside other tests on two cores: the limit catches hangs, not that.
+FUZZ_SECONDS_PER_FILE = 10.0
 NUMBER_TOKEN = re.compile(rb"-?\d+(?:\.\d+)?")
 ODD_NUMBERS = [b"1e7", b"999999", b"-999999", b"1000001", b"nan", b"NaN", b"inf", b"-inf",
                b"-0", b"1e309", b"-1e309", b"", b"0x10", b"1_000", b"+5", b".", b"-",
@@ -489,13 +532,13 @@ def _mutate(base: bytes, rng: np.random.Generator) -> bytes:
 
 
 def _check_loaded(m: maps.Map, path: Path) -> None:
-    assert 1 <= len(m.walls_mm) <= maps.MAX_WALLS
+    assert 1 <= len(m.walls_mm) + len(m.points_mm) <= maps.MAX_RECORDS
     assert 1 <= len(m.starts) <= maps.MAX_STARTS
     assert np.isfinite(m.walls_mm).all() and np.isfinite(m.starts).all()
-    assert np.abs(m.walls_mm).max() <= maps.MAX_COORD_MM
+    assert np.abs(m.walls_mm).max(initial=0) <= maps.MAX_COORD_MM
     assert len(m.wall_lines) == len(m.walls_mm)
     assert len(m.start_lines) == len(m.starts)
-    assert m.free_mm is not None and len(m.free_mm) > 0
+    assert len(world.geometry(m).free_mm) > 0
     assert maps.NAME_PATTERN.fullmatch(m.name)
     assert m.source == str(path)
 
@@ -507,7 +550,7 @@ def _check_loaded(m: maps.Map, path: Path) -> None:
 def test_fuzz(tmp_path, base, suffix, seed):
     rng = np.random.default_rng(seed)
     original = base.read_bytes()
-    maps.load_map(str(base))  # JAX compiles the clearance check once, outside the clock
+    load(base)  # JAX compiles the clearance check once, outside the clock
     outcomes = {"map": 0, "error": 0}
     slowest = 0.0
     problems = []
@@ -517,7 +560,7 @@ def test_fuzz(tmp_path, base, suffix, seed):
         path.write_bytes(data)
         begin = time.perf_counter()
         try:
-            m = maps.load_map(str(path))
+            m = load(path)
         except InputError as err:
             message = str(err)
             if not message.startswith(f"{path}:"):

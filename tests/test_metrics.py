@@ -10,14 +10,16 @@ from mjxbot import controller, metrics
 SETPOINT = 500.0
 
 
-def record(mode, left=5000.0, right=5000.0, failure=0, clearance=300.0):
+def record(mode, left=5000.0, right=5000.0, failure=0, clearance=300.0, stalled=False,
+           pose=(0.0, 0.0, 0.0)):
     return metrics.CycleRecord(
         mode=jnp.int32(mode),
         readings=controller.Readings(jnp.float32(left), jnp.float32(right),
                                      jnp.float32(5000.0)),
         true_left_mm=jnp.float32(left - 10), true_right_mm=jnp.float32(right + 10),
         clearance_mm=jnp.float32(clearance), turn_rate_deg_s=jnp.float32(3.0),
-        overflow=jnp.bool_(False), failure=jnp.int32(failure))
+        overflow=jnp.bool_(False), failure=jnp.int32(failure), stalled=jnp.bool_(stalled),
+        pose=jnp.asarray(pose, jnp.float32))
 
 
 @pytest.fixture(scope="module")
@@ -72,6 +74,52 @@ def test_contact_events_count_rising_edges(update):
     assert out["collisions"] == 2
     assert out["contact_time_s"] == pytest.approx(0.5)
     assert out["min_clearance_mm"] == pytest.approx(-1.0)
+
+
+def moving(k):
+    return (50.0 * k, 0.0, 0.0)
+
+
+def test_min_clearance_leaves_out_a_start_near_a_wall(update):
+    """A robot placed 110 mm from a wall: the cycles before it first gets farther away
+    do not count, unless it comes closer than it started."""
+    gaps = [110, 110, 112, 300, 250, 180, 400]
+    out = run(update, [record(controller.WANDER, clearance=c, pose=moving(k))
+                       for k, c in enumerate(gaps)])
+    assert out["min_clearance_mm"] == pytest.approx(180.0)
+    assert out["start_clearance_mm"] == pytest.approx(110.0)
+    closer = run(update, [record(controller.WANDER, clearance=c, pose=moving(k))
+                          for k, c in enumerate([110, 95, 300])])
+    assert closer["min_clearance_mm"] == pytest.approx(95.0)
+    never = run(update, [record(controller.WANDER, clearance=110.0, pose=moving(k))
+                         for k in range(5)])
+    assert never["min_clearance_mm"] == pytest.approx(110.0)  # never got away: its start
+
+
+def test_stalls_and_a_stuck_robot(update):
+    """Stalled cycles count; 10 s without moving more than 20 mm or 5 deg is stuck."""
+    going = [record(controller.FOLLOW_WALL_RIGHT, right=500.0, pose=moving(k))
+             for k in range(20)]
+    wedged = [record(controller.FOLLOW_WALL_RIGHT, right=103.0, stalled=True,
+                     pose=(1000.0 + 0.5 * (k % 2), 0.0, 3.0 * (k % 2))) for k in range(130)]
+    out = run(update, going + wedged)
+    assert out["stalled_fraction"] == pytest.approx(130 / 150)
+    assert out["stuck"] and out["stuck_time_s"] == pytest.approx(3.0)  # 130 - 100 cycles
+    turning = [record(controller.OBSTACLE_INFRONT, pose=(1000.0, 0.0, 6.0 * k))
+               for k in range(130)]
+    assert not run(update, going + turning)["stuck"]  # turning in place is motion
+
+
+def test_over_cycles_is_the_simulators_accumulation(update):
+    records = [record(controller.FOLLOW_WALL_LEFT, left=480.0 + k, clearance=300.0 - k,
+                      pose=moving(k), stalled=k % 7 == 0) for k in range(40)]
+    touched = [k % 7 == 0 for k in range(40)]
+    stepwise = run(update, records, touched)
+    stacked = jax.tree.map(lambda *xs: jnp.stack(xs), *records)
+    scanned = metrics.over_cycles(stacked, jnp.array(touched), SETPOINT, 0.1)
+    for name in ("rmse_mm", "settled_rmse_mm", "collisions", "min_clearance_mm",
+                 "stalled_fraction", "time_in_state_s"):
+        np.testing.assert_allclose(np.asarray(scanned[name]), stepwise[name], rtol=1e-6)
 
 
 def test_a_failed_robot_stops_accumulating(update):

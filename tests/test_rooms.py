@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mjxbot import rooms
+from mjxbot import rooms, world
 from mjxbot.errors import InputError
 
 
@@ -22,12 +22,13 @@ def test_rooms_have_walls_obstacles_angles_and_room_to_drive():
     for m in drawn:
         x0, y0, x1, y1 = m.bounds_mm
         assert 5000 <= x1 - x0 <= 13000 and 4000 <= y1 - y0 <= 10000
-        assert len(m.free_mm) > 500  # free space reachable from the starts
+        free = world.geometry(m).free_mm
+        assert len(free) > 500  # free space reachable from the starts
         d = m.walls_mm[:, 2:] - m.walls_mm[:, :2]
         angles |= set(np.round(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 90).astype(int))
         obstacles += "0 obstacle" not in m.description
         # Free cells lie inside the walls' bounding box, starts among them.
-        assert ((m.free_mm >= [x0, y0]) & (m.free_mm <= [x1, y1])).all()
+        assert ((free >= [x0, y0]) & (free <= [x1, y1])).all()
     assert obstacles >= 6  # some rooms have obstacles
     assert len(angles - {0}) >= 10  # walls that are not axis-aligned
 

@@ -26,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import aria, controller
+from mjxbot import aria, controller, crand
 from mjxbot.controller import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
@@ -163,11 +163,13 @@ def as_gains(p, i, d, i_min, i_max) -> controller.Gains:
     return controller.Gains(*(jnp.float32(v) for v in (p, i, d, i_min, i_max)))
 
 
-def initial_states(keys, raws=None):
-    """`controller.init` per key; with ``raws``, its wander distance from those raw draws."""
-    states = jax.vmap(lambda k: controller.init(k, PARAMS))(keys)
+def initial_states(seeds, raws=None):
+    """`controller.init` per srand seed; with ``raws``, its wander distance from those raw
+    draws instead of the seed's first rand()."""
+    seeds = jnp.asarray(seeds, jnp.uint32)
+    states = jax.vmap(lambda s: controller.init(s, PARAMS))(seeds)
     if raws is None:
-        raws = jax.vmap(controller.draw)(keys).wander_distance
+        raws = jax.vmap(lambda s: crand.peek(crand.seed(s))[0])(seeds)
     else:
         wander = controller.random_between(jnp.asarray(raws, jnp.int32), PARAMS.wander_min_mm,
                                            PARAMS.wander_max_mm)
@@ -411,7 +413,7 @@ def test_harness_sectors_match_reference(harness):
 def test_random_sequences_match_cycle_by_cycle(harness, capsys):
     """100,000 random cycles: C++ and JAX agree on every output of every cycle."""
     seqs = random_batch(seed=20141022)
-    state0, raws = initial_states(jax.random.split(jax.random.key(7), BATCH))
+    state0, raws = initial_states(np.arange(BATCH) + 7)
     gains = as_gains(*controller.SEED_GAINS)
     ours = run_ours(gains, state0, seqs)
     cpp = run_cpp_batch(harness, seqs, raws)
@@ -452,7 +454,7 @@ def scripted(cycles: list[dict], raws=(0,)):
 
 
 def run_both(harness, seqs, raw: int, gains=controller.SEED_GAINS):
-    state0, raws = initial_states(jax.random.split(jax.random.key(1), 1), [raw])
+    state0, raws = initial_states([1], [raw])
     ours = run_ours(as_gains(*gains), state0, seqs)
     cpp = run_cpp_batch(harness, seqs, raws, None if gains is controller.SEED_GAINS
                         else list(gains))
@@ -474,7 +476,7 @@ def test_follow_left_first_cycle_derivative_kick(harness):
         # Losing the wall keeps the last heading change (204), then WANDER zeroes it.
         np.testing.assert_allclose(out["delta_heading"][4:6], [204, 0], atol=1e-3)
         assert out["rand_calls"][:6].tolist() == [0, 0, 0, 0, 1, 0]
-        assert out["wander_distance"][4] == 3 % 1001 + 500 and out["start_x"][4] == 40
+        assert out["wander_distance"][4] == 1 % 1001 + 500 and out["start_x"][4] == 40
         # The right wall reuses the left wall's dState (700): no kick, D * (700 - 700) = 0,
         # and right following does not negate: P * -200 = -4.
         np.testing.assert_allclose(out["delta_heading"][6:8], [0, -4], atol=1e-3)
@@ -512,7 +514,7 @@ def test_obstacle_threshold_is_strict(harness):
 def test_follow_lost_wall_and_obstacle_same_cycle(harness):
     """Losing the wall redraws the wander distance even when an obstacle then takes over."""
     cycles = [{"left": 500}, {"left": 500},
-              {"left": 1200, "front": 1050, "x": 5, "y": 6, "draws": (4, 4, 77)}]
+              {"left": 1200, "front": 1050, "x": 5, "y": 6, "draws": (77, 4, 4)}]
     for out in run_both(harness, scripted(cycles), raw=1000):
         assert out["state"][:3].tolist() == [1, 1, 3]
         assert out["rand_calls"][2] == 1
@@ -553,7 +555,7 @@ def test_wander_distance_is_strict_next_to_the_boundary(harness):
 def test_wander_distance_exact_boundary_pythagorean(harness):
     """217^2 + 456^2 = 505^2: exactly the wander distance, in float32 as in double."""
     seqs = scripted([{"x": 217, "y": 456}])
-    state0, raws = initial_states(jax.random.split(jax.random.key(1), 1), [5])  # 505 mm
+    state0, raws = initial_states([1], [5])  # 505 mm
     cpp = run_cpp_batch(harness, seqs, raws)
     ours = run_ours(as_gains(*controller.SEED_GAINS), state0, seqs)
     if cpp["state"][0, 0] != WANDER or cpp["wander_distance"][0, 0] != 505:
@@ -566,38 +568,77 @@ def _chi2(counts):
     return float(((counts - expected) ** 2 / expected).sum())
 
 
-def test_random_draw_ranges(harness):
-    """glibc rand() in the C++ and JAX keys in ours: same ranges, uniform frequencies."""
+def test_rand_is_glibcs(harness):
+    """Our rand() is glibc's: the same draws, through the seed's randomBetween, as the C++
+    after the same srand, and as libc itself; and uniform over the seed's ranges."""
     n, seed = 20_000, 12345
     cpp = np.array(_run_harness(harness, ["rand", str(n), str(seed)], "").split(),
                    dtype=np.int64).reshape(n, 3)
-    # The harness's rand mode is the real glibc sequence.
     libc = ctypes.CDLL(ctypes.util.find_library("c"))
     libc.srand(seed)
     raw = np.array([libc.rand() for _ in range(9)])
     assert cpp[:3].ravel().tolist() == (raw % np.tile([1001, 141, 2], 3)
                                         + np.tile([500, 20, 0], 3)).tolist()
 
-    d = jax.vmap(controller.draw)(jax.random.split(jax.random.key(seed), n))
-    assert int(jnp.min(jnp.stack(d))) >= 0
-    ours = np.stack([
-        np.asarray(controller.random_between(d.wander_distance, 500, 1500)),
-        np.asarray(controller.random_between(d.turn_angle, 20, 160)),
-        np.asarray(controller.random_between(d.turn_sign, 0, 1))], axis=1)
+    def draws(state, _):
+        return crand.advance(state, 3), crand.peek(state)
+
+    _, d = jax.lax.scan(draws, crand.seed(seed), None, length=n)
+    d = np.asarray(d)
+    ours = np.stack([np.asarray(controller.random_between(d[:, 0], 500, 1500)),
+                     np.asarray(controller.random_between(d[:, 1], 20, 160)),
+                     np.asarray(controller.random_between(d[:, 2], 0, 1))], axis=1)
+    np.testing.assert_array_equal(ours, cpp)
     for col, (lo, hi) in enumerate([(500, 1500), (20, 160), (0, 1)]):
         bins = hi - lo + 1
-        for name, values in (("C++", cpp[:, col]), ("ours", ours[:, col])):
-            assert values.min() == lo and values.max() == hi, (name, lo, hi)
-            counts = np.bincount(values - lo, minlength=bins)
-            assert len(counts) == bins and counts.min() > 0, (name, lo, hi)
-            chi2 = _chi2(counts)
-            assert chi2 < (bins - 1) + 6 * np.sqrt(2 * (bins - 1)), (name, lo, hi, chi2)
+        counts = np.bincount(ours[:, col] - lo, minlength=bins)
+        assert len(counts) == bins and counts.min() > 0, (lo, hi)
+        assert _chi2(counts) < (bins - 1) + 6 * np.sqrt(2 * (bins - 1)), (lo, hi)
+
+
+@jax.jit
+def _run_stepping(gains, state0, sonar, x, y, th, time_ms):
+    """`controller.step` over cycles: its draws from (and consumed in) its own rand()."""
+    def body(state, xs):
+        s, xx, yy, tt, ms = xs
+        new, cmd, rd = controller.step(gains, PARAMS, state,
+                                       controller.Observation(s, xx, yy, tt, ms))
+        return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
+                     new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
+                     new.start_wander_y_mm, new.wander_distance_mm, rd.left, rd.right,
+                     rd.front)
+
+    return jax.vmap(lambda st, *xs: jax.lax.scan(body, st, xs)[1])(
+        state0, sonar, x, y, th, time_ms)
+
+
+def test_same_rand_stream_as_the_cpp_with_glibc(harness):
+    """With srand(S) on both sides and no draws handed in: the C++ on glibc's rand() and
+    our controller on its own rand() make the same draws and agree on every cycle."""
+    seqs = random_batch(seed=77)
+    seeds = np.arange(BATCH) + 1
+    state0 = jax.vmap(lambda s: controller.init(s, PARAMS))(jnp.asarray(seeds, jnp.uint32))
+    out = _run_stepping(as_gains(*controller.SEED_GAINS), state0,
+                        jnp.asarray(seqs["sonar"], jnp.float32),
+                        jnp.asarray(seqs["x"], jnp.float32), jnp.asarray(seqs["y"], jnp.float32),
+                        jnp.asarray(seqs["th"], jnp.float32),
+                        jnp.asarray(seqs["time"], jnp.int32))
+    names = [n for n in OUTPUTS if n != "rand_calls"]
+    ours = {n: np.asarray(v) for n, v in zip(names, out)}
+    cpp = run_cpp_batch(harness, seqs, -seeds)
+    for name in names:
+        tol = 1e-3 if name in ("delta_heading", "d_state", "i_state") else 0.0
+        np.testing.assert_allclose(ours[name], cpp[name], rtol=0, atol=tol, err_msg=name)
+    turning = (ours["state"] == TURN_RANDOMLY).sum()
+    assert turning > MIN_COUNT  # the draws were exercised
+    assert np.array_equal(np.asarray(state0.wander_distance_mm),
+                          cpp["initial_wander_distance"])
 
 
 def test_gains_are_traced_and_match_with_working_integrator(harness):
     """New gains reuse the compiled controller, and a live PID with a clamp still matches."""
     seqs = random_batch(seed=3404)
-    state0, raws = initial_states(jax.random.split(jax.random.key(11), BATCH))
+    state0, raws = initial_states(np.arange(BATCH) + 11)
     before = TRACES["run_ours"]
     run_ours(as_gains(*controller.SEED_GAINS), state0, seqs)
     traced = TRACES["run_ours"]

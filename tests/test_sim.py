@@ -1,7 +1,7 @@
-"""The MJX batch: agreement with C MuJoCo, determinism, no recompiles, failure reports.
+"""The batch: both engines agree, replays agree with batches, the timing of MobileSim's
+command pipeline, stalls, determinism, no recompiles, failure reports.
 
-Every batch here has 6 robots and the built-in maps (padded to 16 walls), so the rollout
-compiles once for the whole file.
+Batches here have 6 robots on the built-in maps, so each engine compiles once.
 """
 
 import jax
@@ -13,6 +13,7 @@ from mjxbot import controller, evaluate, maps, metrics, replay, sim, world
 
 CFG = sim.SimConfig()
 SEED = 7
+SECONDS = 40.0
 
 
 @pytest.fixture(scope="module")
@@ -21,121 +22,138 @@ def three_maps():
 
 
 @pytest.fixture(scope="module")
-def two_per_map(three_maps):
-    """2 robots on each built-in map."""
-    return evaluate.Evaluator(three_maps, CFG, n_robots=2)
-
-
-@pytest.fixture(scope="module")
-def one_per_map(three_maps):
-    """1 robot on each map, for two gain sets at once (also 6 robots)."""
-    return evaluate.Evaluator(three_maps, CFG, n_robots=1)
+def batches(three_maps):
+    """The same 2 robots per map with contacts from C MuJoCo and from MJX."""
+    out = {}
+    for engine in ("mujoco", "mjx"):
+        ev = evaluate.Evaluator(three_maps, CFG, n_robots=2, engine=engine)
+        out[engine] = (ev, ev.run(seed_gain_sets(), SECONDS, SEED))
+    return out
 
 
 def seed_gain_sets(n=1):
     return evaluate.gain_sets_of([controller.SEED_GAINS] * n)
 
 
-# Agreement between the MJX batch and the C MuJoCo replay of the same robots (same key,
-# same start). Over the first AGREE_S seconds positions agree within 2 mm and headings
-# within 0.2 deg, and each state gets the same number of cycles. Over LONG_S seconds the
-# FSM's branching lets tiny float32-vs-float64 differences grow, so there the metrics
-# are compared: follow fraction within 0.05, rmse within 15 %.
-AGREE_S, LONG_S = 30.0, 120.0
+def test_both_engines_give_the_same_robots(batches):
+    (_, c), (_, x) = batches["mujoco"], batches["mjx"]
+    np.testing.assert_allclose(c["pose"], x["pose"], atol=1e-5)
+    for name in ("time_in_state_s", "collisions", "stuck", "follow_cycles"):
+        np.testing.assert_array_equal(c[name], x[name], err_msg=name)
+    np.testing.assert_allclose(c["rmse_mm"], x["rmse_mm"], rtol=1e-5)
+    assert c["follow_fraction"].mean() > 0.3  # they did follow walls
 
 
-@pytest.fixture(scope="module")
-def replays(three_maps):
-    out = []
-    for index, m in enumerate(three_maps):
-        scn = world.scenario(m, 16)
-        runner = replay.Replay(CFG, scn, controller.SEED_GAINS, SEED, map_index=index,
-                               robot_index=0)
-        short, trace = runner.run(round(AGREE_S / 0.1))
-        pose_short = np.asarray(runner.readout.qpos)
-        long, _ = runner.run(round((LONG_S - AGREE_S) / 0.1))
-        out.append((short, pose_short, long, trace))
-    return out
+def test_a_replay_is_the_batch_robot_with_the_same_key(three_maps, batches):
+    _, batch = batches["mujoco"]
+    for index in (0, 2):
+        runner = replay.Replay(CFG, three_maps[index], controller.SEED_GAINS, SEED,
+                               map_index=index, robot_index=1)
+        result, trace = runner.run(round(SECONDS / sim.PERIOD_S))
+        np.testing.assert_allclose(np.asarray(runner.state.carry.move.start[0]),
+                                   batch["pose"][0, index, 1], atol=1e-5)
+        assert result["rmse_mm"] == pytest.approx(batch["rmse_mm"][0, index, 1], rel=1e-5)
+        assert len(trace.mode) == round(SECONDS / sim.PERIOD_S)
+        assert set(np.unique(trace.mode)) >= {controller.WANDER, controller.OBSTACLE_INFRONT}
 
 
-def test_mjx_agrees_with_c_mujoco_for_30_s(two_per_map, replays):
-    per_robot = two_per_map.run(seed_gain_sets(), AGREE_S, SEED)
-    for m, (short, pose, _, _) in enumerate(replays):
-        mjx_pose = per_robot["pose"][0, m, 0]
-        assert np.abs(mjx_pose[:2] - pose[:2]).max() < 0.002, (m, mjx_pose, pose)
-        assert abs(np.rad2deg(mjx_pose[2] - pose[2])) < 0.2
-        assert (per_robot["time_in_state_s"][0, m, 0] == short["time_in_state_s"]).all()
-        assert per_robot["rmse_mm"][0, m, 0] == pytest.approx(short["rmse_mm"], rel=1e-3)
+def test_a_command_moves_the_robot_three_cycles_later(three_maps):
+    """MobileSim's pipeline: ARIA's command from cycle k's packet is applied by the update
+    after cycle k + 2 (unless MobileSim is in its early regime), so the first commanded
+    speed shows in the pose sensed at cycle 3, as in MobileSim's logs."""
+    timing = sim.MobileSimTiming(early_enter=0.0)
+    cfg = CFG._replace(timing=timing)
+    start = np.array([5.0, 4.0, 0.0], np.float32)  # map1's open middle, facing +x
+    runner = replay.Replay(cfg, three_maps[0], controller.SEED_GAINS, 0, start)
+    _, trace = runner.run(6)
+    moved = np.abs(trace.pose[:, 0] - start[0]) > 1e-6
+    assert moved.tolist() == [False, False, False, True, True, True]
+    assert trace.pose[3, 0] - start[0] == pytest.approx(0.003, abs=1e-6)  # 30 mm/s x 0.1 s
+    assert trace.speed_mm_s[0] == 500
 
 
-def test_mjx_metrics_agree_with_c_mujoco_over_120_s(two_per_map, replays):
-    per_robot = two_per_map.run(seed_gain_sets(), LONG_S, SEED)
-    for m, (_, _, long, _) in enumerate(replays):
-        assert per_robot["follow_fraction"][0, m, 0] == pytest.approx(
-            long["follow_fraction"], abs=0.05)
-        assert per_robot["rmse_mm"][0, m, 0] == pytest.approx(long["rmse_mm"], rel=0.15)
-        assert per_robot["collisions"][0, m, 0] == long["collisions"]
+POINT_ROOM = """mjxbot-map 1
+name: point_room
+start: 3000 3000 0
+wall: 0 0 6000 0
+wall: 6000 0 6000 6000
+wall: 6000 6000 0 6000
+wall: 0 6000 0 0
+point: 3290 3090
+"""
 
 
-def test_replay_trace_follows_walls(replays):
-    for _, _, long, trace in replays:
-        assert long["follow_fraction"] > 0.3
-        assert set(np.unique(trace.mode)) >= {controller.WANDER,
-                                               controller.OBSTACLE_INFRONT}
+def test_a_robot_that_drives_into_an_obstacle_stalls_and_stays(tmp_path):
+    """A point obstacle just ahead of the robot's front face, where no sonar ray passes:
+    the wandering robot drives into it, is stopped by the contact (not pushed aside),
+    reports a stall every cycle from then on and is stuck, in both engines."""
+    path = tmp_path / "point_room.mjxmap"
+    path.write_text(POINT_ROOM)
+    m = maps.load_map(path)
+    start = np.array([3.0, 3.0, 0.0], np.float32)
+    for engine in ("mujoco", "mjx"):
+        runner = replay.Replay(CFG, m, controller.SEED_GAINS, 0, start, engine=engine)
+        result, trace = runner.run(160)
+        assert (trace.front_mm > 1100).all()  # the sonar never saw the point
+        first = int(np.argmax(trace.stalled))
+        assert 5 < first < 30, engine
+        # From then on it inches forward from rest (30 mm/s for an update) and is blocked
+        # again, as in Stage: almost every cycle stalls and it gets no nearer the cell.
+        assert trace.stalled[first:].mean() > 0.9, engine
+        assert np.abs(trace.pose[first:, 1:] - trace.pose[first, 1:]).max() < 1e-6
+        assert 3.28 - 0.004 < trace.pose[first:, 0].max() + 0.2565 <= 3.28, engine
+        assert result["stuck"] and result["stalled_fraction"] > 0.8, engine
 
 
-def test_same_seed_same_results_and_new_seed_new_results(two_per_map):
-    a = two_per_map.run(seed_gain_sets(), 5.0, SEED)
-    b = two_per_map.run(seed_gain_sets(), 5.0, SEED)
-    c = two_per_map.run(seed_gain_sets(), 5.0, SEED + 1)
+def test_same_seed_same_results_and_new_seed_new_results(batches):
+    ev, a = batches["mujoco"]
+    b = ev.run(seed_gain_sets(), SECONDS, SEED)
+    c = ev.run(seed_gain_sets(), 5.0, SEED + 1)
     for name in ("pose", "rmse_mm", "time_in_state_s"):
         np.testing.assert_array_equal(a[name], b[name])
-    assert not np.array_equal(a["pose"], c["pose"])
-    # Robots of one batch start at different poses.
+    assert not np.array_equal(a["pose"][:, :, :], c["pose"])
     starts = a["pose"].reshape(-1, 3)
     assert len(np.unique(starts[:, 0])) == len(starts)
 
 
-def test_gain_sets_share_seeds_and_changing_gains_does_not_recompile(one_per_map,
-                                                                     two_per_map):
-    two_per_map.run(seed_gain_sets(), 1.0, SEED)
+def test_gain_sets_share_seeds_and_changing_gains_does_not_recompile(three_maps, batches):
+    assert batches["mjx"]  # its batch, of the same size, compiled the rollout already
+    one_per_map = evaluate.Evaluator(three_maps, CFG, n_robots=1, engine="mjx")
     compiled = sim.advance._cache_size()
     same = one_per_map.run(seed_gain_sets(2), 5.0, SEED)
-    # Two gain sets, one robot per map each: identical gains, identical robots.
     np.testing.assert_array_equal(same["pose"][0], same["pose"][1])
     other = controller.Gains(p=0.05, i=0.001, d=1.0, i_min=-50.0, i_max=50.0)
     mixed = one_per_map.run(evaluate.gain_sets_of([controller.SEED_GAINS, other]), 5.0,
                             SEED)
     np.testing.assert_array_equal(mixed["pose"][0], same["pose"][0])
     assert not np.array_equal(mixed["pose"][1], mixed["pose"][0])
-    # New gains, new seconds, new seed, another Evaluator: still the same program.
+    # New gains, new seconds, new seed, another Evaluator of the same size: same program.
     assert sim.advance._cache_size() == compiled
 
 
-def test_a_map_gives_the_same_results_whatever_it_is_batched_with(three_maps):
-    """Padding to a common wall count (here 32 for a 20-wall room) changes nothing."""
-    walls = []
-    for i in range(5):  # a 10 m x 8 m room, each side in five pieces
-        walls += [(2000 * i, 0, 2000 * i + 2000, 0), (2000 * i, 8000, 2000 * i + 2000, 8000),
-                  (0, 1600 * i, 0, 1600 * i + 1600), (10000, 1600 * i, 10000, 1600 * i + 1600)]
-    text = "\n".join(["mjxbot-map 1", "name: pieces", "start: 1000 1000 0"]
-                     + ["wall: " + " ".join(map(str, w)) for w in walls])
-    pieces = maps.parse_mjxmap(text, "pieces.mjxmap")
-    alone = evaluate.Evaluator(three_maps[:1], CFG, n_robots=6)
-    padded = evaluate.Evaluator([three_maps[0], pieces], CFG, n_robots=3)
-    a = alone.run(seed_gain_sets(), 3.0, SEED)
-    b = padded.run(seed_gain_sets(), 3.0, SEED)
-    assert padded.scenarios.walls.segments.shape[1] == 32
-    np.testing.assert_allclose(a["pose"][0, 0, :3], b["pose"][0, 0], atol=1e-6)
+def test_robots_start_where_asked_with_the_rand_seeds_asked(three_maps):
+    ev = evaluate.Evaluator(three_maps[:1], CFG, n_robots=6)
+    starts = np.zeros((1, 6, 3), np.float32)
+    starts[0, :, :2] = [5.0, 4.0]
+    starts[0, :, 2] = np.linspace(-3, 3, 6)
+    srands = np.array([1, 1, 2, 2, 3, 3])
+    out = ev.run(seed_gain_sets(), 0.1, SEED, starts=starts, srands=srands)
+    np.testing.assert_allclose(out["pose"][0, 0], starts[0], atol=1e-6)  # not moved yet
+    state = sim.start(CFG, ev.world, jnp.zeros(2, jnp.int32),
+                      jax.random.split(jax.random.key(0), 2), jnp.asarray(starts[0, :2]),
+                      jnp.array([1, 1], jnp.uint32))
+    draws = np.asarray(state.carry.fsm.rand.r)
+    assert np.array_equal(draws[0], draws[1])  # the same srand, the same rand() stream
 
 
 def test_start_poses_are_clear_of_walls_and_from_the_map_when_asked(three_maps):
-    scn = jax.tree.map(jnp.asarray, world.scenario(three_maps[2], 16))
+    w = world.build(three_maps[2:])
+    scn = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios)
     keys = jax.random.split(jax.random.key(0), 256)
     free = jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys)
     for x, y, th in np.asarray(free)[:64]:
-        m = three_maps[2]
-        assert world.start_clearance_mm(m, x * 1000, y * 1000, np.rad2deg(th)) > 50
+        assert world.start_clearance_mm(three_maps[2], x * 1000, y * 1000,
+                                        np.rad2deg(th)) > 50
     listed = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "map"))(keys))
     expected = np.array([[x / 1000, y / 1000, np.deg2rad(t)]
                          for x, y, t in three_maps[2].starts])
@@ -144,21 +162,17 @@ def test_start_poses_are_clear_of_walls_and_from_the_map_when_asked(three_maps):
     assert sorted(set(nearest.tolist())) == list(range(len(expected)))
 
 
-def test_a_robot_stuck_in_a_wall_is_reported_and_left_out(three_maps, two_per_map):
-    """A start pose overlapping a wall: that robot fails; the others are unaffected."""
-    scenarios = two_per_map.scenarios
-    bad = scenarios._replace(free_points=scenarios.free_points.at[1].set(
-        jnp.full_like(scenarios.free_points[1], jnp.array([5.0, 0.15]))))
-    healthy = two_per_map.run(seed_gain_sets(), 2.0, SEED)
-    two_per_map.scenarios = bad
-    try:
-        per_robot = two_per_map.run(seed_gain_sets(), 2.0, SEED)
-    finally:
-        two_per_map.scenarios = scenarios
+def test_a_robot_that_breaks_is_reported_and_left_out(three_maps, batches):
+    """A robot placed far outside its map fails at once; the others are unaffected."""
+    ev, healthy = batches["mujoco"]
+    starts = np.full((3, 2, 3), np.nan, np.float32)
+    starts[1, 0] = [50.0, 50.0, 0.0]  # map2, robot 0: 40 m outside the room
+    per_robot = ev.run(seed_gain_sets(), SECONDS, SEED, starts=starts)
     failure = per_robot["failure"][0]
-    assert (failure[1] == 3).all()  # map2's robots start inside its bottom wall
-    assert (failure[[0, 2]] == 0).all()
+    assert failure[1, 0] == 2 and (failure[[0, 2]] == 0).all() and failure[1, 1] == 0
     np.testing.assert_array_equal(per_robot["pose"][0, 0], healthy["pose"][0, 0])
     summary = metrics.summarize({k: v[0, 1] for k, v in per_robot.items()})
-    assert summary["failed_robots"] == 2 and summary["rmse_mm"]["n"] == 0
-    assert np.isnan(per_robot["rmse_mm"][0, 1]).all()
+    assert summary["failed_robots"] == 1 and summary["rmse_mm"]["n"] <= 1
+    assert np.isnan(per_robot["rmse_mm"][0, 1, 0])
+    lines = metrics.failure_report(per_robot, ["map1", "map2", "map3"], ["the seed gains"])
+    assert lines == ["robot 0 on map2 with the seed gains failed at 0.0 s: left the map"]

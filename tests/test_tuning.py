@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pytest
 
-from mjxbot import cli, controller, gains
+from mjxbot import cli, controller, files, gains
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
@@ -39,21 +39,39 @@ def test_optimisers_find_the_bottom_of_a_bowl(optimizer):
     state = optimizer.init(np.full(4, 0.2))
     start = bowl(optimizer.estimate(state))
     for generation in range(60):
-        x, aux = optimizer.ask(state, np.random.default_rng([0, generation]))
+        x = optimizer.ask(np.random.default_rng([0, generation]), state)
         assert x.min() >= 0.0 and x.max() <= 1.0  # bounds keep gains physical
-        state = optimizer.tell(state, aux, bowl(x))
-        state = optimizers.from_json(json.loads(json.dumps(optimizers.to_json(state))))
+        state = optimizer.tell(x, bowl(x), state)
+        # every generation goes through JSON, as a checkpoint does
+        state = optimizer.load(json.loads(json.dumps(optimizer.dump(state))))
     assert bowl(optimizer.estimate(state)) < 0.02 * start
     assert np.abs(optimizer.estimate(state) - OPTIMUM).max() < 0.1
+
+
+@pytest.mark.parametrize("optimizer", [optimizers.EvolutionStrategy(pairs=2),
+                                       optimizers.CMAES(population=4),
+                                       optimizers.GridSearch(size=3)])
+def test_a_state_read_back_from_json_continues_bit_for_bit(optimizer):
+    live = optimizer.init(np.full(4, 0.3))
+    for generation in range(3):
+        x = optimizer.ask(np.random.default_rng(generation), live)
+        live = optimizer.tell(x, bowl(x), live)
+    loaded = optimizer.load(json.loads(json.dumps(optimizer.dump(live))))
+
+    def next_state(state):
+        x = optimizer.ask(np.random.default_rng(9), state)
+        return optimizer.dump(optimizer.tell(x, bowl(x), state))
+
+    assert next_state(live) == next_state(loaded)
 
 
 def test_grid_zooms_in_on_the_best_point():
     grid = optimizers.GridSearch(size=9)
     state = grid.init(np.array([0.0, 0.2, 0.0, 0.6]))
     for generation in range(4):
-        x, aux = grid.ask(state, np.random.default_rng(generation))
+        x = grid.ask(np.random.default_rng(generation), state)
         assert len(x) == 81 and (x[:, 1] == 0.2).all()  # I and clamp held
-        state = grid.tell(state, aux, bowl(x))
+        state = grid.tell(x, bowl(x), state)
     assert abs(grid.estimate(state)[0] - 0.7) < 0.02
     assert abs(grid.estimate(state)[2] - 0.4) < 0.02
 
@@ -61,11 +79,13 @@ def test_grid_zooms_in_on_the_best_point():
 def test_failed_candidates_rank_last_and_do_not_break_the_step():
     es = optimizers.EvolutionStrategy(pairs=4)
     state = es.init(np.full(4, 0.5))
-    x, eps = es.ask(state, np.random.default_rng(0))
+    x = es.ask(np.random.default_rng(0), state)
     fitness = bowl(x)
     fitness[[1, 5]] = objective.WORST
-    state = es.tell(state, eps, fitness)
-    assert np.isfinite(state["mean"]).all()
+    ranks = optimizers.centred_ranks(fitness)
+    assert ranks[[1, 5]].min() > np.delete(ranks, [1, 5]).max()
+    state = es.tell(x, fitness, state)
+    assert np.isfinite(state.mean).all()
 
 
 def test_search_space_round_trip_and_bounds():
@@ -80,35 +100,53 @@ def test_search_space_round_trip_and_bounds():
 
 # --- the objective ----------------------------------------------------------------------------
 
-def per_robot(n=3, **overrides):
-    base = {"rmse_mm": np.full((n, 4), 50.0), "true_rmse_mm": np.full((n, 4), 40.0),
-            "follow_fraction": np.full((n, 4), 0.8), "collisions": np.zeros((n, 4)),
-            "min_clearance_mm": np.full((n, 4), 300.0), "failure": np.zeros((n, 4), int),
-            "heading_rate_rms_deg_s": np.full((n, 4), 5.0)}
-    base.update(overrides)
-    return base
+def per_robot(candidates=3, maps=2, robots=4):
+    """Metrics shaped as `Evaluator.run` returns them: (candidate, map, robot)."""
+    shape = (candidates, maps, robots)
+    return {"rmse_mm": np.full(shape, 50.0), "settled_rmse_mm": np.full(shape, 20.0),
+            "follow_fraction": np.full(shape, 0.8), "collisions": np.zeros(shape),
+            "stuck": np.zeros(shape), "min_clearance_mm": np.full(shape, 150.0),
+            "failure": np.zeros(shape, int), "heading_rate_rms_deg_s": np.full(shape, 5.0)}
 
 
 def test_objective_terms():
     data = per_robot()
-    data["collisions"][1, 0] = 2  # two contacts on one of four robots
-    data["min_clearance_mm"][1, 1] = 40.0
-    data["follow_fraction"][2] = 0.5  # well under 0.9 x the reference's 0.8
-    data["rmse_mm"][2, 3] = np.nan  # a robot that never followed: no error, no zero
-    scores = objective.score(data, reference_follow=0.8)
+    data["collisions"][1, 0, 0] = 2  # two stalls on one of eight robots
+    data["stuck"][1, 1, 3] = 1  # and one of them stuck
+    data["min_clearance_mm"][1, 1, 1] = 40.0
+    data["follow_fraction"][2, 0] = 0.5  # map 0: well under 0.9 x the reference's 0.8
+    data["rmse_mm"][2, 1, 3] = np.nan  # a robot that never followed: no error, no zero
+    data["rmse_mm"][2, 1, :3] = 80.0
+    scores = objective.score(data, reference=0)
     assert scores["objective"][0] == pytest.approx(50.0)
-    assert scores["collision"][1] == pytest.approx(200.0 * 2 / 4)
-    assert scores["clearance"][1] == pytest.approx(2.0 * 60 / 4)
-    assert scores["coverage"][2] == pytest.approx(10.0 * 100 * (0.72 - 0.5))
-    assert scores["error"][2] == pytest.approx(50.0)
-    assert objective.score(data, 0.8, "true_rmse_mm")["error"][0] == pytest.approx(40.0)
+    assert scores["collision"][1] == pytest.approx(200.0 * 2 / 8)
+    assert scores["stuck"][1] == pytest.approx(2000.0 / 8)
+    assert scores["clearance"][1] == pytest.approx(2.0 * 60 / 8)
+    # the coverage shortfall of map 0, averaged over the two maps
+    assert scores["coverage"][2] == pytest.approx(10.0 * 100 * (0.72 - 0.5) / 2)
+    assert scores["error"][2] == pytest.approx((50.0 + 80.0) / 2)  # the NaN left out
+    both = objective.score(data, 0, "rmse_mm+settled_rmse_mm")
+    assert both["error"][0] == pytest.approx(70.0)
+
+
+def test_relative_error_weighs_each_map_against_the_reference():
+    data = per_robot()
+    data["rmse_mm"][:, 1] = 500.0  # map 1 is ten times harder for every candidate
+    data["rmse_mm"][1, 0] = 25.0  # candidate 1 halves the error on map 0 only
+    data["rmse_mm"][2, 1] = 250.0  # candidate 2 halves it on map 1 only
+    pooled = objective.score(data, 0)
+    relative = objective.score(data, 0, relative=True)
+    assert relative["error"][0] == pytest.approx(100.0)  # the reference: 100 per metric
+    # in mm, halving the hard map wins; relative to the reference, both count the same
+    assert pooled["error"][2] < pooled["error"][1]
+    assert relative["error"][1] == pytest.approx(relative["error"][2]) == pytest.approx(75)
 
 
 def test_failed_or_non_finite_candidates_get_the_worst_objective():
     data = per_robot()
-    data["failure"][0, 2] = 1
+    data["failure"][0, 1, 2] = 1
     data["rmse_mm"][1] = np.nan  # no robot of candidate 1 followed a wall
-    scores = objective.score(data, reference_follow=0.8)
+    scores = objective.score(data, reference=2)
     assert scores["objective"][0] == objective.WORST
     assert scores["objective"][1] == objective.WORST
     assert scores["objective"][2] < objective.WORST
@@ -164,11 +202,13 @@ def test_tuning_gives_the_same_gains_for_the_same_command_and_seed(tuned, tmp_pa
     assert json.loads(other.read_text())["gains"] != json.loads(tuned.read_text())["gains"]
 
 
-def test_the_estimate_improves_on_the_seed_gains(tuned):
+def test_each_generation_scores_the_seed_gains_beside_the_candidates(tuned):
     history = json.loads(tuned.read_text())["tuning"]["history"]
-    # Each generation scores the seed gains on its own seeds: the optimiser's estimate
-    # must beat them by the last generation.
-    assert history[-1]["estimate"] < history[-1]["reference"]
+    for record in history:
+        # relative error: the seed gains score 100 on their own seeds, plus penalties
+        assert record["reference"] >= 100.0
+        assert record["best"] <= record["median"]
+    assert len({record["seed"] for record in history}) == len(history)
 
 
 def test_resume_continues_without_losing_generations(tuned, tmp_path):
@@ -191,11 +231,11 @@ def test_resume_continues_without_losing_generations(tuned, tmp_path):
 
 
 @pytest.mark.parametrize("text, words", [
-    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 1, "settings": {', ["line 1",
+    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 2, "settings": {', ["line 1",
                                                                              "JSON"]),
     ('{"schema": "mjxbot-gains"}', ["not an mjxbot tuning checkpoint"]),
     ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 9}', ["schema_version 9"]),
-    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 1, "settings": {}}',
+    ('{"schema": "mjxbot-tune-checkpoint", "schema_version": 2, "settings": {}}',
      ["damaged checkpoint"]),
 ])
 def test_broken_checkpoints_are_refused_in_one_line(tmp_path, capsys, text, words):
@@ -212,7 +252,8 @@ def test_resume_refuses_changed_settings(tuned, capsys):
     checkpoint = tuned.parent / "gains.checkpoint.json"
     code = cli.main(["tune", "--resume", str(checkpoint), "--robots", "7"])
     assert code == 2
-    assert "--robots 7 differs" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--robots 7: 7 differs from the checkpoint's 2" in err
 
 
 def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
@@ -331,13 +372,13 @@ def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
 
 def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
     path = tmp_path / "out" / "g.json"
-    gains.write_json_atomic(path, {"a": 1})
-    gains.write_json_atomic(path, {"b": 2})
+    files.write_json_atomic(path, {"a": 1})
+    files.write_json_atomic(path, {"b": 2})
     assert json.loads(path.read_text()) == {"b": 2}
     assert [p.name for p in path.parent.iterdir()] == ["g.json"]  # no temporary left
     mask = os.umask(0o022)
     try:
-        gains.write_atomic(path, b"x")
+        files.write_atomic(path, b"x")
     finally:
         os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o644

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mjxbot import gains
+from mjxbot import files, gains
 
 HEADER_TEMPLATE = """\
 // PID gains tuned by mjxbot for the seed wall-follower (FSM + updatePID).
@@ -53,4 +53,4 @@ def aria_header(chosen: gains.GainsFile, source: str) -> str:
 
 
 def write_aria_header(path: Path, chosen: gains.GainsFile, source: str) -> None:
-    gains.write_atomic(path, aria_header(chosen, source).encode("utf-8"))
+    files.write_atomic(path, aria_header(chosen, source).encode("utf-8"))

@@ -3,22 +3,27 @@
 For one gain candidate, over all its robots (maps x robots per map, one generation's
 seeds):
 
-    J = error + collision + clearance + coverage + oscillation
+    J = error + collision + stuck + clearance + coverage + oscillation
 
-- ``error``: mean over robots of ``rmse_mm``; or of another error metric, or a sum of
-  several (``rmse_mm+settled_rmse_mm``): ``rmse_mm`` is dominated by the capture from up
-  to 1000 mm, ``settled_rmse_mm`` and ``seed_rmse_mm`` by tracking once captured, so a
-  sum weighs the two (robots without a value for a metric are left out of its mean);
-- ``collision``: ``collision_mm`` per robot-wall contact event, per robot. Default 200:
-  a touch costs more than the whole wall-follow error of the seed gains (about 90 mm),
-  so no gain set can buy accuracy with contact;
+- ``error``: mean over maps of the mean over robots of ``rmse_mm``; or of another error
+  metric, or a sum of several (``rmse_mm+settled_rmse_mm``): ``rmse_mm`` is dominated by
+  the capture from up to 1000 mm, ``settled_rmse_mm`` and ``seed_rmse_mm`` by tracking
+  once captured, so a sum weighs the two (robots without a value for a metric are left
+  out of its mean). With ``relative``, each map's error in percent of the seed gains';
+- ``collision``: ``collision_mm`` per stall (a move a wall blocked; consecutive blocked
+  cycles are one), per robot. Default 200: a touch costs more than the whole wall-follow
+  error of the seed gains (about 90 mm), so no gain set can buy accuracy with contact;
+- ``stuck``: ``stuck_mm`` per robot that stopped moving for 10 s or more (wedged against
+  a wall, as robots in MobileSim can be for good), per robot. Default 2000: for a user a
+  stuck robot is a failed run, so one stuck robot in 12 outweighs any accuracy gained;
 - ``clearance``: ``clearance_mm_per_mm`` for every mm a robot came closer than 100 mm to a
   wall (the seed's own requirement), averaged over robots. Default 2;
-- ``coverage``: ``coverage_mm_per_percent`` for every percentage point the candidate's
-  follow fraction falls below ``coverage_floor`` times the seed gains' (measured in the
-  same batch, on the same seeds). Defaults 10 and 0.9: better tracking may cost a little
-  coverage (the capture is slower when the robot dives less at the wall), but gains that
-  avoid or drop walls, whose rmse is computed over few easy cycles, cannot win;
+- ``coverage``: ``coverage_mm_per_percent`` for every percentage point a map's follow
+  fraction falls below ``coverage_floor`` times the seed gains' on that map (measured in
+  the same batch, on the same seeds), averaged over maps. Defaults 10 and 0.9: better
+  tracking may cost a little coverage (the capture is slower when the robot dives less at
+  the wall), but gains that avoid or drop walls, whose rmse is computed over few easy
+  cycles, cannot win;
 - ``oscillation``: ``oscillation_mm_per_deg_s`` times the RMS heading rate (deg/s).
   Default 0 (off): the RMS error already punishes weaving.
 
@@ -49,17 +54,21 @@ def error_terms(spec: str) -> list[str]:
 
 class Weights(NamedTuple):
     collision_mm: float = 200.0
+    stuck_mm: float = 2000.0
     clearance_mm_per_mm: float = 2.0
     coverage_mm_per_percent: float = 10.0
     coverage_floor: float = 0.9
     oscillation_mm_per_deg_s: float = 0.0
 
 
-def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm",
-          weights: Weights = Weights()) -> dict:
+def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
+          weights: Weights = Weights(), relative: bool = False) -> dict:
     """The objective and its terms for each candidate.
 
-    ``per_robot`` holds arrays with a leading candidate axis and any robot axes after it.
+    ``per_robot`` holds arrays with axes (candidate, map, robot, ...); candidate
+    ``reference`` is the seed gains, run on the same seeds. With ``relative``, each map's
+    error (each metric of ``error_metric``) counts as a percentage of the reference's on
+    that map, so every map weighs the same and the seed gains score 100 per metric.
     Returns arrays of shape (candidates,) under ``objective`` and each term's name.
     """
     n = np.asarray(per_robot["failure"]).shape[0]
@@ -67,29 +76,39 @@ def score(per_robot: dict, reference_follow: float, error_metric: str = "rmse_mm
     def per_candidate(name):
         return np.asarray(per_robot[name], np.float64).reshape(n, -1)
 
-    def robot_mean(name):
-        """Mean over the robots that have a value (one that never followed has none)."""
-        values = per_candidate(name)
+    def map_means(name):
+        """(candidates, maps): mean over the robots that have a value (one that never
+        followed has none)."""
+        values = np.asarray(per_robot[name], np.float64)
         finite = np.isfinite(values)
-        counts = finite.sum(axis=1)
-        return np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=1)
+        counts = finite.sum(axis=2)
+        return np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=2)
                         / np.maximum(counts, 1), np.nan)
 
     failed = (per_candidate("failure") != 0).any(axis=1)
-    error = sum(robot_mean(metric) for metric in error_terms(error_metric))
-    follow = per_candidate("follow_fraction").mean(axis=1)
+    errors = [map_means(metric) for metric in error_terms(error_metric)]
+    if relative:
+        errors = [100.0 * e / e[reference] for e in errors]
+    error = sum(e.mean(axis=1) for e in errors)
+    follow = map_means("follow_fraction")
+    shortfall = np.maximum(0.0, weights.coverage_floor * follow[reference] - follow)
     terms = {
         "error": error,
         "collision": weights.collision_mm * per_candidate("collisions").mean(axis=1),
+        "stuck": weights.stuck_mm * per_candidate("stuck").mean(axis=1),
         "clearance": weights.clearance_mm_per_mm * np.maximum(
             0.0, CLEARANCE_REQUIRED_MM - per_candidate("min_clearance_mm")).mean(axis=1),
-        "coverage": weights.coverage_mm_per_percent * 100.0 * np.maximum(
-            0.0, weights.coverage_floor * reference_follow - follow),
+        "coverage": weights.coverage_mm_per_percent * 100.0 * shortfall.mean(axis=1),
         "oscillation": weights.oscillation_mm_per_deg_s
         * per_candidate("heading_rate_rms_deg_s").mean(axis=1),
     }
+    rmse = map_means("rmse_mm")
+    followed = np.isfinite(rmse).sum(axis=1)
     total = sum(terms.values())
     bad = failed | ~np.isfinite(total)
     return {"objective": np.where(bad, WORST, total), "failed": failed,
-            "follow_fraction": follow, "rmse_mm": robot_mean("rmse_mm"),
-            "collisions": per_candidate("collisions").sum(axis=1), **terms}
+            "follow_fraction": per_candidate("follow_fraction").mean(axis=1),
+            "rmse_mm": np.where(followed > 0, np.nansum(rmse, axis=1)
+                                / np.maximum(followed, 1), np.nan),
+            "collisions": per_candidate("collisions").sum(axis=1),
+            "stuck_robots": per_candidate("stuck").sum(axis=1), **terms}

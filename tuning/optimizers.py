@@ -1,8 +1,17 @@
-"""Optimisers over the normalised gain space [0, 1]^4, with an ask/tell interface.
+"""Optimisers over the normalised gain space [0, 1]^4, with one ask/tell shape.
 
-Each optimiser keeps its state in a dict of plain arrays and numbers (so a checkpoint
-is JSON) and draws its randomness from the ``numpy.random.Generator`` it is handed,
-which the tuner derives from (seed, generation): a resumed run asks the same questions.
+Each optimiser has a typed state (a NamedTuple; ES keeps optax's state inside it) and
+the same calls, as evosax's strategies do:
+
+    state = opt.init(x0)
+    population = opt.ask(rng, state)             # (population, 4) points in [0, 1]
+    state = opt.tell(population, fitness, state)  # lower fitness is better
+    x = opt.estimate(state)                       # the current best guess
+
+``rng`` is a ``numpy.random.Generator``; the tuner derives it from (seed, generation), so
+a resumed run asks the same questions. `dump` / `load` turn a state into JSON-ready
+lists and back. `landscape` gives what a generation shows of the objective over P x D
+(the grid's heatmap; None for the others).
 
 - `EvolutionStrategy`: antithetic Gaussian perturbations, centred-rank fitness shaping,
   the gradient estimate applied with optax's Adam (OpenAI-ES).
@@ -10,20 +19,19 @@ which the tuner derives from (seed, generation): a resumed run asks the same que
   problem has four dimensions and the whole cost is the batched rollout, so a library
   would add dependencies and no speed.
 - `GridSearch`: a P x D grid (I and clamp held at the start point) that zooms in around
-  the best point each generation; generation 0 is the landscape heatmap.
+  the best point each generation.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import numpy as np
 import optax
 
 DIM = 4
-State = dict[str, Any]
 
 
 def centred_ranks(fitness: np.ndarray) -> np.ndarray:
@@ -33,8 +41,46 @@ def centred_ranks(fitness: np.ndarray) -> np.ndarray:
     return ranks / max(len(fitness) - 1, 1) - 0.5
 
 
+def _host(tree):
+    """The tree's leaves as NumPy arrays, floats as float64: a state keeps one dtype per
+    leaf whatever computed it, so a state read back from JSON continues bit for bit."""
+    def leaf(a):
+        a = np.asarray(a)
+        return a.astype(np.float64) if np.issubdtype(a.dtype, np.floating) else a
+
+    return jax.tree.map(leaf, tree)
+
+
+class _Optimizer:
+    """What every optimiser shares: JSON round trips of its state."""
+
+    def init(self, x0: np.ndarray) -> Any:
+        raise NotImplementedError
+
+    def dump(self, state) -> list:
+        return [np.asarray(leaf).tolist() for leaf in jax.tree.leaves(state)]
+
+    def load(self, data: list):
+        template = self.init(np.zeros(DIM))
+        leaves = jax.tree.leaves(template)
+        if len(data) != len(leaves):
+            raise ValueError(f"expected {len(leaves)} state arrays, got {len(data)}")
+        restored = [np.asarray(value, np.asarray(leaf).dtype).reshape(np.shape(leaf))
+                    for value, leaf in zip(data, leaves)]
+        return jax.tree.unflatten(jax.tree.structure(template), restored)
+
+    def landscape(self, state, population: np.ndarray, fitness: np.ndarray):
+        return None
+
+
+class ESState(NamedTuple):
+    mean: np.ndarray  # (4,)
+    sigma: np.ndarray  # ()
+    opt_state: Any  # optax Adam's state
+
+
 @dataclasses.dataclass(frozen=True)
-class EvolutionStrategy:
+class EvolutionStrategy(_Optimizer):
     pairs: int = 8
     sigma: float = 0.08
     sigma_decay: float = 0.97
@@ -49,34 +95,39 @@ class EvolutionStrategy:
     def _adam(self):
         return optax.adam(self.learning_rate)
 
-    def init(self, x0: np.ndarray) -> State:
-        opt_state = self._adam().init(np.asarray(x0, np.float64))
-        return {"mean": np.asarray(x0, np.float64), "sigma": self.sigma,
-                "opt_state": [np.asarray(leaf).tolist()
-                              for leaf in jax.tree.leaves(opt_state)]}
+    def init(self, x0: np.ndarray) -> ESState:
+        mean = np.asarray(x0, np.float64)
+        return ESState(mean, np.float64(self.sigma), _host(self._adam().init(mean)))
 
-    def ask(self, state: State, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def ask(self, rng: np.random.Generator, state: ESState) -> np.ndarray:
         eps = rng.standard_normal((self.pairs, DIM))
         eps = np.concatenate([eps, -eps])
-        return np.clip(state["mean"] + state["sigma"] * eps, 0.0, 1.0), eps
+        return np.clip(state.mean + state.sigma * eps, 0.0, 1.0)
 
-    def tell(self, state: State, eps: np.ndarray, fitness: np.ndarray) -> State:
-        grad = centred_ranks(fitness) @ eps / (len(fitness) * state["sigma"])
-        adam = self._adam()
-        treedef = jax.tree.structure(adam.init(state["mean"]))
-        opt_state = jax.tree.unflatten(treedef, [np.asarray(v) for v in state["opt_state"]])
-        updates, opt_state = adam.update(grad, opt_state)
-        mean = np.clip(state["mean"] + np.asarray(updates, np.float64), 0.0, 1.0)
-        return {"mean": mean,
-                "sigma": max(state["sigma"] * self.sigma_decay, self.sigma_min),
-                "opt_state": [np.asarray(leaf).tolist() for leaf in jax.tree.leaves(opt_state)]}
+    def tell(self, population: np.ndarray, fitness: np.ndarray, state: ESState) -> ESState:
+        # The points as evaluated (clipped to the box) give the perturbations.
+        eps = (np.asarray(population) - state.mean) / state.sigma
+        grad = centred_ranks(fitness) @ eps / (len(fitness) * state.sigma)
+        updates, opt_state = self._adam().update(grad, state.opt_state)
+        mean = np.clip(state.mean + np.asarray(updates, np.float64), 0.0, 1.0)
+        sigma = max(float(state.sigma) * self.sigma_decay, self.sigma_min)
+        return ESState(mean, np.float64(sigma), _host(opt_state))
 
-    def estimate(self, state: State) -> np.ndarray:
-        return np.asarray(state["mean"])
+    def estimate(self, state: ESState) -> np.ndarray:
+        return np.asarray(state.mean)
+
+
+class CMAState(NamedTuple):
+    mean: np.ndarray  # (4,)
+    sigma: np.ndarray  # ()
+    cov: np.ndarray  # (4, 4)
+    path_c: np.ndarray  # (4,)
+    path_sigma: np.ndarray  # (4,)
+    count: np.ndarray  # () generations told
 
 
 @dataclasses.dataclass(frozen=True)
-class CMAES:
+class CMAES(_Optimizer):
     population: int = 16
     sigma: float = 0.15
     name: str = "cmaes"
@@ -95,44 +146,52 @@ class CMAES:
         chi_n = np.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))
         return mu, w, mueff, cc, cs, c1, cmu, damps, chi_n
 
-    def init(self, x0: np.ndarray) -> State:
-        return {"mean": np.asarray(x0, np.float64), "sigma": self.sigma,
-                "C": np.eye(DIM), "pc": np.zeros(DIM), "ps": np.zeros(DIM), "count": 0}
+    def init(self, x0: np.ndarray) -> CMAState:
+        return CMAState(np.asarray(x0, np.float64), np.float64(self.sigma), np.eye(DIM),
+                        np.zeros(DIM), np.zeros(DIM), np.int64(0))
 
-    def ask(self, state: State, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        eigenvalues, basis = np.linalg.eigh(np.asarray(state["C"]))
+    def ask(self, rng: np.random.Generator, state: CMAState) -> np.ndarray:
+        eigenvalues, basis = np.linalg.eigh(np.asarray(state.cov))
         scale = np.sqrt(np.maximum(eigenvalues, 1e-20))
         z = rng.standard_normal((self.population, DIM))
-        x = np.clip(state["mean"] + state["sigma"] * (z * scale) @ basis.T, 0.0, 1.0)
-        return x, x
+        return np.clip(state.mean + state.sigma * (z * scale) @ basis.T, 0.0, 1.0)
 
-    def tell(self, state: State, x: np.ndarray, fitness: np.ndarray) -> State:
+    def tell(self, population: np.ndarray, fitness: np.ndarray, state: CMAState
+             ) -> CMAState:
         mu, w, mueff, cc, cs, c1, cmu, damps, chi_n = self._constants()
-        mean, sigma = np.asarray(state["mean"]), state["sigma"]
-        C, pc, ps = (np.asarray(state[k]) for k in ("C", "pc", "ps"))
+        mean, sigma = np.asarray(state.mean), float(state.sigma)
+        cov, pc, ps = (np.asarray(v) for v in (state.cov, state.path_c, state.path_sigma))
         # The clipped points are what was evaluated: update from them (box repair).
-        y = (x[np.argsort(fitness, kind="stable")[:mu]] - mean) / sigma
+        y = (np.asarray(population)[np.argsort(fitness, kind="stable")[:mu]] - mean) / sigma
         y_w = w @ y
-        eigenvalues, basis = np.linalg.eigh(C)
+        eigenvalues, basis = np.linalg.eigh(cov)
         inv_sqrt = basis @ np.diag(1 / np.sqrt(np.maximum(eigenvalues, 1e-20))) @ basis.T
-        count = state["count"] + 1
+        count = int(state.count) + 1
         ps = (1 - cs) * ps + np.sqrt(cs * (2 - cs) * mueff) * inv_sqrt @ y_w
         h_sig = (np.linalg.norm(ps) / np.sqrt(1 - (1 - cs) ** (2 * count)) / chi_n
                  < 1.4 + 2 / (DIM + 1))
         pc = (1 - cc) * pc + h_sig * np.sqrt(cc * (2 - cc) * mueff) * y_w
-        C = ((1 - c1 - cmu) * C + c1 * (np.outer(pc, pc) + (1 - h_sig) * cc * (2 - cc) * C)
-             + cmu * (y.T * w) @ y)
+        cov = ((1 - c1 - cmu) * cov
+               + c1 * (np.outer(pc, pc) + (1 - h_sig) * cc * (2 - cc) * cov)
+               + cmu * (y.T * w) @ y)
         new_sigma = sigma * np.exp((cs / damps) * (np.linalg.norm(ps) / chi_n - 1))
-        return {"mean": np.clip(mean + sigma * y_w, 0.0, 1.0),
-                "sigma": float(min(new_sigma, 0.5)), "C": (C + C.T) / 2, "pc": pc, "ps": ps,
-                "count": count}
+        return CMAState(np.clip(mean + sigma * y_w, 0.0, 1.0),
+                        np.float64(min(new_sigma, 0.5)), (cov + cov.T) / 2, pc, ps,
+                        np.int64(count))
 
-    def estimate(self, state: State) -> np.ndarray:
-        return np.asarray(state["mean"])
+    def estimate(self, state: CMAState) -> np.ndarray:
+        return np.asarray(state.mean)
+
+
+class GridState(NamedTuple):
+    low: np.ndarray  # (2,) normalised P and D of the grid's corner
+    high: np.ndarray  # (2,)
+    x0: np.ndarray  # (4,) the start point (I and clamp are held at it)
+    best: np.ndarray  # (4,)
 
 
 @dataclasses.dataclass(frozen=True)
-class GridSearch:
+class GridSearch(_Optimizer):
     size: int = 12
     zoom: float = 0.5
     name: str = "grid"
@@ -141,32 +200,36 @@ class GridSearch:
     def population(self) -> int:
         return self.size * self.size
 
-    def init(self, x0: np.ndarray) -> State:
+    def init(self, x0: np.ndarray) -> GridState:
         x0 = np.asarray(x0, np.float64)
-        return {"low": np.zeros(2), "high": np.ones(2), "x0": x0, "best": x0}
+        return GridState(np.zeros(2), np.ones(2), x0, x0)
 
-    def points(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+    def axes(self, state: GridState) -> tuple[np.ndarray, np.ndarray]:
         """The grid's P and D coordinates (normalised), each (size,)."""
-        low, high = np.asarray(state["low"]), np.asarray(state["high"])
-        axes = [np.linspace(low[k], high[k], self.size) for k in range(2)]
-        return axes[0], axes[1]
+        return tuple(np.linspace(state.low[k], state.high[k], self.size) for k in range(2))
 
-    def ask(self, state: State, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        p_axis, d_axis = self.points(state)
+    def ask(self, rng: np.random.Generator, state: GridState) -> np.ndarray:
+        p_axis, d_axis = self.axes(state)
         p, d = np.meshgrid(p_axis, d_axis, indexing="ij")
-        x = np.repeat(np.asarray(state["x0"])[None], self.population, axis=0)
+        x = np.repeat(np.asarray(state.x0)[None], self.population, axis=0)
         x[:, 0], x[:, 2] = p.ravel(), d.ravel()
-        return x, x
+        return x
 
-    def tell(self, state: State, x: np.ndarray, fitness: np.ndarray) -> State:
-        best = x[int(np.argmin(fitness))]
-        centre = best[[0, 2]]
-        half = (np.asarray(state["high"]) - np.asarray(state["low"])) * self.zoom / 2
-        low, high = np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
-        return {**state, "low": low, "high": high, "best": best}
+    def tell(self, population: np.ndarray, fitness: np.ndarray, state: GridState
+             ) -> GridState:
+        best = np.asarray(population)[int(np.argmin(fitness))]
+        half = (np.asarray(state.high) - np.asarray(state.low)) * self.zoom / 2
+        low, high = np.clip(best[[0, 2]] - half, 0, 1), np.clip(best[[0, 2]] + half, 0, 1)
+        return GridState(low, high, state.x0, best)
 
-    def estimate(self, state: State) -> np.ndarray:
-        return np.asarray(state["best"])
+    def estimate(self, state: GridState) -> np.ndarray:
+        return np.asarray(state.best)
+
+    def landscape(self, state: GridState, population: np.ndarray, fitness: np.ndarray):
+        """The objective over this generation's P x D grid (normalised axes)."""
+        p_axis, d_axis = self.axes(state)
+        return {"p": p_axis, "d": d_axis,
+                "objective": np.asarray(fitness).reshape(len(p_axis), len(d_axis))}
 
 
 def make(name: str, population: int | None = None) -> EvolutionStrategy | CMAES | GridSearch:
@@ -178,13 +241,3 @@ def make(name: str, population: int | None = None) -> EvolutionStrategy | CMAES 
     if name == "grid":
         return GridSearch(size=max(2, population or 12))
     raise ValueError(f"unknown optimizer {name!r}")
-
-
-def to_json(state: State) -> dict:
-    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
-            for k, v in state.items()}
-
-
-def from_json(data: dict) -> State:
-    return {k: (np.asarray(v, np.float64) if isinstance(v, list) and k != "opt_state"
-                else v) for k, v in data.items()}

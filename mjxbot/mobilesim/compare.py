@@ -67,25 +67,3 @@ def compare(mobilesim: dict, predicted: dict) -> list[dict]:
                        flagged=bool(abs(difference) > tolerance))
         rows.append(row)
     return rows
-
-
-def _stat(s: dict, digits: int) -> str:
-    if s["mean"] is None:
-        return "n/a"
-    return f"{s['mean']:.{digits}f} ± {s['sd']:.{digits}f}"
-
-
-def table(name: str, rows: list[dict], runs: int, robots: int) -> str:
-    """A map's comparison as text: one line per metric, '!!' where flagged."""
-    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s); '!!': differs by "
-            f"more than max(15 %, 1.5 sd of MobileSim's runs)")
-    lines = [head, f"  {'metric':<22}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
-    for row in rows:
-        digits = 3 if row["metric"].endswith(("fraction", "stuck")) else 1
-        a, b = row["mobilesim"], row["mjxbot"]
-        ratio = ("-" if a["mean"] in (None, 0) or b["mean"] is None
-                 else f"{b['mean'] / a['mean']:.2f}")
-        flag = "  !!" if row["flagged"] else ""
-        lines.append(f"  {row['label']:<22}{_stat(a, digits):>18}{_stat(b, digits):>18}"
-                     f"{ratio:>11}{flag}")
-    return "\n".join(lines)

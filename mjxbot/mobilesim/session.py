@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import evaluate, gains, maps, sim, units, world
+from mjxbot import config, evaluate, files, gains, maps, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, runlog, runner, tools
@@ -50,7 +50,7 @@ class Plan:
 
     @property
     def cycles(self) -> int:
-        return evaluate.n_cycles(self.seconds)
+        return config.cycles(self.seconds)
 
     def runs(self) -> list[Run]:
         return [Run(i, k, r, tuple(float(v) for v in pose))
@@ -105,7 +105,7 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
     header = None
     if plan.chosen.record and not plan.runtime_gains:
         header = logs / "tuned_gains.h"
-        gains.write_atomic(header, export.aria_header(plan.chosen, plan.gains_label)
+        files.write_atomic(header, export.aria_header(plan.chosen, plan.gains_label)
                            .encode())
     controller = tools.build_controller(toolchain, logs / "build", header)
     g = plan.chosen.gains
@@ -117,7 +117,7 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
         m = plan.maps[run.map_index]
         map_file = logs / f"{m.name}-s{run.start_index}.map"
         starts = np.array([run.start])
-        gains.write_atomic(map_file, maps.aria_map_text(m, starts).encode())
+        files.write_atomic(map_file, maps.aria_map_text(m, starts).encode())
         notes = _spec_notes(plan, run)
         log = logs / f"{run.name(m)}.log"
         spec = runner.RunSpec(
@@ -230,36 +230,3 @@ def replayed_paths(plan: Plan, cfg: sim.SimConfig, seed: int
         out.append(paths)
     return out
 
-
-def probe_poses(m: maps.Map, n: int, seed: int) -> np.ndarray:
-    """``n`` poses (whole mm and degrees) drawn from the map's free space."""
-    scn = jax.tree.map(lambda a: jnp.asarray(a)[0], world.build([m]).scenarios)
-    keys = jax.random.split(jax.random.key(seed), n)
-    drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
-    return np.stack([np.rint(units.m_to_mm(drawn[:, 0])), np.rint(units.m_to_mm(drawn[:, 1])),
-                     np.rint(units.rad_to_deg(drawn[:, 2]))], axis=1).astype(int)
-
-
-def run_probes(toolchain: tools.Toolchain, plan_maps: list[maps.Map], n: int, seed: int,
-               logs: Path) -> list[tuple[maps.Map, Path]]:
-    """MobileSim's 24 sonar ranges at ``n`` free poses of each map (one run per map)."""
-    exe = tools.build_probe(toolchain, logs / "build")
-    specs = []
-    for m in plan_maps:
-        poses = probe_poses(m, n, seed)
-        pose_file = logs / f"{m.name}-probe-poses.txt"
-        gains.write_atomic(pose_file, "".join(f"{x} {y} {th}\n" for x, y, th in poses)
-                           .encode())
-        map_file = logs / f"{m.name}-probe.map"
-        gains.write_atomic(map_file, maps.aria_map_text(m).encode())
-        log = logs / f"{m.name}-probe.log"
-        specs.append(runner.RunSpec(
-            name=f"{m.name}-probe", map_file=map_file, log=log, cycles=n,
-            command=(str(exe), "-mjxbotPoses", str(pose_file.resolve()), "-mjxbotLog",
-                     str(log.resolve()))))
-    statuses = runner.run_all(toolchain, specs)
-    for status in statuses:
-        if status.error is not None:
-            raise InputError(f"the sonar probe failed: {status.error}",
-                             status.spec.log)
-    return [(m, s.spec.log) for m, s in zip(plan_maps, statuses)]

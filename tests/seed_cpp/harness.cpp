@@ -1,8 +1,10 @@
 // Drives the seed's FSM (mjxbot/aria_cpp/wanderAndAvoid.cpp, compiled as-is against the
 // Aria.h stand-in) one cycle per input line, for tests/test_seed_faithful.py. Modes:
-//   harness run [P I D I_MIN I_MAX]  stdin: the raw draw for the constructor's wanderDistance,
-//       then per cycle 32 sonar ranges, x_mm, y_mm, th_deg, time_ms and three raw draws
-//       (turn_angle, turn_sign, wander_distance). Optional args override the seed's gains and
+//   harness run [P I D I_MIN I_MAX]  stdin: the raw draw for the constructor's wanderDistance
+//       (or -S: glibc's rand() after srand(S) throughout), then per cycle 32 sonar ranges,
+//       x_mm, y_mm, th_deg, time_ms and the next three raw rand() values in the order the
+//       branch calls them (TURN_RANDOMLY: angle, sign, wander distance; a FOLLOW state
+//       losing its wall: wander distance). Optional args override the seed's gains and
 //       integrator clamp after construction. Writes "I <wanderDistance> <rand calls>", then
 //       per cycle "R <state> <vel> <deltaHeading> <dState> <iState> <obstacleLeft>
 //       <startWanderX> <startWanderY> <wanderDistance> <rand calls> <left> <right> <front>";
@@ -41,6 +43,7 @@ static void queueDraws(const int *draws, int count) {
 
 static int harness_rand() {
     if (gUseGlibc) {
+        gConsumed++;
         return glibcRand();
     }
     if (gConsumed >= gQueued) {
@@ -61,7 +64,14 @@ static int runCycles(int argc, char **argv) {
         fprintf(stderr, "harness: missing the initial wanderDistance draw\n");
         return 2;
     }
+    // A negative first number -S: use glibc's own rand() after srand(S), ignoring the
+    // draws given with each cycle.
+    if (initialDraw < 0) {
+        srand((unsigned)(-initialDraw));
+        gUseGlibc = true;
+    }
     queueDraws(&initialDraw, 1);
+    gConsumed = 0;
     ArRobot robot;
     FSM fsm;
     fsm.setRobot(&robot);
@@ -102,13 +112,13 @@ static int runCycles(int argc, char **argv) {
         ArTime::harnessNowMs() = timeMs;
 
         // The draws this state's branch of fire() may take, in the order it takes them.
-        switch (fsm.currentState) {
+        switch (gUseGlibc ? -1 : static_cast<int>(fsm.currentState)) {
         case FSM::TURN_RANDOMLY:
             queueDraws(draws, 3);
             break;
         case FSM::FOLLOW_WALL_LEFT:
         case FSM::FOLLOW_WALL_RIGHT:
-            queueDraws(&draws[2], 1);
+            queueDraws(draws, 1);
             break;
         default:
             queueDraws(draws, 0);

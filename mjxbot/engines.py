@@ -1,0 +1,104 @@
+"""Who computes the contacts: MJX inside the jitted rollout, or C MuJoCo on all cores.
+
+Both run the same `sim.cycle` (vmapped and jitted) for the controller side and put the
+same contact slots around the same poses; they differ only in who then says whether the
+robot touches a slot:
+
+- ``mjx``: `sim.contact_mjx` inside the rollout's loop; the whole rollout is one XLA
+  program, on any JAX device (the choice on a GPU or TPU);
+- ``mujoco``: MuJoCo's own batch of simulations (`mujoco.batch.Batch`), one per robot,
+  each with its slots written into its expanded model fields, its position stage
+  (kinematics and collision) computed on a thread pool over all cores, and a contact
+  sensor reporting the deepest contact. The rollout returns to Python once a cycle.
+  On a CPU it is the faster one (docs/BENCHMARKS.md), so ``auto`` picks it there (on
+  one host: a multi-host run takes ``mjx``).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import batch as mj_batch
+
+from mjxbot import robot, sim
+from mjxbot.errors import InputError
+
+ENGINES = ("auto", "mjx", "mujoco")
+
+
+def resolve(name: str) -> str:
+    """The engine ``name`` stands for: ``auto`` is ``mujoco`` on one CPU host, else
+    ``mjx``."""
+    if name not in ENGINES:
+        raise InputError(f"engine '{name}' is not one of {', '.join(ENGINES)}")
+    if name == "auto":
+        one_cpu_host = jax.default_backend() == "cpu" and jax.process_count() == 1
+        return "mujoco" if one_cpu_host else "mjx"
+    return name
+
+
+class MjxEngine:
+    name = "mjx"
+
+    def __init__(self, rb: robot.Robot, n_robots: int, place=lambda tree: tree):
+        self.physics = place(sim.put_physics(rb))
+
+    def advance(self, cfg, w, map_index, gains, state: sim.BatchState, n_cycles: int
+                ) -> sim.BatchState:
+        return sim.advance(cfg, self.physics, w, map_index, gains, state, n_cycles)
+
+    def step(self, cfg, w, map_index, gains, state: sim.BatchState):
+        """One cycle, with its trace (for replays)."""
+        carry, touched, info = sim.step_mjx(cfg, self.physics, w, map_index, gains, *state)
+        return sim.BatchState(carry, touched), info
+
+
+class MujocoEngine:
+    name = "mujoco"
+
+    def __init__(self, rb: robot.Robot, n_robots: int, threads: int = 0):
+        if jax.process_count() > 1:
+            raise InputError("the mujoco engine runs on one host; use --engine mjx for "
+                             "a multi-host run")
+        self.model = mujoco.MjModel.from_xml_string(robot.mjcf(rb.physics,
+                                                               contact_sensor=True))
+        self.slots = rb.slot_geoms
+        self.batch = mj_batch.Batch(self.model, nsim=n_robots, nthread=threads)
+        self.pos, self.size = self.batch.expand("geom_pos"), self.batch.expand("geom_size")
+        self.rbound, self.aabb = (self.batch.expand("geom_rbound"),
+                                  self.batch.expand("geom_aabb"))
+        self.qpos, self.sensor = self.batch.bind("qpos"), self.batch.bind("sensordata")
+
+    def contacts(self, act: sim.Actuation) -> np.ndarray:
+        """Whether each robot at ``act.qpos`` touches one of its slots (bool, (B,))."""
+        pos = np.asarray(act.slots.pos, np.float64)
+        size = np.asarray(act.slots.size, np.float64)
+        self.pos[:, self.slots] = pos
+        self.size[:, self.slots] = size
+        self.rbound[:, self.slots] = np.linalg.norm(size, axis=-1)
+        self.aabb[:, self.slots, :3] = 0.0
+        self.aabb[:, self.slots, 3:] = size
+        self.qpos[:] = np.asarray(act.qpos, np.float64)
+        self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_POS.value)
+        return (self.sensor[:, 0] > 0) & (self.sensor[:, 1] < 0.0)
+
+    def step(self, cfg, w, map_index, gains, state: sim.BatchState):
+        """One cycle, with its trace."""
+        carry, act, info = sim.cycle_batch(cfg, w, map_index, gains, *state)
+        return sim.BatchState(carry, jnp.asarray(self.contacts(act))), info
+
+    def advance(self, cfg, w, map_index, gains, state: sim.BatchState, n_cycles: int
+                ) -> sim.BatchState:
+        for _ in range(n_cycles):
+            state, _ = self.step(cfg, w, map_index, gains, state)
+        return state
+
+
+def make(name: str, rb: robot.Robot, n_robots: int, place=lambda tree: tree):
+    """The engine ``name`` (resolved) for a batch of ``n_robots``."""
+    name = resolve(name)
+    if name == "mjx":
+        return MjxEngine(rb, n_robots, place)
+    return MujocoEngine(rb, n_robots)

@@ -1,0 +1,119 @@
+"""``mjxbot mobilesim``: the MobileSim runs with a progress bar, their scores, mjxbot's
+prediction, the comparison table, the JSON and the figure; or, with ``--probe``, the
+sonar of MobileSim against mjxbot's at poses drawn from free space."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+from mjxbot import config, files, gains, provenance, sim, tables
+from mjxbot.commands import describe_gains, load_maps, physics_config
+from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from mjxbot.mobilesim import compare, probe, session, tools
+
+    loaded = load_maps(args.maps, args.seed)
+    toolchain = tools.find(args.aria, args.mobilesim)
+    logs = Path(args.logs)
+    if args.probe:
+        return _probe(toolchain, loaded, args, logs, probe)
+    chosen = gains.resolve(args.gains)
+    if chosen.variant != "seed":
+        raise InputError(f"--gains {args.gains} is for the '{chosen.variant}' controller; "
+                         "MobileSim runs the report's (seed) controller")
+    plan = session.Plan(
+        maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
+        runtime_gains=args.runtime_gains)
+    n_runs = len(plan.runs())
+    print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
+          f"{args.repeats} repeat(s)) of {args.seconds:g} s with "
+          f"{describe_gains(chosen.gains)}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"{toolchain.aria}; logs in {logs}", flush=True)
+    bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
+               desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
+               mininterval=2.0)
+    try:
+        runs, statuses, reused = session.run_mobilesim(
+            plan, toolchain, logs, args.reuse_logs,
+            lambda done, total: bar.update(round(done) - bar.n))
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot mobilesim: interrupted; every process it started is "
+                         f"stopped; complete logs stay in {logs} (continue with "
+                         f"--logs {logs} --reuse-logs)\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    if reused:
+        print(f"reused {reused} complete log(s) from {logs}")
+    failed = [s for s in statuses if s.error is not None]
+    for status in failed:
+        sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
+    scores = session.score_runs(plan, runs, statuses)
+    cfg = sim.SimConfig(physics=physics_config(args), start_mode="map")
+    robots = max(len(s) for s in plan.starts) * args.robots
+    print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
+          f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
+    bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
+               file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
+    predicted = session.predict(plan, cfg, args.robots, args.seed,
+                                lambda done, *_: bar.update(done - bar.n))
+    bar.close()
+    per_map = session.report(plan, runs, scores, predicted)
+    for name, entry in per_map.items():
+        if entry["rows"]:
+            print(tables.mobilesim_table(name, entry["rows"], entry["runs"],
+                                         entry["robots"]))
+    flagged = [(name, row["label"]) for name, entry in per_map.items()
+               for row in entry["rows"] if row["flagged"]]
+    print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
+        f"{name} {label}" for name, label in flagged) if flagged else ""))
+    if args.json:
+        files.write_json_atomic(args.json, {
+            "command": provenance.command_line(), "created": provenance.now(),
+            "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
+                         "gain_values": chosen.gains._asdict(), "starts": args.starts,
+                         "repeats": args.repeats, "seconds": args.seconds,
+                         "robots_per_start": args.robots, "seed": args.seed,
+                         "runtime_gains": args.runtime_gains,
+                         "physics": dataclasses.asdict(cfg.physics)},
+            "toolchain": {"aria": str(toolchain.aria),
+                          "mobilesim": str(toolchain.mobilesim)},
+            "device": provenance.device_description(),
+            "software": provenance.software_versions(),
+            "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
+            "runs": session.per_run_json(plan, runs, statuses, scores),
+            "tolerance": {"relative": compare.RELATIVE_TOLERANCE,
+                          "mobilesim_sd": compare.SD_TOLERANCE},
+            "maps": per_map})
+        print(f"wrote {args.json}")
+    if args.plot:
+        from mjxbot import plots
+
+        plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
+                           session.replayed_paths(plan, cfg, args.seed),
+                           ("MobileSim (true pose)", "mjxbot (C MuJoCo replay)"),
+                           f"{describe_gains(chosen.gains)}, {args.seconds:g} s per run")
+        print(f"wrote {args.plot}")
+    return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
+    print(f"mobilesim probe: {args.probe} pose(s) per map drawn from free space; "
+          f"MobileSim {toolchain.mobilesim}; logs in {logs}", flush=True)
+    try:
+        done = probe.run(toolchain, loaded, args.probe, args.seed, logs)
+    except KeyboardInterrupt:
+        sys.stderr.write("mjxbot mobilesim: interrupted; every process it started is "
+                         "stopped\n")
+        return EXIT_INTERRUPTED
+    for m, log in done:
+        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log))
+    return EXIT_OK

@@ -1,0 +1,85 @@
+"""The text tables the commands print: eval's per-map rows, tune's seed-vs-tuned
+comparison and mobilesim's MobileSim-vs-mjxbot comparison."""
+
+from __future__ import annotations
+
+EVAL_COLUMNS = (("rmse_mm", "rmse mm"), ("settled_rmse_mm", "settled mm"),
+                ("seed_rmse_mm", "report-st mm"), ("true_rmse_mm", "true rmse mm"),
+                ("follow_fraction", "follow frac"), ("collisions", "stalls"),
+                ("stuck", "stuck"))
+
+
+def _mean_std(stat: dict, digits: int) -> str:
+    if stat["mean"] is None:
+        return "n/a"
+    return f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f}"
+
+
+def _digits(metric: str) -> int:
+    return 3 if metric.endswith(("fraction", "stuck")) else 1
+
+
+def eval_table(summaries: dict) -> str:
+    """One row per map: mean +- std over robots of each metric (`metrics.summarize`)."""
+    head = f"{'map':<10}{'robots':>7}" + "".join(f"{t:>15}" for _, t in EVAL_COLUMNS)
+    head += f"{'min clear mm':>14}{'failed':>8}"
+    rows = [head]
+    for name, s in summaries.items():
+        row = f"{name:<10}{s['robots']:>7}"
+        for key, _ in EVAL_COLUMNS:
+            row += f"{_mean_std(s[key], _digits(key)):>15}"
+        low = s["min_clearance_mm"]["min"]
+        row += f"{'n/a' if low is None else f'{low:.0f}':>14}{s['failed_robots']:>8}"
+        rows.append(row)
+    return "\n".join(rows)
+
+
+TUNE_COLUMNS = (("rmse_mm", "rmse"), ("settled_rmse_mm", "settled"),
+                ("seed_rmse_mm", "report-st"), ("true_rmse_mm", "true rmse"),
+                ("follow_fraction", "follow"), ("collisions", "stalls"), ("stuck", "stuck"),
+                ("min_clearance_mm", "min clear"))
+
+
+def tune_table(comparison: dict) -> str:
+    """Seed gains against tuned gains, per map: means over robots and the ratio."""
+    head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in TUNE_COLUMNS)
+    rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
+            f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
+    for name, pair in comparison["maps"].items():
+        for label in ("seed_gains", "tuned"):
+            row = f"{name:<16}{label.split('_')[0]:<8}"
+            for key, _ in TUNE_COLUMNS:
+                stat = pair[label][key]
+                value = stat["min"] if key == "min_clearance_mm" else stat["mean"]
+                row += f"{'n/a' if value is None else f'{value:.3g}':>11}"
+            rows.append(row)
+        ratio = f"{'':<16}{'ratio':<8}"
+        for key, _ in TUNE_COLUMNS:
+            seed_v, tuned_v = (pair[label][key]["mean"] for label in ("seed_gains", "tuned"))
+            ok = seed_v not in (None, 0) and tuned_v is not None
+            ratio += f"{f'{tuned_v / seed_v:.2f}' if ok else '-':>11}"
+        rows.append(ratio)
+    return "\n".join(rows)
+
+
+def _stat(s: dict, digits: int) -> str:
+    if s["mean"] is None:
+        return "n/a"
+    return f"{s['mean']:.{digits}f} ± {s['sd']:.{digits}f}"
+
+
+def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
+    """A map's MobileSim-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
+    metric, '!!' where flagged."""
+    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s); '!!': differs by "
+            f"more than max(15 %, 1.5 sd of MobileSim's runs)")
+    lines = [head, f"  {'metric':<24}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
+    for row in rows:
+        digits = 4 if row["metric"] == "stalled_fraction" else _digits(row["metric"])
+        a, b = row["mobilesim"], row["mjxbot"]
+        ratio = ("-" if a["mean"] in (None, 0) or b["mean"] is None
+                 else f"{b['mean'] / a['mean']:.2f}")
+        flag = "  !!" if row["flagged"] else ""
+        lines.append(f"  {row['label']:<24}{_stat(a, digits):>18}{_stat(b, digits):>18}"
+                     f"{ratio:>11}{flag}")
+    return "\n".join(lines)

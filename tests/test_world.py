@@ -1,0 +1,100 @@
+"""A map's world: solids from Stage's cells, the index of what is near each place, free
+space for starts, maps shifted on the grid, and batches of maps of different sizes."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjxbot import maps, sim, world
+from mjxbot.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def map3():
+    return maps.load_map("map3")
+
+
+def test_solids_are_exactly_the_occupied_cells(map3):
+    g = world.geometry(map3)
+    covered = np.zeros_like(g.grid.occupied)
+    res, (i0, j0) = g.grid.res, g.grid.origin
+    for lo, hi in zip(g.solids.lo, g.solids.hi):
+        a = np.rint(lo / res).astype(int) - (i0, j0)
+        b = np.rint(hi / res).astype(int) - (i0, j0)
+        assert not covered[a[0]:b[0], a[1]:b[1]].any()  # no two solids share a cell
+        covered[a[0]:b[0], a[1]:b[1]] = True
+    np.testing.assert_array_equal(covered, g.grid.occupied)
+    # Axis-aligned walls are one solid each; the angled ones are staircases of runs.
+    assert len(world.geometry(maps.load_map("map1")).solids.lo) == 8
+    assert len(g.solids.lo) > 100
+
+
+def test_the_index_lists_every_solid_and_surface_within_reach(map3):
+    g = world.geometry(map3)
+    rng = np.random.default_rng(1)
+    nx, ny = g.index.shape
+    for _ in range(200):
+        p = g.index.origin + rng.uniform(0, 1, 2) * np.array([nx, ny]) * world.INDEX_CELL_M
+        cell = np.floor((p - g.index.origin) / world.INDEX_CELL_M).astype(int)
+        row = cell[0] * ny + cell[1]
+        listed = set(g.index.solids[row][g.index.solids[row] >= 0].tolist())
+        gap = np.hypot(*np.maximum(0, np.maximum(g.solids.lo - p, p - g.solids.hi)).T)
+        near = set(np.flatnonzero(gap <= world.turning_radius_m() + world.REACH_M).tolist())
+        assert near <= listed
+        listed = set(g.index.surfaces[row][g.index.surfaces[row] >= 0].tolist())
+        seg = np.stack([g.surfaces.a, g.surfaces.b], 1)
+        t = np.clip(((p - seg[:, 0]) * (seg[:, 1] - seg[:, 0])).sum(1)
+                    / np.maximum(((seg[:, 1] - seg[:, 0]) ** 2).sum(1), 1e-12), 0, 1)
+        d = np.linalg.norm(p - (seg[:, 0] + t[:, None] * (seg[:, 1] - seg[:, 0])), axis=1)
+        assert set(np.flatnonzero(d <= world.SURFACE_REACH_M).tolist()) <= listed
+
+
+def test_free_space_is_clear_and_reachable_from_the_start(map3):
+    g = world.geometry(map3)
+    assert len(g.free_mm) > 3000
+    for x, y in g.free_mm[::97]:
+        for th in (0.0, 90.0, 45.0):
+            assert world.start_clearance_mm(map3, x, y, th) > 0
+    inside_block = (4900, 4000)  # the middle of map3's turned obstacle
+    assert np.hypot(*(g.free_mm - inside_block).T).min() > 500
+
+
+def test_a_map_without_room_to_turn_is_refused(tmp_path):
+    path = tmp_path / "tight.mjxmap"
+    path.write_text("mjxbot-map 1\nname: tight\nstart: 300 300 0\nwall: 0 0 600 0\n"
+                    "wall: 600 0 600 600\nwall: 600 600 0 600\nwall: 0 600 0 0\n")
+    m = maps.load_map(path)
+    with pytest.raises(InputError, match="no room to turn") as info:
+        world.geometry(m)
+    assert info.value.line == 3  # the start's line
+
+
+def test_a_shifted_map_is_the_same_room_on_other_cells():
+    m = maps.load_map("map1")
+    moved = world.shifted(m, 7.0, 13.0)
+    np.testing.assert_allclose(moved.walls_mm - m.walls_mm, np.tile([7.0, 13.0], 2)[None]
+                               .repeat(len(m.walls_mm), 0))
+    a, b = world.geometry(m), world.geometry(moved)
+    assert a.grid.occupied.sum() == b.grid.occupied.sum()
+    assert moved.name != m.name
+
+
+def test_maps_of_different_sizes_batch_without_padding_to_the_largest():
+    big = maps.parse_mjxmap("mjxbot-map 1\nname: hall\nstart: 2000 2000 0\n"
+                            "wall: 0 0 40000 0\nwall: 40000 0 40000 30000\n"
+                            "wall: 40000 30000 0 30000\nwall: 0 30000 0 0\n", "hall.mjxmap")
+    small = maps.load_map("map1")
+    w = world.build([small, big])
+    sizes = [world.geometry(m).field.size for m in (small, big)]
+    assert w.field.size == sum(sizes)  # laid end to end, not padded to the largest
+    assert w.scenarios.grid.offset.tolist() == [0, sizes[0]]
+    # Each map keeps its own results in a mixed batch.
+    scn = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios)
+    near = sim.surroundings(jax.tree.map(jnp.asarray, w), scn, 0.3, 4.0)
+    assert int(near.solid.sum()) == 1  # map1's left wall only
+
+
+def test_memory_per_map_is_stated():
+    g = world.geometry(maps.load_map("map1"))
+    assert 100_000 < g.nbytes < 2_000_000

@@ -1,0 +1,140 @@
+"""``mjxbot tune``: settings from the command line, the tuning loop with a progress bar,
+Ctrl-C into the checkpoint, then the figures, the comparison and the gains file."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from mjxbot import config, controller, gains, provenance, tables
+from mjxbot.commands import describe_gains, load_maps
+from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
+from tuning import settings as tune_settings
+from tuning.tune import Interrupted, Tuner, read_checkpoint
+
+# Command-line destinations of the settings (the rest are named as the settings are).
+WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
+           "coverage_floor", "oscillation_mm_per_deg_s")
+PHYSICS = ("contact_slots",)
+PLAIN = ("robots", "generations", "seconds", "optimizer", "population", "seed",
+         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds")
+
+
+def given(args: argparse.Namespace) -> dict:
+    """The settings given on the command line (None where left out)."""
+    values = {name: getattr(args, name) for name in PLAIN}
+    values |= {f"weights.{name}": getattr(args, name) for name in WEIGHTS}
+    values |= {f"physics.{name}": getattr(args, name) for name in PHYSICS}
+    if args.maps is not None:
+        values["maps"] = tuple(s.strip() for s in args.maps.split(",") if s.strip())
+    if args.start_gains is not None:
+        values["start"] = gains.resolve(args.start_gains).gains
+    if args.error_scale is not None:
+        values["relative_error"] = args.error_scale == "relative"
+    return values
+
+
+def run(args: argparse.Namespace) -> int:
+    import jax
+    from tqdm import tqdm
+
+    from mjxbot import plots
+
+    scale = args.scale
+    if scale == "auto":
+        scale = "cpu" if jax.default_backend() == "cpu" else "gpu"
+    command = provenance.command_line()
+    if args.resume:
+        checkpoint = Path(args.resume)
+        data = read_checkpoint(checkpoint)
+        settings = tune_settings.resume(
+            tune_settings.TuneSettings.from_json(data["settings"]), given(args),
+            int(data["completed"]))
+        loaded = load_maps(",".join(settings.maps), settings.seed)
+        tuner = Tuner.resumed(data, settings, loaded, checkpoint, command, args.engine)
+        print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done", flush=True)
+    else:
+        settings = tune_settings.from_given(given(args), scale)
+        out = Path(args.out)
+        checkpoint = Path(args.checkpoint or out.with_name(out.stem + ".checkpoint.json"))
+        if checkpoint.exists():
+            raise InputError(f"a checkpoint is already there: continue it with "
+                             f"'mjxbot tune --resume {checkpoint}', or remove it",
+                             checkpoint)
+        loaded = load_maps(",".join(settings.maps), settings.seed)
+        outputs = {"out": str(out), "plot": str(Path(args.plot or out.with_suffix(".png")))}
+        tuner = Tuner(settings, loaded, checkpoint, command, outputs, args.engine)
+    out, plot = Path(tuner.outputs["out"]), Path(tuner.outputs["plot"])
+    n_sets = tuner.optimizer.population + 2
+    print(f"tune: {settings.optimizer} over P, I, D and clamp of the {settings.controller} "
+          f"controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
+          f"{settings.robots} robots x {settings.seconds:g} s per generation, "
+          f"{settings.generations} generations, seed {settings.seed}, on "
+          f"{provenance.device_description()}", flush=True)
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    bar = tqdm(total=settings.generations, initial=len(tuner.history), unit="gen",
+               desc="generation", file=sys.stderr, dynamic_ncols=True)
+
+    def progress(record):
+        bar.set_postfix_str(refresh=False, s=(
+            f"best {record['best']:.1f} est {record['estimate']:.1f} (seed "
+            f"{record['reference']:.1f}) rmse {record['best_rmse_mm']:.1f} stalls "
+            f"{record['collisions']} stuck {record['stuck_robots']} "
+            f"{record['robot_cycles_per_s']:.3g} robot-cycles/s"))
+        bar.update(1)
+
+    try:
+        result = tuner.run(progress)
+    except Interrupted as stopped:
+        bar.close()
+        if stopped.completed == 0 and not stopped.checkpoint.exists():
+            sys.stderr.write("mjxbot tune: interrupted before the first generation "
+                             "finished; nothing to resume\n")
+        else:
+            sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
+                             f"generation(s) are saved in {stopped.checkpoint}; continue "
+                             f"with 'mjxbot tune --resume {stopped.checkpoint}'\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
+    title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
+             f"{settings.robots} robots/map, {settings.seconds:g} s, seed {settings.seed}")
+    plots.learning_curve(plot, result.history, title)
+    print(f"wrote {plot}")
+    if result.landscape:
+        landscape = plot.with_name(plot.stem + "-landscape.png")
+        plots.heatmap(landscape, np.array(result.landscape["p"]),
+                      np.array(result.landscape["d"]),
+                      np.array(result.landscape["objective"]),
+                      {"seed gains": (controller.SEED_GAINS.p, controller.SEED_GAINS.d),
+                       "tuned": (result.tuned.p, result.tuned.d)},
+                      f"objective over P x D (I, clamp as the start), generation 0; {title}")
+        print(f"wrote {landscape}")
+    print(f"tuned: {describe_gains(result.tuned)}; comparing with the seed gains on fresh "
+          f"seeds, {settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...",
+          flush=True)
+    bar = tqdm(total=config.cycles(settings.eval_seconds, "eval_seconds"), unit="cycle",
+               desc="final comparison", file=sys.stderr, dynamic_ncols=True)
+    try:
+        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n))
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
+                         f"generations are saved in {tuner.checkpoint}; 'mjxbot tune "
+                         f"--resume {tuner.checkpoint}' runs the comparison again\n")
+        return EXIT_INTERRUPTED
+    bar.close()
+    print(tables.tune_table(comparison))
+    gains.write(out, tuner.gains_file(result, comparison))
+    print(f"wrote {out}")
+    for line in comparison["failures"]:
+        sys.stderr.write(f"mjxbot tune: {line}\n")
+    return EXIT_FAILURE if comparison["failures"] else EXIT_OK
