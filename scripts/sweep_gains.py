@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Evaluate a grid of gains in one batch and rank them against the seed gains, per map.
+
+Every candidate meets the same start poses and controller draws as the seed gains (the
+batch shares keys across gain sets), so the ratios are paired comparisons. A candidate
+passes a map when, on that map and relative to the seed gains, its settled and
+report-style RMSE are at most ``--settled`` and ``--report`` times, its rmse at most
+``--rmse`` times, its follow fraction at least ``--follow`` times, and no robot got
+stuck. The ranking is by the worst of its three error ratios over the maps.
+
+    python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json
+
+On a GPU the whole default grid (about 400 gain sets x 3 maps x 32 robots) is one
+batch; on a CPU use fewer robots or a smaller grid (``--p 0.1,0.2 --d 2``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+import time
+
+import numpy as np
+
+from mjxbot import controller, evaluate, files, provenance, sim
+from mjxbot.commands import load_maps
+
+ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
+
+
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def candidates(p: list[float], d: list[float], i: list[float], clamp: list[float]
+               ) -> list[controller.Gains]:
+    """The seed gains first, then every P x D x (I, clamp) combination (I = 0 once)."""
+    integral = [(0.0, 0.0)] + [(gi, c) for gi in i if gi > 0 for c in clamp]
+    out = [controller.SEED_GAINS]
+    for gp, gd, (gi, c) in itertools.product(p, d, integral):
+        out.append(controller.Gains(gp, gi, gd, -c, c))
+    return out
+
+
+def map_summary(per_robot: dict, g: int, k: int) -> dict:
+    """Candidate ``g`` on map ``k``: means over robots (NaN-free) and the stuck share."""
+    def mean(name):
+        values = np.asarray(per_robot[name][g, k], np.float64)
+        return float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
+
+    return {**{name: mean(name) for name in (*ERRORS, "follow_fraction",
+                                             "stalled_fraction")},
+            "stuck": float(np.mean(per_robot["stuck"][g, k])),
+            "failed": int(np.count_nonzero(per_robot["failure"][g, k]))}
+
+
+def judge(row: dict, seed: dict, limits: argparse.Namespace) -> dict:
+    ratios = {name: row[name] / seed[name] for name in (*ERRORS, "follow_fraction")}
+    passes = (ratios["settled_rmse_mm"] <= limits.settled
+              and ratios["seed_rmse_mm"] <= limits.report
+              and ratios["rmse_mm"] <= limits.rmse
+              and ratios["follow_fraction"] >= limits.follow
+              and row["stuck"] == 0 and row["failed"] == 0)
+    return {"ratios": ratios, "passes": bool(passes)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--robots", type=int, default=32, help="robots per map")
+    parser.add_argument("--seconds", type=float, default=600.0)
+    parser.add_argument("--seed", type=int, default=101)
+    parser.add_argument("--p", default="0.1,0.14,0.2,0.28,0.4")
+    parser.add_argument("--d", default="1,1.4,2,2.8,4")
+    parser.add_argument("--i", default="3e-5,1e-4,3e-4,1e-3")
+    parser.add_argument("--clamp", default="300,1000,3000,10000")
+    parser.add_argument("--engine", default="auto")
+    parser.add_argument("--settled", type=float, default=0.25)
+    parser.add_argument("--report", type=float, default=0.25)
+    parser.add_argument("--rmse", type=float, default=0.8)
+    parser.add_argument("--follow", type=float, default=0.95)
+    parser.add_argument("--json", required=True)
+    args = parser.parse_args(argv)
+    maps = load_maps(args.maps)
+    gains = candidates(_floats(args.p), _floats(args.d), _floats(args.i), _floats(args.clamp))
+    ev = evaluate.Evaluator(maps, sim.SimConfig(), args.robots, args.engine)
+    print(f"{len(gains)} gain sets x {len(maps)} maps x {args.robots} robots x "
+          f"{args.seconds:g} s on {provenance.device_description()}", flush=True)
+    began = time.perf_counter()
+    n = len(gains) * len(maps) * args.robots
+
+    def progress(done: int, total: int, elapsed: float) -> None:
+        print(f"  {done}/{total} cycles, {n * done / max(elapsed, 1e-9):.3g} robot-cycles/s",
+              flush=True)
+
+    per_robot = ev.run(evaluate.gain_sets_of(gains), args.seconds, args.seed, progress)
+    rows = []
+    for g, gain in enumerate(gains):
+        row = {"gains": {k: float(v) for k, v in gain._asdict().items()},
+               "maps": {}}
+        for k, m in enumerate(maps):
+            summary = map_summary(per_robot, g, k)
+            row["maps"][m.name] = summary | judge(summary, map_summary(per_robot, 0, k), args)
+        worst = max(r["ratios"][name] for r in row["maps"].values() for name in ERRORS)
+        row["worst_error_ratio"] = worst
+        row["passes"] = all(r["passes"] for r in row["maps"].values())
+        rows.append(row)
+    ranked = sorted(rows[1:], key=lambda r: r["worst_error_ratio"])
+    files.write_json_atomic(args.json, {
+        "device": provenance.device_description(), "command": provenance.command_line(),
+        "settings": vars(args), "robots_total": n,
+        "wall_s": time.perf_counter() - began, "compile_s": ev.compile_s,
+        "run_s": ev.run_s, "seed_gains": rows[0], "ranked": ranked})
+    print(f"ran in {ev.run_s:.0f} s (+{ev.compile_s:.0f} s compile); "
+          f"{sum(r['passes'] for r in ranked)} of {len(ranked)} pass on every map")
+    for r in ranked[:15]:
+        g = r["gains"]
+        cells = "  ".join(
+            f"{name}: r{v['ratios']['rmse_mm']:.2f} s{v['ratios']['settled_rmse_mm']:.2f} "
+            f"e{v['ratios']['seed_rmse_mm']:.2f} f{v['ratios']['follow_fraction']:.2f} "
+            f"st{v['stuck']:.2f}" for name, v in r["maps"].items())
+        print(f"P={g['p']:<5g} I={g['i']:<6g} D={g['d']:<4g} clamp={g['i_max']:<6g} "
+              f"{'PASS' if r['passes'] else '    '}  {cells}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

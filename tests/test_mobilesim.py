@@ -1,0 +1,196 @@
+"""MobileSim in the loop: logs from real runs, MobileSim's sonar, the toolchain, a live run.
+
+The data under ``tests/data/mobilesim`` came from the real MobileSim 0.9.8 and ARIA
+(AriaCoda), through ``mjxbot mobilesim``:
+
+- ``map1-seed-30s.log``: one 30 s run of the report's controller with the seed gains on
+  map1 from its first start (``--maps map1 --starts 1 --repeats 1 --seconds 30``);
+- ``map*-probe.log``: the robot placed at 60 free poses per map and the 24 ranges MobileSim
+  returned there (``--probe 60``).
+
+The live test needs ARIA, MobileSim, Xvfb and g++ (``.ci/run`` builds them from the shared
+sources when it can and then sets ``MJXBOT_REQUIRE_MOBILESIM=1``, which turns the skip
+into a failure).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjxbot import controller, maps
+from mjxbot.errors import InputError
+from mjxbot.mobilesim import probe, runlog, tools
+
+DATA = Path(__file__).parent / "data" / "mobilesim"
+SHORT_LOG = DATA / "map1-seed-30s.log"
+
+
+def test_a_real_log_parses_with_its_header_and_every_cycle():
+    log = runlog.load(SHORT_LOG)
+    assert log.complete and log.cycles == 300
+    assert log.gains == tuple(float(v) for v in controller.SEED_GAINS)
+    assert log.header["map"] == "map1" and log.header["start"].startswith("5000 2000")
+    np.testing.assert_array_equal(log.columns["cycle"], np.arange(300))
+    pose = log.true_pose()
+    assert np.ptp(pose[:, 0]) > 1000  # the robot drove more than a metre
+    assert (np.abs(pose[:, 2]) <= 180).all()
+    assert log.sonar_mm.shape == (300, 24) and log.sonar_mm.max() <= 5000
+
+
+def test_metrics_of_a_real_log_are_the_ones_its_cycles_give():
+    """The scored metrics against the same definitions computed here from the columns."""
+    log = runlog.load(SHORT_LOG)
+    scores = runlog.score(log, maps.load_map("map1"))
+    c = log.columns
+    mode = np.concatenate([[controller.WANDER], c["state"][:-1]])
+    side = np.where(mode == controller.FOLLOW_WALL_LEFT, c["left"],
+                    np.where(mode == controller.FOLLOW_WALL_RIGHT, c["right"], np.inf))
+    followed = side < 1000
+    assert followed.sum() > 50
+    error = side[followed] - 500.0
+    assert float(scores["rmse_mm"]) == pytest.approx(np.sqrt(np.mean(error**2)), rel=1e-5)
+    assert float(scores["follow_fraction"]) == pytest.approx(followed.mean(), abs=1e-6)
+    assert float(scores["simulated_s"]) == pytest.approx(30.0)
+    for name in ("settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "min_clearance_mm"):
+        assert np.isfinite(scores[name]), name
+    assert not scores["stuck"] and float(scores["stalled_fraction"]) == 0.0
+    # the true-pose metric measures something else than the sonar one, but not much else
+    assert abs(float(scores["true_rmse_mm"]) - float(scores["rmse_mm"])) < 25
+
+
+def test_cut_short_and_broken_logs(tmp_path):
+    lines = SHORT_LOG.read_text().splitlines()
+    cut = tmp_path / "cut.log"
+    cut.write_text("\n".join(line for line in lines[:120] if not line.startswith("# end")))
+    log = runlog.load(cut)
+    assert not log.complete and 0 < log.cycles < 120
+    broken = tmp_path / "broken.log"
+    body = [n for n, line in enumerate(lines) if not line.startswith("#")]
+    lines[body[5]] = lines[body[5]] + " 7"
+    broken.write_text("\n".join(lines))
+    with pytest.raises(InputError) as info:
+        runlog.load(broken)
+    assert str(info.value).startswith(f"{broken}:{body[5] + 1}: ")
+    other = tmp_path / "other.log"
+    other.write_text("cycle t_ms\n0 0\n")
+    with pytest.raises(InputError, match=f"{other}:1: "):
+        runlog.load(other)
+
+
+@pytest.mark.parametrize("name", ["map1", "map2", "map3"])
+def test_mjxbot_sonar_reads_what_mobilesim_read_at_the_same_poses(name):
+    result = probe.agreement(maps.load_map(name), probe.load(DATA / f"{name}-probe.log"))
+    print(probe.describe(name, result, DATA / f"{name}-probe.log"))
+    assert result["rays"] == 60 * 24 and result["echoes"] > 600
+    assert result["within_1_mm"] >= 0.99
+
+
+def test_missing_tools_are_named_in_one_line(tmp_path):
+    with pytest.raises(InputError, match=r"--aria .*no ARIA there"):
+        tools.find(aria=str(tmp_path), environ={})
+    with pytest.raises(InputError, match=r"ARIA not found .*set ARIA"):
+        tools.find_aria(None, {"ARIA": str(tmp_path)})
+    with pytest.raises(InputError, match=r"MobileSim not found .*set MOBILESIM"):
+        tools.find_mobilesim(None, {"MOBILESIM": str(tmp_path), "PATH": ""})
+    done = subprocess.run([sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1",
+                           "--seconds", "1", "--aria", str(tmp_path / "none")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--aria" in lines[0] and "Traceback" not in done.stderr
+
+
+def _toolchain_or_skip() -> tools.Toolchain:
+    try:
+        return tools.find()
+    except InputError as err:
+        if os.environ.get("MJXBOT_REQUIRE_MOBILESIM") == "1":
+            pytest.fail(f"MJXBOT_REQUIRE_MOBILESIM=1 but {err}")
+        pytest.skip(f"no MobileSim here ({err})")
+
+
+def _children(pid: int) -> set[int]:
+    """Every living descendant of ``pid`` (from /proc)."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            parents[int(entry.name)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, parent in parents.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def _alive(pids: set[int]) -> set[int]:
+    alive = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.add(pid)
+    return alive
+
+
+def test_a_live_30_s_run_logs_every_cycle_and_leaves_no_process(tmp_path):
+    toolchain = _toolchain_or_skip()
+    out = tmp_path / "ms.json"
+    args = [sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1", "--starts",
+            "1", "--repeats", "1", "--seconds", "30", "--robots", "4", "--aria",
+            str(toolchain.aria), "--mobilesim", str(toolchain.mobilesim), "--logs",
+            str(tmp_path / "logs"), "--json", str(out)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: set[int] = set()
+    while proc.poll() is None:
+        seen |= _children(proc.pid)
+        time.sleep(0.5)
+    stdout, stderr = proc.communicate()
+    assert proc.returncode == 0, stderr
+    assert "MobileSim" in stdout and "mjxbot" in stdout
+    run = json.loads(out.read_text())["runs"][0]
+    assert run["error"] is None and 295 <= run["cycles"] <= 300
+    log = runlog.load(run["log"])
+    assert np.ptp(log.true_pose()[:, 0]) > 500  # MobileSim moved the robot
+    for name in ("rmse_mm", "follow_fraction", "true_rmse_mm"):
+        assert np.isfinite(run["metrics"][name]), name
+    assert len(seen) >= 3  # Xvfb, MobileSim and the controller at least
+    assert not _alive(seen)
+
+
+def test_ctrl_c_stops_every_process_it_started(tmp_path):
+    toolchain = _toolchain_or_skip()
+    logs = tmp_path / "logs"
+    args = [sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1,map2",
+            "--starts", "1", "--repeats", "1", "--seconds", "120", "--aria",
+            str(toolchain.aria), "--mobilesim", str(toolchain.mobilesim), "--logs", str(logs)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: set[int] = set()
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        seen |= _children(proc.pid)
+        logged = sum(1 for p in logs.glob("*.log")
+                     for line in p.read_text().splitlines() if line[:1].isdigit())
+        if logged > 40:  # both runs under way
+            break
+        time.sleep(0.5)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert len(seen) >= 4 and not _alive(seen)
