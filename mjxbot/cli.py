@@ -313,7 +313,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return getattr(importlib.import_module(module), function)(args)
     except SettingError as err:
         value = getattr(args, err.field.rsplit(".", 1)[-1], None)
-        shown = f" {value:g}" if isinstance(value, float) else f" {value}" if value else ""
+        shown = (f" {value:g}" if isinstance(value, float)
+                 else "" if value is None or value == "" else f" {value}")
         sys.stderr.write(f"mjxbot {args.command}: error: {err.flag}{shown}: {err}\n")
         return EXIT_USAGE
     except InputError as err:

@@ -12,7 +12,7 @@ from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from mjxbot import config, controller, engines, robot, sim, world
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 
 # Chunks of cycles per call of `sim.advance`: small enough for a live progress bar, large
@@ -93,7 +93,7 @@ class Evaluator:
                  engine: str = "auto"):
         cfg.physics.validate()
         if n_robots < 1:
-            raise InputError(f"--robots must be at least 1, got {n_robots}")
+            raise SettingError("robots", f"must be at least 1, got {n_robots}")
         self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
         self.robot = robot.build(cfg.physics)
         self.engine_name = engines.resolve(engine)

@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from mjxbot import maps
+from mjxbot import maps, world
 from mjxbot.errors import InputError
 
 PATTERN = re.compile(r"random:(\d+)")
@@ -39,9 +39,11 @@ def room(seed: int, index: int) -> maps.Map:
     for _ in range(50):
         text = _room_text(rng, f"random-{seed}-{index}")
         try:
-            return maps.parse_mjxmap(text, f"random:{seed}:{index}")
+            m = maps.parse_mjxmap(text, f"random:{seed}:{index}")
+            world.geometry(m)  # its starts are clear, with room to turn around them
+            return m
         except InputError:
-            continue  # an unlucky draw (no free space around a start): draw again
+            continue  # an unlucky draw: draw again
     raise InputError(f"could not draw room {index} of seed {seed}")
 
 

@@ -6,6 +6,7 @@ import socket
 import subprocess
 import sys
 
+import jax
 import pytest
 
 from mjxbot import evaluate
@@ -51,3 +52,4 @@ def test_a_half_named_cluster_is_refused():
         evaluate.start_distributed({"MJXBOT_COORDINATOR": "h:1", "MJXBOT_NUM_PROCESSES": "2",
                                     "MJXBOT_PROCESS_ID": "2"})
     evaluate.start_distributed({})  # no cluster named: nothing to join
+    assert jax.process_count() == 1

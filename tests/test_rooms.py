@@ -26,7 +26,11 @@ def test_rooms_have_walls_obstacles_angles_and_room_to_drive():
         assert len(free) > 500  # free space reachable from the starts
         d = m.walls_mm[:, 2:] - m.walls_mm[:, :2]
         angles |= set(np.round(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 90).astype(int))
-        obstacles += "0 obstacle" not in m.description
+        # obstacle corners lie at least 1.6 m inside the room's bounding box; the room's
+        # own outline at most 0.9 m (its bent sides)
+        inner = ((m.walls_mm[:, [0, 2]] > x0 + 1200) & (m.walls_mm[:, [0, 2]] < x1 - 1200)
+                 & (m.walls_mm[:, [1, 3]] > y0 + 1200) & (m.walls_mm[:, [1, 3]] < y1 - 1200))
+        obstacles += bool(inner.all(axis=1).any())
         # Free cells lie inside the walls' bounding box, starts among them.
         assert ((free >= [x0, y0]) & (free <= [x1, y1])).all()
     assert obstacles >= 6  # some rooms have obstacles

@@ -256,6 +256,29 @@ def test_resume_refuses_changed_settings(tuned, capsys):
     assert "--robots 7: 7 differs from the checkpoint's 2" in err
 
 
+def test_settings_are_checked_before_the_first_generation(tmp_path, capsys):
+    out = tmp_path / "x.json"
+    began = time.perf_counter()
+    assert cli.main(["tune", *TINY, "--eval-seconds", "0.05", "--out", str(out)]) == 2
+    assert time.perf_counter() - began < 5  # refused before anything compiled
+    err = capsys.readouterr().err
+    assert err.startswith("mjxbot tune: error: --eval-seconds 0.05: ") and err.count("\n") == 1
+    assert not out.exists() and not (tmp_path / "x.checkpoint.json").exists()
+
+
+def test_a_resumed_run_may_change_how_it_is_evaluated(tuned, tmp_path):
+    """The finished 3-generation run, resumed with a shorter final comparison."""
+    copy = tmp_path / "gains.checkpoint.json"
+    shutil.copy(tuned.parent / "gains.checkpoint.json", copy)
+    data = json.loads(copy.read_text())
+    data["outputs"] = {"out": str(tmp_path / "gains.json"), "plot": str(tmp_path / "g.png")}
+    copy.write_text(json.dumps(data))
+    assert cli.main(["tune", "--resume", str(copy), "--eval-seconds", "10"]) == 0
+    record = json.loads((tmp_path / "gains.json").read_text())
+    assert record["evaluation"]["seconds"] == 10
+    assert record["gains"] == json.loads(tuned.read_text())["gains"]
+
+
 def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
     code = cli.main(["tune", *TINY, "--out", str(tuned)])
     assert code == 2
