@@ -44,6 +44,7 @@ EPILOG_BENCH = """examples:
 EPILOG_MAPS = """examples:
   mjxbot maps                    # list the built-in maps
   mjxbot maps --check my_lab.map # validate a map file and describe it
+  mjxbot maps --check my_lab.map --plot my_lab.png   # and draw what mjxbot made of it
   mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim"""
 EPILOG_MOBILESIM = """examples:
   mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
@@ -291,6 +292,9 @@ def build_parser() -> Parser:
         epilog=EPILOG_MAPS, formatter_class=argparse.RawDescriptionHelpFormatter)
     maps_cmd.add_argument("--check", metavar="MAP", nargs="+",
                           help="map names or files to validate")
+    maps_cmd.add_argument("--plot", metavar="PATH.png",
+                          help="with --check: draw what the simulation made of the map "
+                               "(one figure per map, named after it when there are several)")
     maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map"), nargs=2,
                           help="write MAP as an ARIA .map (its starts as RobotHome cairns, "
                                "headings as MobileSim reads them)")

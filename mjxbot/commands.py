@@ -266,12 +266,24 @@ def run_maps(args: argparse.Namespace) -> int:
     for spec in names:
         (m,) = load_maps(spec)
         g = world.geometry(m)
-        x0, y0, x1, y1 = m.bounds_mm
-        print(f"{m.name}: {len(m.walls_mm)} lines, {len(m.points_mm)} points, "
-              f"{len(m.starts)} start(s), {(x1 - x0) / 1000:.1f} m x {(y1 - y0) / 1000:.1f} m, "
-              f"{len(g.free_mm)} free cells ({m.source})")
-        if m.description:
-            print(f"  {m.description}")
+        if not args.check:
+            x0, y0, x1, y1 = m.bounds_mm
+            print(f"{m.name}: {m.description} ({(x1 - x0) / 1000:.1f} m x "
+                  f"{(y1 - y0) / 1000:.1f} m, {len(m.starts)} start(s))")
+            continue
+        info = world.summary(m, g)
+        print("\n".join(tables.map_description(m, info)))
+        if args.plot:
+            from mjxbot import plots
+
+            out = Path(args.plot)
+            if len(names) > 1:
+                out = out.with_name(f"{out.stem}-{m.name}{out.suffix}")
+            plots.map_overview(out, m, g.grid.occupied, g.grid.origin, g.grid.res, g.free_mm,
+                               f"{m.name}: {info['lines']} lines, {info['points']} points, "
+                               f"{info['occupied_cells']} occupied cells of "
+                               f"{info['cell_mm']:.0f} mm")
+            print(f"wrote {out}")
     return EXIT_OK
 
 

@@ -1,4 +1,4 @@
-"""Figures (PNG): a robot's traversal of a map, coloured by FSM state."""
+"""Figures (PNG): traversals coloured by FSM state, maps, learning curves, throughput."""
 
 from __future__ import annotations
 
@@ -102,10 +102,51 @@ def side_by_side(path: str | Path, maps: list[Map], left: list[list], right: lis
     save(fig, path)
 
 
+def map_overview(path: str | Path, m: Map, occupied: np.ndarray, origin: tuple[int, int],
+                 res_m: float, free_mm: np.ndarray, title: str) -> None:
+    """The map as the simulation sees it: Stage's occupied cells, the map's lines, the
+    free space start poses are drawn from, and the map's own starts."""
+    x0, y0, x1, y1 = m.bounds_mm
+    fig, ax = plt.subplots(figsize=(9, float(np.clip(9 * (y1 - y0) / max(x1 - x0, 1), 3, 12))),
+                           dpi=110)
+    # One image pixel per grid cell, at most ~1500 a side (blocks: any cell occupied).
+    step = max(1, int(np.ceil(max(occupied.shape) / 1500)))
+    nx, ny = occupied.shape
+    blocks = occupied[: nx - nx % step or None, : ny - ny % step or None]
+    if step > 1:
+        blocks = blocks.reshape(nx // step, step, ny // step, step).any(axis=(1, 3))
+    x0, y0 = origin[0] * res_m, origin[1] * res_m
+    extent = (x0, x0 + blocks.shape[0] * step * res_m, y0, y0 + blocks.shape[1] * step * res_m)
+    ax.imshow(np.ma.masked_equal(blocks.T.astype(np.uint8), 0), origin="lower",
+              extent=extent, cmap="Greys", vmin=0, vmax=1, interpolation="nearest")
+    segments = units.mm_to_m(m.walls_mm).reshape(-1, 2, 2)
+    ax.add_collection(LineCollection(segments, colors="#1f77b4", linewidths=0.8))
+    free = units.mm_to_m(free_mm)
+    if len(free):
+        shown = free[:: max(1, len(free) // 20000)]
+        ax.plot(shown[:, 0], shown[:, 1], ".", color="#2ca02c", markersize=1, alpha=0.25)
+    for x, y, th in m.starts:
+        ax.annotate("", xy=(units.mm_to_m(x) + 0.6 * np.cos(np.radians(th)),
+                            units.mm_to_m(y) + 0.6 * np.sin(np.radians(th))),
+                    xytext=(units.mm_to_m(x), units.mm_to_m(y)),
+                    arrowprops={"arrowstyle": "-|>", "color": "#d62728", "lw": 2})
+    handles = [ax.plot([], [], "s", color="black", label="occupied cells (sonar, contact)")[0],
+               ax.plot([], [], color="#1f77b4", label="map lines")[0],
+               ax.plot([], [], ".", color="#2ca02c", label="free space for starts")[0],
+               ax.plot([], [], marker=r"$\rightarrow$", color="#d62728", linestyle="",
+                       markersize=12, label="map's start poses")[0]]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)
+    _frame(ax, m)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    save(fig, path)
+
+
 def save(fig, path: str | Path) -> None:
     """Saves a figure as PNG, written atomically."""
     png = io.BytesIO()
-    fig.savefig(png, format="png")
+    fig.savefig(png, format="png", bbox_inches="tight")
     plt.close(fig)
     files.write_atomic(path, png.getvalue())
 

@@ -38,6 +38,9 @@ with contextlib.redirect_stdout(io.StringIO()):  # MJX prints when warp is absen
     from mujoco import mjx
 
 PERIOD_S = CONTROL_PERIOD_S
+# Solids given the exact tests each cycle (the nearest to the robot): a robot touches few;
+# a crowded cell lists hundreds.
+NEAREST_SOLIDS = 32
 
 
 class MobileSimTiming(NamedTuple):
@@ -119,8 +122,8 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
     still = aria.initial_command()
     queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
     zeros = jnp.zeros(2, jnp.float32)
-    near = surroundings(w, scn, pose[0], pose[1])
-    clearance = clearance_mm(near, pose, separations(near, pose))
+    solids, _ = nearest_solids(surroundings(w, scn, pose[0], pose[1]), pose)
+    clearance = clearance_mm(solids, pose, separations(solids, pose))
     carry = Carry(fsm=controller.init(srand, cfg.fsm), queue=queue, early=jnp.bool_(False),
                   move=Move(pose, pose, zeros, clearance), odom=jnp.zeros(3, jnp.float32),
                   clearance_mm=clearance, key=k_run, cycle=jnp.int32(0),
@@ -144,6 +147,7 @@ class Surroundings(NamedTuple):
     solid: jnp.ndarray  # (Ks,) bool: a real solid, not padding
     a: jnp.ndarray  # (Kf, 2) surface segments
     b: jnp.ndarray
+    radius: jnp.ndarray  # (Kf,)
     surface: jnp.ndarray  # (Kf,) bool
 
 
@@ -152,7 +156,20 @@ def surroundings(w: world.World, scn: world.Scenario, x, y) -> Surroundings:
     solids, surfaces = w.solid_index[row], w.surface_index[row]
     s, f = jnp.maximum(solids, 0), jnp.maximum(surfaces, 0)
     return Surroundings(w.solids.lo[s], w.solids.hi[s], solids >= 0,
-                        w.surfaces.a[f], w.surfaces.b[f], surfaces >= 0)
+                        w.surfaces.a[f], w.surfaces.b[f], w.surfaces.radius[f], surfaces >= 0)
+
+
+def nearest_solids(near: Surroundings, pose) -> tuple[Surroundings, jnp.ndarray]:
+    """The `NEAREST_SOLIDS` solids nearest the robot's centre at ``pose`` (box distance),
+    which get the exact tests; and whether more than that many lie within the robot's
+    radius, so that one it touches may have been left out (counted as an overflow)."""
+    if near.lo.shape[0] <= NEAREST_SOLIDS:
+        return near, jnp.bool_(False)
+    gap = jnp.maximum(jnp.maximum(near.lo - pose[:2], pose[:2] - near.hi), 0.0)
+    d = jnp.where(near.solid, jnp.hypot(gap[:, 0], gap[:, 1]), jnp.inf)
+    _, pick = jax.lax.top_k(-d, NEAREST_SOLIDS)
+    crowded = jnp.sum(d <= world.turning_radius_m()) > NEAREST_SOLIDS
+    return near._replace(lo=near.lo[pick], hi=near.hi[pick], solid=near.solid[pick]), crowded
 
 
 def separations(near: Surroundings, pose):
@@ -182,6 +199,7 @@ def true_distances(near: Surroundings, pose):
     def side_mm(index):
         d = jax.vmap(geometry.point_segment_distance, in_axes=(None, 0, 0))(
             origins[index], near.a, near.b)
+        d = jnp.maximum(d - near.radius, 0.0)
         return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
 
     return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR)
@@ -191,7 +209,8 @@ def ground_truth(near: Surroundings, pose):
     """What the metrics measure from a true pose: the true distances (mm) of both sides
     and the clearance (mm)."""
     left, right = true_distances(near, pose)
-    return left, right, clearance_mm(near, pose, separations(near, pose))
+    solids, _ = nearest_solids(near, pose)
+    return left, right, clearance_mm(solids, pose, separations(solids, pose))
 
 
 def _failure(pose, vel, clearance_mm, bounds):
@@ -254,20 +273,21 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     target = motion.move(pose, vel_next, PERIOD_S)
 
     near = surroundings(w, scn, pose[0], pose[1])
-    seps = separations(near, target)
-    slots, missed = robot.slots_for(near.lo, near.hi, seps, cfg.physics.contact_slots)
+    solids, crowded = nearest_solids(near, target)
+    seps = separations(solids, target)
+    slots, missed = robot.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
     true_left_mm, true_right_mm = true_distances(near, pose)
     record = metrics.CycleRecord(
         mode=carry.fsm.mode, readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
-        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed,
+        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed | crowded,
         failure=_failure(pose, vel, clearance, scn.bounds), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
                         units.rad_to_deg(pose[2])]))
     acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, cfg.fsm.follow_wall_distance_mm)
 
-    move = Move(pose, target, vel_next, clearance_mm(near, target, seps))
+    move = Move(pose, target, vel_next, clearance_mm(solids, target, seps))
     carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
                   clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)

@@ -83,3 +83,36 @@ def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
         lines.append(f"  {row['label']:<24}{_stat(a, digits):>18}{_stat(b, digits):>18}"
                      f"{ratio:>11}{flag}")
     return "\n".join(lines)
+
+
+def map_description(m, info: dict) -> list[str]:
+    """``mjxbot maps --check``: what the world made of a map, one fact per line."""
+    w, h = info["size_m"]
+    gx, gy = info["grid_cells"]
+    ix, iy = info["index_cells"]
+    lines = [
+        f"{m.name} ({m.source})",
+        f"  {w:.1f} m x {h:.1f} m; {info['lines']} lines, {info['points']} points, "
+        f"{info['starts']} start pose(s)",
+        f"  Stage grid: {gx} x {gy} cells of {info['cell_mm']:.0f} mm, "
+        f"{info['occupied_cells']} occupied (MobileSim's world: "
+        f"{info['stage_world_m']:.1f} m square)",
+        f"  contact: {info['solids']} boxes of cells; true distances: {info['surfaces']} "
+        f"surfaces; index {ix} x {iy} cells of {info['index_cell_m']:g} m, at most "
+        f"{info['solids_per_cell']} boxes and {info['surfaces_per_cell']} surfaces per cell",
+        f"  free space: {info['free_cells']} cells of {info['free_cell_m']:.2f} m "
+        "reachable from the starts",
+        f"  memory: {info['bytes'] / 2**20:.1f} MiB per batch (distance field "
+        f"{info['field_bytes'] / 2**20:.1f} MiB, index {info['index_bytes'] / 2**20:.1f} MiB)",
+    ]
+    if info["overfull_cells"]:
+        lines.append(f"  warning: {info['overfull_cells']} index cell(s) list more than "
+                     "the most kept; contacts there may be missed")
+    if m.description:
+        lines.append(f"  {m.description}")
+    for note in m.notes:
+        text = note.removeprefix(m.source + ":")
+        line, _, rest = text.partition(": ")
+        lines.append(f"  note, line {line}: {rest}" if line.isdigit()
+                     else f"  note: {text.lstrip(': ')}")
+    return lines

@@ -69,10 +69,14 @@ class Solids(NamedTuple):
 
 
 class Surfaces(NamedTuple):
-    """Line segments (a point is a segment of zero length), m."""
+    """What true distances are measured to: segments thickened by a radius (m). The
+    map's lines have radius 0; its points are the cells they occupy, in runs of whole
+    cells, each the run's centre line with half a cell around it (a run's distance within
+    4 mm of its cells' at the corners, exact elsewhere)."""
 
     a: np.ndarray  # (N, 2)
     b: np.ndarray  # (N, 2)
+    radius: np.ndarray  # (N,)
 
 
 class Index(NamedTuple):
@@ -99,8 +103,29 @@ class MapGeometry(NamedTuple):
     @property
     def nbytes(self) -> int:
         """Memory of the arrays a batch holds for this map."""
-        return int(self.field.nbytes + self.solids.lo.nbytes * 2 + self.surfaces.a.nbytes * 2
-                   + self.index.solids.nbytes + self.index.surfaces.nbytes)
+        arrays = (self.field, *self.solids, *self.surfaces, self.index.solids,
+                  self.index.surfaces)
+        return int(sum(a.nbytes for a in arrays))
+
+
+def summary(m: Map, g: MapGeometry) -> dict:
+    """What the world made of a map: sizes, counts and memory (for ``mjxbot maps``)."""
+    x0, y0, x1, y1 = m.bounds_mm
+    nx, ny = g.grid.shape
+    return {
+        "size_m": [units.mm_to_m(x1 - x0), units.mm_to_m(y1 - y0)],
+        "lines": len(m.walls_mm), "points": len(m.points_mm), "starts": len(m.starts),
+        "grid_cells": [nx, ny], "occupied_cells": int(np.count_nonzero(g.grid.occupied)),
+        "cell_mm": units.m_to_mm(g.grid.res), "stage_world_m": 2 * g.grid.half,
+        "solids": len(g.solids.lo), "surfaces": len(g.surfaces.a),
+        "index_cells": list(g.index.shape), "index_cell_m": INDEX_CELL_M,
+        "solids_per_cell": int(g.index.solids.shape[1]),
+        "surfaces_per_cell": int(g.index.surfaces.shape[1]),
+        "overfull_cells": g.overfull_cells,
+        "free_cells": len(g.free_mm), "free_cell_m": g.free_cell_m,
+        "bytes": g.nbytes, "field_bytes": int(g.field.nbytes),
+        "index_bytes": int(g.index.solids.nbytes + g.index.surfaces.nbytes),
+    }
 
 
 def _runs(cells: np.ndarray, along: int) -> np.ndarray:
@@ -122,10 +147,42 @@ def _keys(cells: np.ndarray) -> np.ndarray:
     return cells[:, 0] * (1 << 32) + cells[:, 1]
 
 
-def solids_of(grid: raster.Raster, segments_m: np.ndarray) -> Solids:
-    """The occupied cells as disjoint boxes: each line's cells (those no earlier line took)
-    in runs along its main direction, then the cells no line marked (points) in runs
-    along x."""
+def _unkeys(keys: np.ndarray) -> np.ndarray:
+    i = (keys + (1 << 31)) >> 32
+    return np.stack([i, keys - (i << 32)], axis=1)
+
+
+def _rectangles(cells: np.ndarray) -> np.ndarray:
+    """Cells (n, 2) as disjoint rectangles (runs along x, then equal runs of consecutive
+    rows stacked): (rectangles, 4) first_i, first_j, last_i, last_j."""
+    runs = _runs(cells, 0)
+    if len(runs) == 0:
+        return runs
+    order = np.lexsort((runs[:, 1], runs[:, 2], runs[:, 0]))
+    r = runs[order]
+    new = np.ones(len(r), bool)
+    new[1:] = ((r[1:, 0] != r[:-1, 0]) | (r[1:, 2] != r[:-1, 2])
+               | (r[1:, 1] != r[:-1, 1] + 1))
+    starts = np.flatnonzero(new)
+    ends = np.append(starts[1:], len(r)) - 1
+    return np.concatenate([r[starts, :2], r[ends, 2:]], axis=1)
+
+
+def _point_runs(cells: np.ndarray) -> np.ndarray:
+    """Cells (n, 2) in runs along x, and those left alone in runs along y."""
+    along_x = _runs(cells, 0)
+    single = along_x[:, 0] == along_x[:, 2]
+    return np.concatenate([along_x[~single], _runs(along_x[single][:, :2], 1)])
+
+
+def solids_and_surfaces(grid: raster.Raster, segments_m: np.ndarray
+                        ) -> tuple[Solids, Surfaces]:
+    """The occupied cells as disjoint boxes, and the surfaces true distances go to.
+
+    Solids: each line's cells (those no earlier line took) in runs along its main
+    direction, then the cells no line marked (points) as rectangles. Surfaces: the lines,
+    then the point cells more than a cell away from a line's cells in runs (`Surfaces`):
+    points along a line, as scanned walls have them, are that line's surface."""
     runs, taken = [], np.zeros(0, np.int64)
     for seg, cells in zip(np.asarray(segments_m).reshape(-1, 4), grid.line_cells):
         cells = np.unique(cells, axis=0)
@@ -134,11 +191,22 @@ def solids_of(grid: raster.Raster, segments_m: np.ndarray) -> Solids:
         along = 0 if abs(seg[2] - seg[0]) >= abs(seg[3] - seg[1]) else 1
         runs.append(_runs(cells, along))
     occupied = np.argwhere(grid.occupied) + np.array(grid.origin)
-    runs.append(_runs(occupied[~np.isin(_keys(occupied), taken)], 0))
+    points = occupied[~np.isin(_keys(occupied), taken)]
+    runs.append(_rectangles(points))
     runs = np.concatenate(runs).reshape(-1, 4)
     res = grid.res
-    return Solids(lo=(runs[:, :2] * res).astype(np.float32),
-                  hi=((runs[:, 2:] + 1) * res).astype(np.float32))
+    solids = Solids(lo=(runs[:, :2] * res).astype(np.float32),
+                    hi=((runs[:, 2:] + 1) * res).astype(np.float32))
+    near_line = np.unique(np.concatenate(
+        [_keys(_unkeys(taken) + np.array([di, dj])) for di in (-1, 0, 1) for dj in (-1, 0, 1)]))
+    point_runs = _point_runs(points[~np.isin(_keys(points), near_line)]).reshape(-1, 4)
+    segments = np.asarray(segments_m, np.float64).reshape(-1, 4)
+    surfaces = Surfaces(
+        a=np.concatenate([segments[:, :2], (point_runs[:, :2] + 0.5) * res]).astype(np.float32),
+        b=np.concatenate([segments[:, 2:], (point_runs[:, 2:] + 0.5) * res]).astype(np.float32),
+        radius=np.concatenate([np.zeros(len(segments)),
+                               np.full(len(point_runs), res / 2)]).astype(np.float32))
+    return solids, surfaces
 
 
 def _box_distance(lo, hi, cell_lo, cell_hi):
@@ -148,36 +216,33 @@ def _box_distance(lo, hi, cell_lo, cell_hi):
 
 
 def _index(origin: np.ndarray, shape: tuple[int, int], lo: np.ndarray, hi: np.ndarray,
-           reach: float) -> tuple[list[list[int]], int]:
+           reach: float) -> tuple[np.ndarray, int]:
     """Per coarse cell (row-major over ``shape``), the boxes within ``reach`` of it,
-    nearest first, at most MAX_INDEXED; and how many cells had more."""
+    nearest its centre first, at most MAX_INDEXED (-1 pads); and how many cells had more."""
     cell = INDEX_CELL_M
     nx, ny = shape
-    listed: list[list[tuple[float, int]]] = [[] for _ in range(nx * ny)]
-    first = np.floor((lo - reach - origin) / cell).astype(int)
-    last = np.floor((hi + reach - origin) / cell).astype(int)
-    first, last = np.clip(first, 0, [nx - 1, ny - 1]), np.clip(last, 0, [nx - 1, ny - 1])
-    for k in range(len(lo)):
-        ii, jj = np.meshgrid(np.arange(first[k, 0], last[k, 0] + 1),
-                             np.arange(first[k, 1], last[k, 1] + 1), indexing="ij")
-        ii, jj = ii.ravel(), jj.ravel()
-        cell_lo = origin + np.stack([ii, jj], axis=1) * cell
-        d = _box_distance(lo[k], hi[k], cell_lo, cell_lo + cell)
-        centre = cell_lo + cell / 2
-        dc = np.hypot(*(np.clip(centre, lo[k], hi[k]) - centre).T)
-        for i, j, dist, near in zip(ii, jj, d, dc):
-            if dist <= reach:
-                listed[i * ny + j].append((near, k))
-    overfull = sum(1 for items in listed if len(items) > MAX_INDEXED)
-    return [[k for _, k in sorted(items)[:MAX_INDEXED]] for items in listed], overfull
-
-
-def _table(lists: list[list[int]]) -> np.ndarray:
-    width = max(8, max((len(items) for items in lists), default=0))
-    table = np.full((len(lists), width), -1, np.int32)
-    for row, items in enumerate(lists):
-        table[row, : len(items)] = items
-    return table
+    first = np.clip(np.floor((lo - reach - origin) / cell).astype(np.int64), 0, [nx - 1, ny - 1])
+    last = np.clip(np.floor((hi + reach - origin) / cell).astype(np.int64), 0, [nx - 1, ny - 1])
+    span = last - first + 1
+    count = span[:, 0] * span[:, 1]
+    box = np.repeat(np.arange(len(lo)), count)
+    step = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    i = first[box, 0] + step // span[box, 1]
+    j = first[box, 1] + step % span[box, 1]
+    cell_lo = origin + np.stack([i, j], axis=1) * cell
+    keep = _box_distance(lo[box], hi[box], cell_lo, cell_lo + cell) <= reach
+    box, row, cell_lo = box[keep], (i * ny + j)[keep], cell_lo[keep]
+    centre = cell_lo + cell / 2
+    near = np.hypot(*(np.clip(centre, lo[box], hi[box]) - centre).T)
+    order = np.lexsort((box, near, row))
+    box, row = box[order], row[order]
+    per_row = np.bincount(row, minlength=nx * ny)
+    rank = np.arange(len(row)) - np.repeat(np.cumsum(per_row) - per_row, per_row)
+    width = max(8, min(MAX_INDEXED, int(per_row.max(initial=0))))
+    table = np.full((nx * ny, width), -1, np.int32)
+    kept = rank < width
+    table[row[kept], rank[kept]] = box[kept]
+    return table, int(np.count_nonzero(per_row > MAX_INDEXED))
 
 
 def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndarray, float]:
@@ -220,20 +285,16 @@ def _geometry(m: Map) -> MapGeometry:
     _check_size(m, bounds)
     grid = raster.rasterize(segments, points, bounds)
     field = raster.distance_field(grid.occupied)
-    solids = solids_of(grid, segments)
-    surfaces = Surfaces(
-        a=np.concatenate([segments[:, :2], points]).astype(np.float32),
-        b=np.concatenate([segments[:, 2:], points]).astype(np.float32))
+    solids, surfaces = solids_and_surfaces(grid, segments)
     origin = np.array(bounds[:2]) - raster.PAD_M
     shape = tuple(int(v) for v in np.ceil((np.array(bounds[2:]) + raster.PAD_M - origin)
                                           / INDEX_CELL_M))
-    solid_lists, over_solids = _index(origin, shape, solids.lo, solids.hi,
+    solid_table, over_solids = _index(origin, shape, solids.lo, solids.hi,
                                       turning_radius_m() + REACH_M)
-    surface_lists, over_surfaces = _index(
+    surface_table, over_surfaces = _index(
         origin, shape, np.minimum(surfaces.a, surfaces.b),
         np.maximum(surfaces.a, surfaces.b), SURFACE_REACH_M)
-    index = Index(origin.astype(np.float32), shape, _table(solid_lists),
-                  _table(surface_lists))
+    index = Index(origin.astype(np.float32), shape, solid_table, surface_table)
     _check_starts(m, solids)
     free, cell = _free_space(m, field, grid)
     return MapGeometry(grid, field, solids, surfaces, index, free, cell,
@@ -332,8 +393,8 @@ def build(maps: list[Map]) -> World:
         field=np.concatenate([g.field.ravel() for g in geometries]),
         solids=Solids(np.concatenate([g.solids.lo for g in geometries]),
                       np.concatenate([g.solids.hi for g in geometries])),
-        surfaces=Surfaces(np.concatenate([g.surfaces.a for g in geometries]),
-                          np.concatenate([g.surfaces.b for g in geometries])),
+        surfaces=Surfaces(*(np.concatenate([getattr(g.surfaces, name) for g in geometries])
+                            for name in Surfaces._fields)),
         solid_index=np.concatenate([_pad_columns(shifted(g.index.solids, o[2]), ks)
                                     for g, o in zip(geometries, offsets)]),
         surface_index=np.concatenate([_pad_columns(shifted(g.index.surfaces, o[3]), kf)
