@@ -44,14 +44,19 @@ def candidates(p: list[float], d: list[float], i: list[float], clamp: list[float
 
 
 def map_summary(per_robot: dict, g: int, k: int) -> dict:
-    """Candidate ``g`` on map ``k``: means over robots (NaN-free) and the stuck share."""
-    def mean(name):
-        values = np.asarray(per_robot[name][g, k], np.float64)
+    """Candidate ``g`` on map ``k``: means over robots (NaN-free), the same over the robots
+    that never got stuck (``moving``), and the stuck share."""
+    stuck = np.asarray(per_robot["stuck"][g, k], bool)
+
+    def mean(name, keep):
+        values = np.asarray(per_robot[name][g, k], np.float64)[keep]
         return float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
 
-    return {**{name: mean(name) for name in (*ERRORS, "follow_fraction",
-                                             "stalled_fraction")},
-            "stuck": float(np.mean(per_robot["stuck"][g, k])),
+    names = (*ERRORS, "follow_fraction", "stalled_fraction")
+    everyone = np.ones_like(stuck)
+    return {**{name: mean(name, everyone) for name in names},
+            "moving": {name: mean(name, ~stuck) for name in names},
+            "stuck": float(np.mean(stuck)),
             "failed": int(np.count_nonzero(per_robot["failure"][g, k]))}
 
 
