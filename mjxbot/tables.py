@@ -71,12 +71,19 @@ def _stat(s: dict, digits: int) -> str:
 def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
     """A map's MobileSim-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
     metric, '!!' where flagged."""
-    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s); '!!': differs by "
-            f"more than max(15 %, 1.5 sd of MobileSim's runs)")
+    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s), means over those "
+            "not stuck; '!!': differs by more than max(15 %, 1.5 sd of MobileSim's runs), "
+            "or a stuck count unlikely at mjxbot's rate")
     lines = [head, f"  {'metric':<24}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
     for row in rows:
-        digits = 4 if row["metric"] == "stalled_fraction" else _digits(row["metric"])
         a, b = row["mobilesim"], row["mjxbot"]
+        if row["metric"] == "stuck" and a["mean"] is not None and b["mean"] is not None:
+            count = f"{round(a['mean'] * a['n'])} of {a['n']}"
+            rate = f"{100 * b['mean']:.1f} %"
+            flag = "  !!" if row["flagged"] else ""
+            lines.append(f"  {row['label']:<24}{count:>18}{rate:>18}{'-':>11}{flag}")
+            continue
+        digits = 4 if row["metric"] == "stalled_fraction" else _digits(row["metric"])
         ratio = ("-" if a["mean"] in (None, 0) or b["mean"] is None
                  else f"{b['mean'] / a['mean']:.2f}")
         flag = "  !!" if row["flagged"] else ""

@@ -28,7 +28,7 @@ import pytest
 
 from mjxbot import controller, maps
 from mjxbot.errors import InputError
-from mjxbot.mobilesim import probe, runlog, tools
+from mjxbot.mobilesim import compare, probe, runlog, tools
 
 DATA = Path(__file__).parent / "data" / "mobilesim"
 SHORT_LOG = DATA / "map1-seed-30s.log"
@@ -194,3 +194,28 @@ def test_ctrl_c_stops_every_process_it_started(tmp_path):
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert len(seen) >= 4 and not _alive(seen)
+
+
+def _per_run(n: int, rmse: float, stuck: np.ndarray) -> dict:
+    """Metrics of ``n`` runs as `runlog.score` gives them, stuck ones ruined."""
+    rng = np.random.default_rng(n)
+    out = {name: rng.normal(1.0, 0.01, n) for name, _ in compare.COMPARED
+           if not name.startswith("time_")}
+    out["rmse_mm"] = np.where(stuck, 900.0, rng.normal(rmse, 2.0, n))
+    out["stuck"] = stuck.astype(float)
+    out["time_in_state_s"] = np.ones((n, 5))
+    return out
+
+
+def test_comparison_leaves_stuck_runs_out_of_the_means_and_tests_their_count():
+    ms = _per_run(6, 60.0, np.array([0, 0, 0, 0, 0, 1], bool))
+    close = _per_run(48, 63.0, np.arange(48) % 24 == 0)  # 2 of 48 stuck
+    far = _per_run(48, 75.0, np.zeros(48, bool))
+    rows = {r["metric"]: r for r in compare.compare(ms, close)}
+    # the stuck run's 900 mm is not in MobileSim's mean, the stuck robots' not in mjxbot's
+    assert rows["rmse_mm"]["mobilesim"]["mean"] == pytest.approx(60.0, abs=3)
+    assert rows["rmse_mm"]["mjxbot"]["n"] == 46 and not rows["rmse_mm"]["flagged"]
+    assert not rows["stuck"]["flagged"]  # 1 of 6 at a 4 % rate: likely enough
+    assert {r["metric"]: r for r in compare.compare(ms, far)}["rmse_mm"]["flagged"]
+    many = _per_run(6, 60.0, np.array([1, 1, 1, 1, 0, 0], bool))
+    assert {r["metric"]: r for r in compare.compare(many, close)}["stuck"]["flagged"]

@@ -3,10 +3,16 @@ differences that exceed what MobileSim's own run-to-run spread allows.
 
 A metric is flagged where |mjxbot - MobileSim| > max(15 % of MobileSim's mean, 1.5 x the
 standard deviation of MobileSim's runs). Means are over runs (MobileSim) and over robots
-(mjxbot); standard deviations are sample ones (n - 1).
+(mjxbot) that never got stuck: a stuck run is a failed run, whose errors say nothing about
+tracking and would swamp the means; it is counted under ``stuck runs`` instead. There the
+question is whether MobileSim's count of stuck runs is a likely draw from mjxbot's rate:
+it is flagged when the count lies outside the central 95 % of the binomial distribution
+of that many runs at that rate. Standard deviations are sample ones (n - 1).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -51,19 +57,36 @@ def statistics(values: np.ndarray) -> dict:
     return {"mean": float(values.mean()), "sd": sd, "n": int(values.size)}
 
 
+def _binomial_tail(k: int, n: int, p: float) -> tuple[float, float]:
+    """P(X <= k) and P(X >= k) for X ~ Binomial(n, p)."""
+    pmf = [math.comb(n, i) * p**i * (1 - p) ** (n - i) for i in range(n + 1)]
+    return sum(pmf[: k + 1]), sum(pmf[k:])
+
+
 def compare(mobilesim: dict, predicted: dict) -> list[dict]:
     """One row per compared metric: both sides' statistics, the difference, the tolerance
     and whether it is exceeded (``flagged``; None where a side has no value)."""
     ms, mj = metric_columns(mobilesim), metric_columns(predicted)
+    moving_ms, moving_mj = ms["stuck"] == 0, mj["stuck"] == 0
     rows = []
     for name, label in COMPARED:
-        a, b = statistics(ms[name]), statistics(mj[name])
+        if name == "stuck":
+            a, b = statistics(ms[name]), statistics(mj[name])
+        else:
+            a, b = statistics(ms[name][moving_ms]), statistics(mj[name][moving_mj])
         row = {"metric": name, "label": label, "mobilesim": a, "mjxbot": b,
                "difference": None, "tolerance": None, "flagged": None}
         if a["mean"] is not None and b["mean"] is not None:
-            tolerance = max(RELATIVE_TOLERANCE * abs(a["mean"]), SD_TOLERANCE * a["sd"])
             difference = b["mean"] - a["mean"]
-            row.update(difference=difference, tolerance=tolerance,
-                       flagged=bool(abs(difference) > tolerance))
+            if name == "stuck":
+                n = a["n"]
+                low, high = _binomial_tail(round(a["mean"] * n), n, b["mean"])
+                flagged = min(low, high) < 0.025
+                row.update(difference=difference, tolerance=None,
+                           p_count=min(low, high), flagged=bool(flagged))
+            else:
+                tolerance = max(RELATIVE_TOLERANCE * abs(a["mean"]), SD_TOLERANCE * a["sd"])
+                row.update(difference=difference, tolerance=tolerance,
+                           flagged=bool(abs(difference) > tolerance))
         rows.append(row)
     return rows
