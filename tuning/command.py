@@ -70,8 +70,8 @@ def run(args: argparse.Namespace) -> int:
         tuner = Tuner(settings, loaded, checkpoint, command, outputs, args.engine)
     out, plot = Path(tuner.outputs["out"]), Path(tuner.outputs["plot"])
     n_sets = tuner.optimizer.population + 2
-    print(f"tune: {settings.optimizer} over P, I, D and clamp of the {settings.controller} "
-          f"controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
+    print(f"tune: {settings.optimizer} over {tuner.optimizer.searched} of the "
+          f"{settings.controller} controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
           f"{settings.robots} robots x {settings.seconds:g} s per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
           f"{provenance.device_description()}", flush=True)

@@ -54,6 +54,8 @@ def _host(tree):
 class _Optimizer:
     """What every optimiser shares: JSON round trips of its state."""
 
+    searched = "P, I, D and clamp"  # what a generation varies, for people
+
     def init(self, x0: np.ndarray) -> Any:
         raise NotImplementedError
 
@@ -195,6 +197,7 @@ class GridSearch(_Optimizer):
     size: int = 12
     zoom: float = 0.5
     name: str = "grid"
+    searched = "a P x D grid (I and clamp held)"
 
     @property
     def population(self) -> int:
