@@ -159,7 +159,7 @@ def build_parser() -> Parser:
     tune = sub.add_parser(
         "tune", help="search P, I, D and the clamp over many robots; write a gains file",
         description="Tune the controller's gains with an evolution strategy, CMA-ES or a "
-                    "grid, each generation one batched MJX rollout; then compare the tuned "
+                    "grid, each generation one batched rollout; then compare the tuned "
                     "gains with the seed's on fresh seeds and long episodes. Options left "
                     "out take defaults sized for the device (--scale).",
         epilog=EPILOG_TUNE, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -218,9 +218,11 @@ def build_parser() -> Parser:
 
     bench = sub.add_parser(
         "bench", help="throughput against robots, variants, and the C MuJoCo baseline",
-        description="Measure the full rollout (physics, sonar, FSM, metrics) in "
-                    "robot-steps/s for several batch sizes, compile time apart, and the "
-                    "same robot stepped one at a time in C MuJoCo on one core.",
+        description="Measure the full pipeline (sonar, FSM, motion, contacts, metrics) in "
+                    "robot-cycles/s for several batch sizes and each engine, compile time "
+                    "apart, beside the baselines: MuJoCo's contact check alone for one "
+                    "robot on one core and for the batch on all cores, and one robot "
+                    "through the replay.",
         epilog=EPILOG_BENCH, formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("--robots", help="comma-separated batch sizes (default: by device)")
     bench.add_argument("--engine", choices=("auto", "mjx", "mujoco", "both"), default="both",

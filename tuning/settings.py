@@ -21,6 +21,9 @@ from tuning import objective as scoring
 
 OPTIMIZERS = ("es", "cmaes", "grid")
 DEFAULT_MAPS = ("map1", "map2", "map3")
+# The capture (rmse), the tracking once on a wall (settled) and the report's per-wall view
+# (report-style), weighed alike: tuning on one alone trades the others away.
+DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # Defaults by device: "cpu" finishes in minutes on two cores.
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
@@ -41,8 +44,9 @@ HELP = {
     "population": "candidates per generation (grid: points per axis)",
     "seed": "random seed (default 0)",
     "controller": "controller variant to tune (default seed)",
-    "objective": "wall-follow error to minimise: rmse_mm (default), true_rmse_mm, "
-                 "settled_rmse_mm, seed_rmse_mm, or a sum such as rmse_mm+settled_rmse_mm",
+    "objective": "wall-follow error to minimise: one of rmse_mm, true_rmse_mm, "
+                 "settled_rmse_mm, seed_rmse_mm or a sum of them (default "
+                 "rmse_mm+settled_rmse_mm+seed_rmse_mm)",
     "relative_error": "count each map's error in percent of the seed gains' on it (the "
                       "default), or in mm pooled over maps ('mm')",
     "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
@@ -64,7 +68,7 @@ class TuneSettings:
     population: int
     seed: int = 0
     controller: str = "seed"
-    objective: str = "rmse_mm"
+    objective: str = DEFAULT_OBJECTIVE
     relative_error: bool = True
     weights: scoring.Weights = scoring.Weights()
     grid_offsets: int = 1
@@ -132,7 +136,7 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
         seconds=given.get("seconds", d["seconds"]), optimizer=optimizer,
         population=population, seed=given.get("seed", 0),
         controller=given.get("controller", "seed"),
-        objective=given.get("objective", "rmse_mm"),
+        objective=given.get("objective", DEFAULT_OBJECTIVE),
         relative_error=given.get("relative_error", True), weights=weights,
         grid_offsets=given.get("grid_offsets", 1),
         eval_robots=given.get("eval_robots", d["eval_robots"]),
