@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import (
+    aria_header,
     config,
     controller,
     engines,
@@ -290,11 +291,9 @@ def run_maps(args: argparse.Namespace) -> int:
 # --- export ---------------------------------------------------------------------------------
 
 def run_export(args: argparse.Namespace) -> int:
-    from tuning import export
-
     chosen = gains.load(args.gains)
     out = Path(args.out or Path(args.gains).with_suffix(".h"))
-    export.write_aria_header(out, chosen, Path(args.gains).name)
+    aria_header.write_aria_header(out, chosen, Path(args.gains).name)
     print(f"wrote {out}")
     return EXIT_OK
 

@@ -18,11 +18,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import config, evaluate, files, gains, maps, sim, units, world
+from mjxbot import aria_header, config, evaluate, files, gains, maps, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, runlog, runner, tools
-from tuning import export
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +104,7 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
     header = None
     if plan.chosen.record and not plan.runtime_gains:
         header = logs / "tuned_gains.h"
-        files.write_atomic(header, export.aria_header(plan.chosen, plan.gains_label)
+        files.write_atomic(header, aria_header.aria_header(plan.chosen, plan.gains_label)
                            .encode())
     controller = tools.build_controller(toolchain, logs / "build", header)
     g = plan.chosen.gains

@@ -1,4 +1,4 @@
-"""Gains files in other forms: a C++ header for the report's ARIA controller."""
+"""The ARIA header format: a gains file as C++ constants for the report's controller."""
 
 from __future__ import annotations
 
