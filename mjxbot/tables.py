@@ -71,8 +71,10 @@ def _stat(s: dict, digits: int) -> str:
 def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
     """A map's MobileSim-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
     metric, '!!' where flagged."""
-    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s), means over those "
-            "not stuck; '!!': differs by more than max(15 %, 1.5 sd of MobileSim's runs), "
+    over = ("every run, as all on one side got stuck" if rows and rows[0]["over"] == "all"
+            else "those not stuck")
+    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
+            "'!!': differs by more than max(15 %, 1.5 sd of MobileSim's runs), "
             "or a stuck count unlikely at mjxbot's rate")
     lines = [head, f"  {'metric':<24}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
     for row in rows:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjxbot import controller, maps
+from mjxbot import controller, maps, tables
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, probe, runlog, tools
 
@@ -219,3 +219,14 @@ def test_comparison_leaves_stuck_runs_out_of_the_means_and_tests_their_count():
     assert {r["metric"]: r for r in compare.compare(ms, far)}["rmse_mm"]["flagged"]
     many = _per_run(6, 60.0, np.array([1, 1, 1, 1, 0, 0], bool))
     assert {r["metric"]: r for r in compare.compare(many, close)}["stuck"]["flagged"]
+
+
+def test_comparison_where_every_run_got_stuck_is_over_all_runs():
+    ms = _per_run(6, 60.0, np.ones(6, bool))
+    mj = _per_run(48, 63.0, np.arange(48) % 2 == 0)
+    rows = {r["metric"]: r for r in compare.compare(ms, mj)}
+    assert rows["rmse_mm"]["over"] == "all"
+    assert rows["rmse_mm"]["mobilesim"]["n"] == 6 and rows["rmse_mm"]["mjxbot"]["n"] == 48
+    assert rows["rmse_mm"]["mobilesim"]["mean"] == pytest.approx(900.0)
+    assert rows["stuck"]["flagged"]  # 6 of 6 at a 50 % rate: unlikely
+    assert "means over every run" in tables.mobilesim_table("m", list(rows.values()), 6, 48)

@@ -7,7 +7,9 @@ standard deviation of MobileSim's runs). Means are over runs (MobileSim) and ove
 tracking and would swamp the means; it is counted under ``stuck runs`` instead. There the
 question is whether MobileSim's count of stuck runs is a likely draw from mjxbot's rate:
 it is flagged when the count lies outside the central 95 % of the binomial distribution
-of that many runs at that rate. Standard deviations are sample ones (n - 1).
+of that many runs at that rate. Where every run on one side got stuck, both sides' means
+are over all runs instead (each row says which, ``over``): a map where everything wedges
+still shows how the runs went until then. Standard deviations are sample ones (n - 1).
 """
 
 from __future__ import annotations
@@ -68,13 +70,16 @@ def compare(mobilesim: dict, predicted: dict) -> list[dict]:
     and whether it is exceeded (``flagged``; None where a side has no value)."""
     ms, mj = metric_columns(mobilesim), metric_columns(predicted)
     moving_ms, moving_mj = ms["stuck"] == 0, mj["stuck"] == 0
+    over = "not stuck"
+    if not moving_ms.any() or not moving_mj.any():
+        moving_ms, moving_mj, over = np.ones_like(moving_ms), np.ones_like(moving_mj), "all"
     rows = []
     for name, label in COMPARED:
         if name == "stuck":
             a, b = statistics(ms[name]), statistics(mj[name])
         else:
             a, b = statistics(ms[name][moving_ms]), statistics(mj[name][moving_mj])
-        row = {"metric": name, "label": label, "mobilesim": a, "mjxbot": b,
+        row = {"metric": name, "label": label, "over": over, "mobilesim": a, "mjxbot": b,
                "difference": None, "tolerance": None, "flagged": None}
         if a["mean"] is not None and b["mean"] is not None:
             difference = b["mean"] - a["mean"]
