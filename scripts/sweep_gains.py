@@ -6,9 +6,11 @@ batch shares keys across gain sets), so the ratios are paired comparisons. A can
 passes a map when, on that map and relative to the seed gains, its settled and
 report-style RMSE are at most ``--settled`` and ``--report`` times, its rmse at most
 ``--rmse`` times, its follow fraction at least ``--follow`` times, and no robot got
-stuck. The ranking is by the worst of its three error ratios over the maps.
+stuck. The ranking is by tune's default objective over the robots that never got stuck:
+the sum, over maps, of the three error ratios (rmse, settled, report-style); ``--out``
+writes the best candidate as a gains file.
 
-    python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json
+    python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json --out gains.json
 
 On a GPU the whole default grid (about 400 gain sets x 3 maps x 32 robots) is one
 batch; on a CPU use fewer robots or a smaller grid (``--p 0.1,0.2 --d 2``).
@@ -23,7 +25,7 @@ import time
 
 import numpy as np
 
-from mjxbot import controller, evaluate, files, provenance, sim
+from mjxbot import config, controller, evaluate, files, gains, provenance, sim
 from mjxbot.commands import load_maps
 
 ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
@@ -60,14 +62,19 @@ def map_summary(per_robot: dict, g: int, k: int) -> dict:
             "failed": int(np.count_nonzero(per_robot["failure"][g, k]))}
 
 
+def _ratio(value: float, reference: float) -> float:
+    return value / reference if reference else float("nan")
+
+
 def judge(row: dict, seed: dict, limits: argparse.Namespace) -> dict:
-    ratios = {name: row[name] / seed[name] for name in (*ERRORS, "follow_fraction")}
+    ratios = {name: _ratio(row[name], seed[name]) for name in (*ERRORS, "follow_fraction")}
+    moving = {name: _ratio(row["moving"][name], seed["moving"][name]) for name in ERRORS}
     passes = (ratios["settled_rmse_mm"] <= limits.settled
               and ratios["seed_rmse_mm"] <= limits.report
               and ratios["rmse_mm"] <= limits.rmse
               and ratios["follow_fraction"] >= limits.follow
               and row["stuck"] == 0 and row["failed"] == 0)
-    return {"ratios": ratios, "passes": bool(passes)}
+    return {"ratios": ratios, "moving_ratios": moving, "passes": bool(passes)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,22 +93,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rmse", type=float, default=0.8)
     parser.add_argument("--follow", type=float, default=0.95)
     parser.add_argument("--json", required=True)
+    parser.add_argument("--out", help="write the best candidate as a gains file")
     args = parser.parse_args(argv)
     maps = load_maps(args.maps)
-    gains = candidates(_floats(args.p), _floats(args.d), _floats(args.i), _floats(args.clamp))
+    candidate_gains = candidates(_floats(args.p), _floats(args.d), _floats(args.i),
+                                 _floats(args.clamp))
     ev = evaluate.Evaluator(maps, sim.SimConfig(), args.robots, args.engine)
-    print(f"{len(gains)} gain sets x {len(maps)} maps x {args.robots} robots x "
+    print(f"{len(candidate_gains)} gain sets x {len(maps)} maps x {args.robots} robots x "
           f"{args.seconds:g} s on {provenance.device_description()}", flush=True)
     began = time.perf_counter()
-    n = len(gains) * len(maps) * args.robots
+    n = len(candidate_gains) * len(maps) * args.robots
 
     def progress(done: int, total: int, elapsed: float) -> None:
         print(f"  {done}/{total} cycles, {n * done / max(elapsed, 1e-9):.3g} robot-cycles/s",
               flush=True)
 
-    per_robot = ev.run(evaluate.gain_sets_of(gains), args.seconds, args.seed, progress)
+    per_robot = ev.run(evaluate.gain_sets_of(candidate_gains), args.seconds, args.seed,
+                       progress)
     rows = []
-    for g, gain in enumerate(gains):
+    for g, gain in enumerate(candidate_gains):
         row = {"gains": {k: float(v) for k, v in gain._asdict().items()},
                "maps": {}}
         for k, m in enumerate(maps):
@@ -109,9 +119,14 @@ def main(argv: list[str] | None = None) -> int:
             row["maps"][m.name] = summary | judge(summary, map_summary(per_robot, 0, k), args)
         worst = max(r["ratios"][name] for r in row["maps"].values() for name in ERRORS)
         row["worst_error_ratio"] = worst
+        row["objective"] = sum(r["moving_ratios"][name] for r in row["maps"].values()
+                               for name in ERRORS)
+        if any(r["failed"] for r in row["maps"].values()) or not np.isfinite(
+                row["objective"]):
+            row["objective"] = float("inf")
         row["passes"] = all(r["passes"] for r in row["maps"].values())
         rows.append(row)
-    ranked = sorted(rows[1:], key=lambda r: r["worst_error_ratio"])
+    ranked = sorted(rows[1:], key=lambda r: r["objective"])
     files.write_json_atomic(args.json, {
         "device": provenance.device_description(), "command": provenance.command_line(),
         "settings": vars(args), "robots_total": n,
@@ -126,8 +141,26 @@ def main(argv: list[str] | None = None) -> int:
             f"e{v['ratios']['seed_rmse_mm']:.2f} f{v['ratios']['follow_fraction']:.2f} "
             f"st{v['stuck']:.2f}" for name, v in r["maps"].items())
         print(f"P={g['p']:<5g} I={g['i']:<6g} D={g['d']:<4g} clamp={g['i_max']:<6g} "
-              f"{'PASS' if r['passes'] else '    '}  {cells}")
+              f"objective {r['objective']:.2f} {'PASS' if r['passes'] else '    '}  {cells}")
+    if args.out:
+        write_best(args.out, ranked[0], rows[0], vars(args))
+        print(f"wrote {args.out}: the best by the objective")
     return 0
+
+
+def write_best(path: str, best: dict, seed: dict, settings: dict) -> None:
+    """The best candidate as a gains file, its sweep and its figures recorded."""
+    chosen = controller.Gains(**best["gains"])
+    tuning = {"method": "sweep", "settings": settings,
+              "objective": "sum over maps of rmse, settled and report-style rmse in "
+                           "ratio to the seed gains', over robots never stuck",
+              "best_objective": best["objective"], "seed_objective": seed["objective"]}
+    gains.write(path, gains.record(
+        chosen, "seed", sim.SimConfig().fsm, config.CONTROL_PERIOD_MS,
+        tuning, {"maps": best["maps"], "seed_gains": seed["maps"]},
+        {"software": provenance.software_versions(), "device":
+         provenance.device_description(), "created": provenance.now()},
+        provenance.command_line(), []))
 
 
 if __name__ == "__main__":

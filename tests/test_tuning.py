@@ -405,3 +405,25 @@ def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
     finally:
         os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+# --- the gain sweep -----------------------------------------------------------------------
+
+def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "sweep_gains", os.path.join(os.path.dirname(__file__), "..", "scripts",
+                                    "sweep_gains.py"))
+    sweep = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sweep)
+    out, table = tmp_path / "best.json", tmp_path / "sweep.json"
+    # the seed and two candidates x map2 x 4 robots: the 12-robot batch of this file
+    assert sweep.main(["--maps", "map2", "--robots", "4", "--seconds", "20", "--p", "0.1",
+                       "--d", "1,3", "--i", "", "--clamp", "", "--json", str(table),
+                       "--out", str(out)]) == 0
+    ranked = json.loads(table.read_text())["ranked"]
+    assert len(ranked) == 2 and ranked[0]["objective"] <= ranked[1]["objective"]
+    best = gains.load(out)
+    assert best.gains.p == pytest.approx(0.1) and best.gains.d == ranked[0]["gains"]["d"]
+    assert best.record["tuning"]["method"] == "sweep"
