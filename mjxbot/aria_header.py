@@ -48,7 +48,7 @@ def aria_header(chosen: gains.GainsFile, source: str) -> str:
         source=source, variant=chosen.variant,
         command=record.get("command", "unknown"), created=record.get("created", "unknown"),
         variant_note=FIXED_NOTE if chosen.variant == "fixed" else "",
-        p=float(g.p), i=float(g.i), d=float(g.d), i_min=float(g.i_min),
+        p=float(g.p), i=float(g.i), d=float(g.d), i_min=float(g.i_min) + 0.0,
         i_max=float(g.i_max))
 
 

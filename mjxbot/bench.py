@@ -41,8 +41,9 @@ VARIANT_ROBOTS = {"cpu": 512, "gpu": 32768}
 # name -> (what changes, what we expect); each is measured against "default".
 VARIANTS = {
     "default": ({}, "-"),
-    "contact_slots=1": ({"contact_slots": 1}, "faster: half the box-box pairs"),
-    "contact_slots=4": ({"contact_slots": 4}, "slower: twice the box-box pairs"),
+    "contact_slots=1": ({"contact_slots": 1}, "faster: an eighth of the box-box pairs"),
+    "contact_slots=4": ({"contact_slots": 4}, "faster: half the box-box pairs"),
+    "contact_slots=16": ({"contact_slots": 16}, "slower: twice the box-box pairs"),
     "no sonar noise": ({"sonar_noise_mm": 0.0}, "about the same"),
 }
 # Variants that need a fresh process: (environment, expectation).
@@ -182,7 +183,9 @@ def variant_in_process(env: dict, map_specs: list[str], n: int, cycles: int, rep
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, **env})
     if done.returncode != 0:
-        return {"error": (done.stderr.strip().splitlines() or ["failed"])[-1]}
+        lines = done.stderr.strip().splitlines() or ["failed"]
+        errors = [line for line in lines if "Error" in line or "Exception" in line]
+        return {"error": (errors or lines)[-1]}
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 

@@ -76,7 +76,7 @@ def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
 
 def describe_gains(g: controller.Gains) -> str:
     return (f"P={float(g.p):.4g} I={float(g.i):.4g} D={float(g.d):.4g} "
-            f"clamp=[{float(g.i_min):.4g}, {float(g.i_max):.4g}]")
+            f"clamp=[{float(g.i_min) + 0.0:.4g}, {float(g.i_max):.4g}]")  # no "-0"
 
 
 # --- replay ---------------------------------------------------------------------------------

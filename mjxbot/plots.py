@@ -151,7 +151,8 @@ def save(fig, path: str | Path) -> None:
     files.write_atomic(path, png.getvalue())
 
 
-def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
+def learning_curve(path: str | Path, history: list[dict], title: str,
+                   unit: str = "mm") -> None:
     """Per generation: the objective against the seed gains' on the same seeds (the
     seeds change every generation, so this ratio is the fair progress measure), the
     objective itself, and the follow fractions."""
@@ -182,7 +183,7 @@ def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
     ratio.set_title(title, fontsize=10)
     if np.isfinite(reference).any():
         absolute.set_yscale("log")
-    absolute.set_ylabel("objective (mm)")
+    absolute.set_ylabel(f"objective ({unit})")
     absolute.grid(True, which="both", alpha=0.3)
     follow.plot(gen, [h["estimate_follow_fraction"] for h in history], "-o", markersize=3,
                 label="estimate")
@@ -198,14 +199,14 @@ def learning_curve(path: str | Path, history: list[dict], title: str) -> None:
 
 
 def heatmap(path: str | Path, p: np.ndarray, d: np.ndarray, values: np.ndarray,
-            marks: dict[str, tuple[float, float]], title: str) -> None:
+            marks: dict[str, tuple[float, float]], title: str, unit: str = "mm") -> None:
     """The objective over a P x D grid (log axes); ``marks`` name points to draw."""
     values = np.array(values, float)
     values[values >= 1e9] = np.nan
     fig, ax = plt.subplots(figsize=(8, 6.5), dpi=110)
     mesh = ax.pcolormesh(d, p, values, shading="nearest", cmap="viridis",
                          norm=matplotlib.colors.LogNorm())
-    fig.colorbar(mesh, ax=ax, label="objective (mm); blank: failed")
+    fig.colorbar(mesh, ax=ax, label=f"objective ({unit}); blank: failed")
     for (label, (mp, md)), marker in zip(marks.items(), ("X", "*", "o")):
         ax.plot(md, mp, marker, markersize=14, color="white", markeredgecolor="black",
                 label=label)

@@ -45,17 +45,19 @@ def tune_table(comparison: dict) -> str:
     head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in TUNE_COLUMNS)
     rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
             f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
+    def shown(stat: dict, key: str) -> float | None:
+        return stat["min"] if key == "min_clearance_mm" else stat["mean"]
+
     for name, pair in comparison["maps"].items():
         for label in ("seed_gains", "tuned"):
             row = f"{name:<16}{label.split('_')[0]:<8}"
             for key, _ in TUNE_COLUMNS:
-                stat = pair[label][key]
-                value = stat["min"] if key == "min_clearance_mm" else stat["mean"]
+                value = shown(pair[label][key], key)
                 row += f"{'n/a' if value is None else f'{value:.3g}':>11}"
             rows.append(row)
         ratio = f"{'':<16}{'ratio':<8}"
-        for key, _ in TUNE_COLUMNS:
-            seed_v, tuned_v = (pair[label][key]["mean"] for label in ("seed_gains", "tuned"))
+        for key, _ in TUNE_COLUMNS:  # the ratio of the values shown above it
+            seed_v, tuned_v = (shown(pair[label][key], key) for label in ("seed_gains", "tuned"))
             ok = seed_v not in (None, 0) and tuned_v is not None
             ratio += f"{f'{tuned_v / seed_v:.2f}' if ok else '-':>11}"
         rows.append(ratio)

@@ -41,7 +41,7 @@ def candidates(p: list[float], d: list[float], i: list[float], clamp: list[float
     integral = [(0.0, 0.0)] + [(gi, c) for gi in i if gi > 0 for c in clamp]
     out = [controller.SEED_GAINS]
     for gp, gd, (gi, c) in itertools.product(p, d, integral):
-        out.append(controller.Gains(gp, gi, gd, -c, c))
+        out.append(controller.Gains(gp, gi, gd, 0.0 - c, c))  # 0.0 - 0.0 is not -0.0
     return out
 
 

@@ -427,3 +427,17 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
     best = gains.load(out)
     assert best.gains.p == pytest.approx(0.1) and best.gains.d == ranked[0]["gains"]["d"]
     assert best.record["tuning"]["method"] == "sweep"
+
+
+def test_tune_table_ratios_are_of_the_values_shown():
+    from mjxbot import tables
+
+    def stats(mean, low):
+        return {key: {"mean": mean, "min": low} for key, _ in tables.TUNE_COLUMNS}
+
+    comparison = {"robots_per_map": 8, "seconds": 600.0, "maps": {
+        "map1": {"seed_gains": stats(40.0, 2.0), "tuned": stats(10.0, 12.0)}}}
+    ratio_row = tables.tune_table(comparison).splitlines()[-1].split()
+    assert ratio_row[0] == "ratio"
+    assert ratio_row[1] == "0.25"  # rmse: mean against mean
+    assert ratio_row[-1] == "6.00"  # min clear: minimum against minimum

@@ -107,7 +107,9 @@ def run(args: argparse.Namespace) -> int:
     names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
     title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
              f"{settings.robots} robots/map, {settings.seconds:g} s, seed {settings.seed}")
-    plots.learning_curve(plot, result.history, title)
+    unit = ("sum over metrics of % of the seed gains' error"
+            if settings.relative_error else "mm")
+    plots.learning_curve(plot, result.history, title, unit)
     print(f"wrote {plot}")
     if result.landscape:
         landscape = plot.with_name(plot.stem + "-landscape.png")
@@ -116,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
                       np.array(result.landscape["objective"]),
                       {"seed gains": (controller.SEED_GAINS.p, controller.SEED_GAINS.d),
                        "tuned": (result.tuned.p, result.tuned.d)},
-                      f"objective over P x D (I, clamp as the start), generation 0; {title}")
+                      f"objective over P x D (I, clamp as the start), generation 0; {title}",
+                      unit)
         print(f"wrote {landscape}")
     print(f"tuned: {describe_gains(result.tuned)}; comparing with the seed gains on fresh "
           f"seeds, {settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...",
