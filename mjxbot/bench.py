@@ -48,7 +48,6 @@ VARIANTS = {
 }
 # Variants that need a fresh process: (environment, expectation).
 PROCESS_VARIANTS = {
-    "float64": ({"JAX_ENABLE_X64": "1"}, "about 2x slower on a GPU"),
     "xla_gpu_triton_gemm_any": ({"XLA_FLAGS": "--xla_gpu_triton_gemm_any=true"},
                                 "MJX docs: up to 30 % on NVIDIA GPUs (matrix-heavy models)"),
 }

@@ -312,6 +312,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
     try:
+        import jax
+
+        if jax.config.jax_enable_x64:
+            raise InputError("JAX_ENABLE_X64 is set: mjxbot simulates in float32 "
+                             "throughout; unset it")
         from mjxbot import evaluate
 
         evaluate.start_distributed(os.environ)

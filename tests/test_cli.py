@@ -1,6 +1,7 @@
 """The command line as a user meets it: outputs, files, and one-line errors."""
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -11,10 +12,11 @@ import pytest
 from mjxbot import cli
 
 
-def mjxbot(*args, cwd=None):
+def mjxbot(*args, cwd=None, env=None):
     """Runs ``mjxbot`` in a fresh interpreter, as a user would."""
     return subprocess.run([sys.executable, "-m", "mjxbot.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=300)
+                          text=True, cwd=cwd, timeout=300,
+                          env=None if env is None else {**os.environ, **env})
 
 
 def assert_one_line_error(result, *words):
@@ -114,3 +116,9 @@ def test_maps_lists_the_built_in_maps():
     assert result.returncode == 0
     for name in ("map1", "map2", "map3"):
         assert f"{name}: " in result.stdout
+
+
+def test_float64_jax_is_refused_in_one_line():
+    result = mjxbot("eval", "--maps", "map1", "--robots", "2", "--seconds", "1",
+                    env={"JAX_ENABLE_X64": "1"})
+    assert_one_line_error(result, "JAX_ENABLE_X64", "float32")
