@@ -45,6 +45,7 @@ def tune_table(comparison: dict) -> str:
     head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in TUNE_COLUMNS)
     rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
             f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
+
     def shown(stat: dict, key: str) -> float | None:
         return stat["min"] if key == "min_clearance_mm" else stat["mean"]
 

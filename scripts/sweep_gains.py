@@ -6,9 +6,10 @@ batch shares keys across gain sets), so the ratios are paired comparisons. A can
 passes a map when, on that map and relative to the seed gains, its settled and
 report-style RMSE are at most ``--settled`` and ``--report`` times, its rmse at most
 ``--rmse`` times, its follow fraction at least ``--follow`` times, and no robot got
-stuck. The ranking is by tune's default objective over the robots that never got stuck:
-the sum, over maps, of the three error ratios (rmse, settled, report-style); ``--out``
-writes the best candidate as a gains file.
+stuck. The ranking is by the error term of tune's default objective, over the robots
+that never got stuck: the three error ratios (rmse, settled, report-style) summed over
+metrics and maps (the seed gains score 3 per map); ``--out`` writes the best candidate
+as a gains file.
 
     python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json --out gains.json
 
