@@ -234,8 +234,9 @@ def throughput(path: str | Path, sweep: list[dict], baselines: list[dict],
                         (row["robots"], row["robot_cycles_per_s"]), textcoords="offset points",
                         xytext=(0, 6), fontsize=7, ha="center")
     for row, style in zip(baselines, ("--", ":", "-.")):
+        robots = f"{row['robots']} robot{'s' if row['robots'] != 1 else ''}"
         ax.axhline(row["robot_cycles_per_s"], color="black", linestyle=style,
-                   label=f"{row['baseline']} ({row['robots']} robots)")
+                   label=f"{row['baseline']} ({robots})")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("robots in the batch")
