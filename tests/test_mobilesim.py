@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from interrupts import MJXBOT_WITH_CTRL_C
 
 from mjxbot import controller, maps, tables
 from mjxbot.errors import InputError
@@ -175,7 +176,7 @@ def test_a_live_30_s_run_logs_every_cycle_and_leaves_no_process(tmp_path):
 def test_ctrl_c_stops_every_process_it_started(tmp_path):
     toolchain = _toolchain_or_skip()
     logs = tmp_path / "logs"
-    args = [sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1,map2",
+    args = [*MJXBOT_WITH_CTRL_C, "mobilesim", "--maps", "map1,map2",
             "--starts", "1", "--repeats", "1", "--seconds", "120", "--aria",
             str(toolchain.aria), "--mobilesim", str(toolchain.mobilesim), "--logs", str(logs)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

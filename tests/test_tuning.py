@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import pytest
+from interrupts import MJXBOT_WITH_CTRL_C
 
 from mjxbot import cli, controller, files, gains
 from tuning import objective, optimizers, space
@@ -290,8 +291,8 @@ def test_interrupt_keeps_finished_generations_and_resume_finishes(tmp_path, stop
     """Interrupt a real tune after a checkpoint, then resume it."""
     out = tmp_path / "g.json"
     checkpoint = tmp_path / "g.checkpoint.json"
-    args = [sys.executable, "-m", "mjxbot.cli", "tune", *TINY, "--generations", "40",
-            "--seed", "5", "--out", str(out)]
+    args = [*MJXBOT_WITH_CTRL_C, "tune", *TINY, "--generations", "40", "--seed", "5", "--out",
+            str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     deadline = time.time() + 400
