@@ -243,11 +243,15 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
           carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
     """One 100 ms control cycle of one robot (pure; jit and vmap it from outside).
 
-    ``touched``: whether MuJoCo found the robot in contact at the last move's target.
+    ``touched``: whether MuJoCo found the robot in contact at the last move's target. The
+    move is refused as well where the octagon itself overlaps a solid there (its exact
+    clearance is negative): a convex corner can reach into the octagon's cut corners
+    without touching MuJoCo's two crossed boxes, and Stage tests the octagon.
     """
     key, k_noise, k_early, k_odom = jax.random.split(carry.key, 4)
     move = carry.move
-    blocked = touched & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
+    overlaps = touched | (move.target_clearance_mm < 0.0)
+    blocked = overlaps & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
     pose = jnp.where(blocked, move.start, move.target)
     vel = jnp.where(blocked, 0.0, move.vel)
     clearance = jnp.where(blocked, carry.clearance_mm, move.target_clearance_mm)

@@ -105,6 +105,21 @@ def test_a_robot_that_drives_into_an_obstacle_stalls_and_stays(tmp_path):
         assert result["stuck"] and result["stalled_fraction"] > 0.8, engine
 
 
+def test_a_corner_reaching_into_the_octagons_cut_corner_stops_the_robot(tmp_path):
+    """A point cell just beside the front face (100-120 mm left of the axis), where
+    MuJoCo's crossed boxes reach only 154 mm forward but the octagon 238-256 mm: the robot
+    stops where the octagon meets the cell, as Stage stops it, not 100 mm further on."""
+    path = tmp_path / "corner_room.mjxmap"
+    path.write_text(POINT_ROOM.replace("point: 3290 3090", "point: 3290 3110"))
+    m = maps.load_map(path)
+    runner = replay.Replay(CFG, m, controller.SEED_GAINS, 0, np.array([3.0, 3.0, 0.0]))
+    result, trace = runner.run(160)
+    assert (trace.front_mm > 1100).all()  # the sonar never saw the cell
+    assert trace.stalled.any() and result["stuck"]
+    reach = 0.2565 - (0.100 - 0.0994) * (0.1026 / 0.1131)  # the octagon's, 100 mm left
+    assert 3.28 - 0.004 < trace.pose[:, 0].max() + reach <= 3.2801
+
+
 def test_same_seed_same_results_and_new_seed_new_results(batches):
     ev, a = batches["mujoco"]
     b = ev.run(seed_gain_sets(), SECONDS, SEED)
