@@ -188,11 +188,6 @@ def variant_in_process(env: dict, map_specs: list[str], n: int, cycles: int, rep
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def device_summary() -> dict:
-    return {"device": provenance.device_description(),
-            "software": provenance.software_versions(), "created": provenance.now()}
-
-
 def _int_list(text: str, flag: str) -> list[int]:
     try:
         values = [int(v) for v in text.split(",") if v.strip()]
@@ -224,7 +219,7 @@ def run_command(args) -> int:
     loaded = load_maps(args.maps)
     cfg = sim.SimConfig(physics=physics_config(args))
     cycles = config.cycles(args.seconds)
-    result = {**device_summary(), "command": provenance.command_line(),
+    result = {**provenance.stamp(), "command": provenance.command_line(),
               "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
                            "repeats": args.repeats, "engines": engine_names,
                            "physics": dataclasses.asdict(cfg.physics)}}

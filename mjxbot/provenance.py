@@ -46,6 +46,12 @@ def now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
+def stamp() -> dict[str, object]:
+    """Where and when a result was made: ``device``, ``software`` and ``created``."""
+    return {"device": device_description(), "software": software_versions(),
+            "created": now()}
+
+
 _invocation: list[str] | None = None
 
 

@@ -158,9 +158,7 @@ def write_best(path: str, best: dict, seed: dict, settings: dict) -> None:
               "best_objective": best["objective"], "seed_objective": seed["objective"]}
     gains.write(path, gains.record(
         chosen, "seed", sim.SimConfig().fsm, config.CONTROL_PERIOD_MS,
-        tuning, {"maps": best["maps"], "seed_gains": seed["maps"]},
-        {"software": provenance.software_versions(), "device":
-         provenance.device_description(), "created": provenance.now()},
+        tuning, {"maps": best["maps"], "seed_gains": seed["maps"]}, provenance.stamp(),
         provenance.command_line(), []))
 
 

@@ -253,10 +253,7 @@ class Tuner:
         }
         return gains.record(
             result.tuned, s.controller, self.cfg.fsm, round(sim.PERIOD_S * 1000), tuning,
-            comparison,
-            {"software": provenance.software_versions(),
-             "device": provenance.device_description(), "created": provenance.now()},
-            self.commands[0], self.commands[1:])
+            comparison, provenance.stamp(), self.commands[0], self.commands[1:])
 
 
 def _gains_dict(g: Gains) -> dict:
