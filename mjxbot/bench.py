@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from mjxbot import config, controller, engines, evaluate, files, provenance, robot, sim
+from mjxbot import config, controllers, engines, evaluate, files, provenance, robot, sim
 from mjxbot.errors import EXIT_OK, InputError
 from mjxbot.maps import Map
 
@@ -57,7 +57,7 @@ def _batch(maps: list[Map], n: int, cfg: sim.SimConfig, engine: str, seed: int =
     ev = evaluate.Evaluator(maps, cfg, 1, engine)
     map_index = jnp.asarray(np.arange(n) % len(maps), jnp.int32)
     keys = jax.vmap(sim.robot_key, in_axes=(None, 0, 0))(seed, map_index, jnp.arange(n))
-    gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), controller.SEED_GAINS)
+    gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), controllers.SEED_GAINS)
     state = sim.start(cfg, ev.world, map_index, keys, jnp.full((n, 3), jnp.nan))
     return ev, map_index, gains, state
 
@@ -151,7 +151,7 @@ def replay_one_robot(map_spec: str, cycles: int) -> dict:
     from mjxbot import replay
     from mjxbot.commands import load_maps
 
-    runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controller.SEED_GAINS, 0)
+    runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controllers.SEED_GAINS, 0)
     runner.run(20)
     began = time.perf_counter()
     runner.run(cycles)

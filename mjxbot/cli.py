@@ -13,7 +13,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from mjxbot.config import PhysicsConfig
+from mjxbot.config import CONTROLLER_NAMES, PhysicsConfig
 from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError, SettingError
 
 PHYSICS = PhysicsConfig()
@@ -102,12 +102,18 @@ def add_engine_option(p: argparse.ArgumentParser) -> None:
                         "auto: mujoco on a CPU, mjx on a GPU or TPU)")
 
 
+def add_controller_option(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--controller", metavar="NAME|FILE.py", default=None,
+                   help=f"{', '.join(CONTROLLER_NAMES)} or a Python file defining "
+                        f"CONTROLLER (docs/CONTROLLERS.md); default: {default}")
+
+
 def add_sim_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--gains", default="seed",
-                   help="'seed' (P=0.02 I=0 D=2, the report's) or a gains file "
-                        "(default: seed)")
-    p.add_argument("--controller", choices=("seed", "fixed"), default=None,
-                   help="controller variant (default: the gains file's, else seed)")
+    p.add_argument("--gains", default=None,
+                   help="'seed' (P=0.02 I=0 D=2, the report's), 'defaults' (the "
+                        "controller's own) or a gains file (default: seed for the seed "
+                        "controllers, else defaults)")
+    add_controller_option(p, "the gains file's, else seed")
     p.add_argument("--seconds", type=positive_float, default=600.0,
                    help="simulated time per robot (default: 600, as in the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
@@ -172,7 +178,7 @@ def build_parser() -> Parser:
     tune.add_argument("--optimizer", choices=OPTIMIZERS, help=HELP["optimizer"])
     tune.add_argument("--population", type=positive_int, help=HELP["population"])
     tune.add_argument("--seed", type=non_negative_int, help=HELP["seed"])
-    tune.add_argument("--controller", choices=("seed", "fixed"), help=HELP["controller"])
+    add_controller_option(tune, "seed")
     tune.add_argument("--objective", metavar="METRIC[+METRIC]", help=HELP["objective"])
     tune.add_argument("--error-scale", choices=("relative", "mm"),
                       help=HELP["relative_error"])
@@ -253,8 +259,10 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ms.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps (default: the three built-in maps)")
-    ms.add_argument("--gains", default="seed",
-                    help="'seed' (the report's) or a gains file (default: seed)")
+    ms.add_argument("--gains", default=None,
+                    help="'seed' (the report's), 'defaults' or a gains file (default: seed "
+                         "for the seed controller, else defaults)")
+    add_controller_option(ms, "the gains file's, else seed")
     ms.add_argument("--starts", type=positive_int, default=3,
                     help="start poses per map: the map's first N, then poses drawn from "
                          "free space (default 3)")

@@ -14,7 +14,7 @@ import numpy as np
 from mjxbot import (
     aria_header,
     config,
-    controller,
+    controllers,
     engines,
     evaluate,
     files,
@@ -64,19 +64,26 @@ def physics_config(args: argparse.Namespace) -> PhysicsConfig:
     return physics
 
 
-def sim_config(args: argparse.Namespace, variant: str, start_mode: str) -> sim.SimConfig:
-    return sim.SimConfig(physics=physics_config(args), variant=variant,
+def sim_config(args: argparse.Namespace, controller: str, start_mode: str) -> sim.SimConfig:
+    return sim.SimConfig(physics=physics_config(args), controller=controller,
                          sonar_noise_mm=args.sonar_noise_mm, start_mode=start_mode)
 
 
 def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
-    chosen = gains.resolve(args.gains)
-    return chosen, args.controller or chosen.variant
+    """The gains given (default: the seed's for the seed controllers, else the chosen
+    controller's defaults) and the controller that runs them (default: the gains file's)."""
+    name = args.controller
+    spec = args.gains or ("seed" if name in (None, "seed", "fixed") else "defaults")
+    chosen = gains.resolve(spec, name)
+    name = name or chosen.controller
+    if controllers.get(name).names != controllers.get(chosen.controller).names:
+        raise InputError(f"holds gains for the {chosen.controller} controller, not for "
+                         f"{name}", spec)
+    return chosen, name
 
 
-def describe_gains(g: controller.Gains) -> str:
-    return (f"P={float(g.p):.4g} I={float(g.i):.4g} D={float(g.d):.4g} "
-            f"clamp=[{float(g.i_min) + 0.0:.4g}, {float(g.i_max):.4g}]")  # no "-0"
+def describe_gains(values: controllers.Params, controller: str = "seed") -> str:
+    return controllers.get(controller).describe(values)
 
 
 # --- replay ---------------------------------------------------------------------------------
@@ -120,9 +127,9 @@ def run_replay(args: argparse.Namespace) -> int:
     if len(loaded) != 1:
         raise InputError(f"--map takes one map; '{args.map}' gives {len(loaded)}")
     (m,) = loaded
-    chosen, variant = resolve_gains(args)
+    chosen, controller = resolve_gains(args)
     start = _start_pose(args.start, m)
-    cfg = sim_config(args, variant, "free")
+    cfg = sim_config(args, controller, "free")
     cycles = config.cycles(args.seconds)
     # One robot: C MuJoCo unless MJX is asked for (auto means the C engine here).
     engine = "mujoco" if args.engine == "auto" else engines.resolve(args.engine)
@@ -133,19 +140,20 @@ def run_replay(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - began
     result = {k: np.asarray(v).tolist() for k, v in jax.device_get(result).items()}
 
-    print(f"replay: map {m.name}, {variant} controller with {describe_gains(chosen.gains)}, "
+    print(f"replay: map {m.name}, {controller} controller with "
+          f"{describe_gains(chosen.gains, controller)}, "
           f"{args.seconds:g} s, seed {args.seed} ({runner.engine.name} engine, "
           f"{elapsed:.1f} s wall)")
     for name in metrics.METRIC_NAMES:
         print(f"  {name:18s} {_fmt(result[name], 3 if name.endswith('fraction') else 1)}")
-    states = ", ".join(f"{s} {t:.1f}" for s, t in zip(controller.STATE_NAMES,
+    states = ", ".join(f"{s} {t:.1f}" for s, t in zip(controllers.STATE_NAMES,
                                                         result["time_in_state_s"]))
     print(f"  time in state (s)  {states}")
     if result["overflow_cycles"]:
         warnings.warn(f"{result['overflow_cycles']} cycle(s) touched more solids than "
                       "--contact-slots; raise it", stacklevel=1)
     if args.plot:
-        title = (f"{m.name}: {variant} controller, {describe_gains(chosen.gains)}, "
+        title = (f"{m.name}: {controller} controller, {describe_gains(chosen.gains, controller)}, "
                  f"{args.seconds:g} s, seed {args.seed}\nrmse {_fmt(result['rmse_mm'])} mm, "
                  f"follow {result['follow_fraction']:.2f}, "
                  f"collisions {result['collisions']}")
@@ -154,8 +162,8 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
-            "map": m.name, "map_source": m.source, "controller": variant,
-            "gains": chosen.gains._asdict(), "seconds": args.seconds, "seed": args.seed,
+            "map": m.name, "map_source": m.source, "controller": controller,
+            "gains": chosen.gains, "seconds": args.seconds, "seed": args.seed,
             "engine": runner.engine.name, "software": provenance.software_versions(),
             "metrics": result})
         print(f"wrote {args.json}")
@@ -199,13 +207,14 @@ def run_eval(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     loaded = load_maps(args.maps, args.seed)
-    chosen, variant = resolve_gains(args)
-    cfg = sim_config(args, variant, args.starts)
+    chosen, controller = resolve_gains(args)
+    cfg = sim_config(args, controller, args.starts)
     cycles = config.cycles(args.seconds)
     evaluator = evaluate.Evaluator(loaded, cfg, args.robots, args.engine)
     n = args.robots * len(loaded)
     print(f"eval: {args.robots} robots x {len(loaded)} map(s), {args.seconds:g} s each, "
-          f"{variant} controller with {describe_gains(chosen.gains)}, seed {args.seed}, "
+          f"{controller} controller with {describe_gains(chosen.gains, controller)}, "
+          f"seed {args.seed}, "
           f"{evaluator.engine_name} engine on {provenance.device_description()}", flush=True)
     bar = tqdm(total=cycles, unit="cycle", desc="simulating", file=sys.stderr,
                dynamic_ncols=True)
@@ -225,7 +234,7 @@ def run_eval(args: argparse.Namespace) -> int:
     print(f"{n * cycles:.3g} robot-cycles in {elapsed:.1f} s ({n * cycles / elapsed:.3g} "
           f"robot-cycles/s; compile {evaluator.compile_s:.1f} s)")
     failures = metrics.failure_report(per_robot, [m.name for m in loaded],
-                                      [describe_gains(chosen.gains)])
+                                      [describe_gains(chosen.gains, controller)])
     for line in failures:
         sys.stderr.write(f"mjxbot eval: {line}\n")
     overflow = sum(s["overflow_cycles"] for s in summaries.values())
@@ -238,8 +247,8 @@ def run_eval(args: argparse.Namespace) -> int:
             "device": provenance.device_description(),
             "software": provenance.software_versions(),
             "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
-                         "seed": args.seed, "starts": args.starts, "controller": variant,
-                         "gains": chosen.gains._asdict(),
+                         "seed": args.seed, "starts": args.starts, "controller": controller,
+                         "gains": chosen.gains,
                          "physics": dataclasses.asdict(cfg.physics),
                          "engine": evaluator.engine_name,
                          "sonar_noise_mm": args.sonar_noise_mm},

@@ -11,7 +11,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from mjxbot import config, controller, engines, robot, sim, world
+from mjxbot import config, controllers, engines, robot, sim, world
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 
@@ -102,14 +102,15 @@ class Evaluator:
         self.compile_s = self.run_s = 0.0  # of the last run
         self.sharding = None  # how the last run's robots were spread over devices
 
-    def run(self, gain_sets: controller.Gains, seconds: float, seed: int,
+    def run(self, gain_sets: controllers.Params, seconds: float, seed: int,
             progress: Callable[[int, int, float], None] | None = None,
             starts: np.ndarray | None = None, srands: np.ndarray | None = None) -> dict:
         """Per-robot metrics with leading axes (gain set, map, robot), as NumPy.
 
-        ``gain_sets`` holds (G,) arrays. The keys depend on the seed, map and robot only,
-        so every gain set meets the same start poses and random draws. ``starts`` (maps,
-        robots, 3), SI, places the robots instead of drawing their start poses; ``srands``
+        ``gain_sets`` holds (G,) arrays, one per parameter of the controller. The keys
+        depend on the seed, map and robot only, so every gain set meets the same start
+        poses and random draws. ``starts`` (maps, robots, 3), SI, places the robots
+        instead of drawing their start poses; ``srands``
         (robots,) seeds each robot's controller ``rand()`` as a C program's ``srand``
         would (else a seed drawn from its key).
         ``progress(done_cycles, total_cycles, elapsed_s)`` is called after each chunk;
@@ -118,7 +119,7 @@ class Evaluator:
         total = config.cycles(seconds)
         gain_sets = jax.tree.map(lambda a: jnp.atleast_1d(jnp.asarray(a, jnp.float32)),
                                  gain_sets)
-        n_sets = int(gain_sets.p.shape[0])
+        n_sets = int(jax.tree.leaves(gain_sets)[0].shape[0])
         batch = sim.plan(self.n_robots, len(self.maps), n_sets, seed)
         n = len(batch.map_index)
         if starts is None:
@@ -166,6 +167,6 @@ class Evaluator:
                 for k, v in out.items()}
 
 
-def gain_sets_of(gains: list[controller.Gains]) -> controller.Gains:
-    """A list of gain sets as one `Gains` of (G,) arrays."""
-    return controller.Gains(*(np.array(v, np.float32) for v in zip(*gains)))
+def gain_sets_of(gains: list[controllers.Params]) -> controllers.Params:
+    """A list of parameter sets (dicts with the same names) as one dict of (G,) arrays."""
+    return {name: np.array([g[name] for g in gains], np.float32) for name in gains[0]}

@@ -1,12 +1,15 @@
-"""The gains file: tuned PID gains and how they were obtained (versioned JSON). This
-module owns the format both ways: `record` and `write` make one, `load` reads one.
+"""The gains file: a controller's tuned parameters and how they were obtained (versioned
+JSON). This module owns the format both ways: `record` and `write` make one, `load` reads
+one.
 
-Required fields: ``schema`` ("mjxbot-gains"), ``schema_version``, ``controller`` (a
-controller variant) and ``gains`` with finite numbers ``p``, ``i``, ``d``, ``i_min``,
-``i_max`` in the seed's units (degrees of heading change per cycle per mm of error).
-Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, how the
-gains were tuned, their evaluation, software, device, date, command). Files are written
-atomically.
+Required fields: ``schema`` ("mjxbot-gains"), ``schema_version`` (2; version 1 files,
+which held the seed's five PID gains, read as they are), ``controller`` (a built-in
+controller's name or a controller file) and ``gains``: every parameter of that controller
+by name, a finite number within the range it declares (for the seed's PID: ``p``, ``i``,
+``d``, ``i_min``, ``i_max`` in degrees of heading change per cycle per mm of error).
+Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, units, how
+the gains were tuned, their evaluation, software, device, date, command). Files are
+written atomically.
 """
 
 from __future__ import annotations
@@ -17,37 +20,32 @@ import warnings
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from mjxbot import controller, files
+from mjxbot import controllers, files
 from mjxbot.errors import InputError
 
 SCHEMA = "mjxbot-gains"
-SCHEMA_VERSION = 1
-GAIN_FIELDS = ("p", "i", "d", "i_min", "i_max")
-# Gains beyond these make no physical sense for a 100 ms heading loop on mm errors.
-GAIN_BOUNDS = {"p": (0.0, 10.0), "i": (0.0, 10.0), "d": (0.0, 100.0),
-               "i_min": (-1e6, 0.0), "i_max": (0.0, 1e6)}
-UNITS = {
-    "p": "deg of heading change per cycle per mm of error",
-    "i": "deg of heading change per cycle per mm of accumulated error",
-    "d": "deg of heading change per cycle per mm of change in the reading",
-    "i_min": "mm (integrator clamp)",
-    "i_max": "mm (integrator clamp)",
-}
+SCHEMA_VERSION = 2
+READS_VERSIONS = (1, 2)
 FIELDS = ("schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
           "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
           "created", "command", "resumed_with")
 
 
 class GainsFile(NamedTuple):
-    gains: controller.Gains
-    variant: str
+    gains: dict[str, float]  # every parameter of the controller, by name
+    controller: str  # the controller's name (`mjxbot.controllers.get`)
     record: dict[str, Any]
 
 
-def resolve(spec: str) -> GainsFile:
-    """``"seed"`` (the report's hand-tuned gains) or the path of a gains file."""
-    if spec == "seed":
-        return GainsFile(controller.SEED_GAINS, "seed", {})
+def resolve(spec: str, controller: str | None = None) -> GainsFile:
+    """``"seed"`` (the report's hand-tuned gains), ``"defaults"`` (the controller's own
+    defaults) or the path of a gains file."""
+    if spec in ("seed", "defaults"):
+        name = controller or "seed"
+        if spec == "seed" and name not in ("seed", "fixed"):
+            raise InputError(f"'seed' gains are the seed PID's; the {name} controller "
+                             "takes 'defaults' or a gains file")
+        return GainsFile(controllers.get(name).defaults(), name, {})
     return load(spec)
 
 
@@ -70,46 +68,51 @@ def load(path: str | Path) -> GainsFile:
     if record.get("schema") != SCHEMA:
         raise InputError(f"'schema' must be \"{SCHEMA}\" (is this a gains file?)", path)
     version = record.get("schema_version")
-    if version != SCHEMA_VERSION:
+    if version not in READS_VERSIONS:
         raise InputError(f"unsupported schema_version {version!r} (this mjxbot reads "
-                         f"{SCHEMA_VERSION})", path)
-    variant = record.get("controller")
-    if variant not in controller.VARIANTS:
-        raise InputError(f"'controller' must be one of {', '.join(controller.VARIANTS)}, "
-                         f"got {variant!r}", path)
+                         f"{', '.join(map(str, READS_VERSIONS))})", path)
+    name = record.get("controller")
+    if not isinstance(name, str):
+        raise InputError(f"'controller' must name a controller ({', '.join(controllers.names())}"
+                         " or a .py file), got {name!r}", path)
+    try:
+        ctl = controllers.get(name)
+    except InputError as err:
+        raise InputError(f"'controller': {err}", path) from None
     values = record.get("gains")
     if not isinstance(values, dict):
-        raise InputError("missing 'gains' object with " + ", ".join(GAIN_FIELDS), path)
+        raise InputError("missing 'gains' object with " + ", ".join(ctl.names), path)
     gains = {}
-    for name in GAIN_FIELDS:
-        value = values.get(name)
+    for parameter in ctl.parameters:
+        value = values.get(parameter.name)
         if value is None:
-            raise InputError(f"gains.{name} is missing", path)
+            raise InputError(f"gains.{parameter.name} is missing", path)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"gains.{name} must be a number, got {value!r}", path)
+            raise InputError(f"gains.{parameter.name} must be a number, got {value!r}", path)
         if not math.isfinite(value):
-            raise InputError(f"gains.{name} is not finite ({value})", path)
-        low, high = GAIN_BOUNDS[name]
-        if not low <= value <= high:
-            raise InputError(f"gains.{name} = {value} is outside [{low:g}, {high:g}]", path)
-        gains[name] = float(value)
-    if gains["i_min"] > gains["i_max"]:
-        raise InputError("gains.i_min is greater than gains.i_max", path)
+            raise InputError(f"gains.{parameter.name} is not finite ({value})", path)
+        gains[parameter.name] = float(value)
+    problem = ctl.check(gains)
+    if problem is not None:
+        raise InputError(f"gains.{problem}", path)
     unknown = sorted(set(record) - set(FIELDS)) + sorted(
-        f"gains.{k}" for k in set(values) - set(GAIN_FIELDS))
+        f"gains.{k}" for k in set(values) - set(ctl.names))
     if unknown:
         warnings.warn(f"{path}: ignoring unknown field(s) {', '.join(unknown)}",
                       stacklevel=2)
-    return GainsFile(controller.Gains(**gains), variant, record)
+    return GainsFile(gains, name, record)
 
 
-def record(g: controller.Gains, variant: str, fsm: controller.FsmParams,
-           control_period_ms: int, tuning: dict | None, evaluation: dict | None,
-           provenance: dict[str, Any], command: str, resumed_with: list[str]) -> dict:
+def record(values: dict[str, float], controller: str, control_period_ms: int,
+           tuning: dict | None, evaluation: dict | None, provenance: dict[str, Any],
+           command: str, resumed_with: list[str]) -> dict:
     """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``."""
+    ctl = controllers.get(controller)
+    fsm = ctl.fsm
     content = {
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "controller": variant,
-        "gains": {k: float(v) for k, v in g._asdict().items()}, "units": UNITS,
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "controller": controller,
+        "gains": {p.name: float(values[p.name]) + 0.0 for p in ctl.parameters},
+        "units": {p.name: p.unit for p in ctl.parameters},
         "setpoint_mm": fsm.follow_wall_distance_mm, "control_period_ms": control_period_ms,
         "fsm": fsm._asdict(), "tuning": tuning, "evaluation": evaluation,
         "software": provenance["software"], "device": provenance["device"],

@@ -34,7 +34,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import controller
+from mjxbot import controllers
 
 SETTLE_CYCLES = 30  # 3 s at 100 ms
 EPISODE_MIN_CYCLES = 30
@@ -56,7 +56,7 @@ FLUNG_TURN_RAD_S = 4.0
 
 class Accumulator(NamedTuple):
     cycles: jnp.ndarray  # int32
-    state_cycles: jnp.ndarray  # (5,) int32
+    state_cycles: jnp.ndarray  # (len(STATE_NAMES),) int32
     follow_n: jnp.ndarray  # int32
     follow_sq: jnp.ndarray  # sum of squared sonar error, mm^2
     true_sq: jnp.ndarray  # sum of squared true-distance error, mm^2
@@ -86,10 +86,10 @@ class Accumulator(NamedTuple):
 def init() -> Accumulator:
     i0, f0 = jnp.int32(0), jnp.float32(0.0)
     return Accumulator(
-        cycles=i0, state_cycles=jnp.zeros(5, jnp.int32), follow_n=i0, follow_sq=f0,
-        true_sq=f0, settled_n=i0, settled_sq=f0, episode_side=jnp.int32(-1),
-        episode_len=i0, episode_sum=f0, seed_n=i0, seed_sq=f0, collisions=i0,
-        contact_cycles=i0, in_contact=jnp.bool_(False),
+        cycles=i0, state_cycles=jnp.zeros(len(controllers.STATE_NAMES), jnp.int32),
+        follow_n=i0, follow_sq=f0, true_sq=f0, settled_n=i0, settled_sq=f0,
+        episode_side=jnp.int32(-1), episode_len=i0, episode_sum=f0, seed_n=i0, seed_sq=f0,
+        collisions=i0, contact_cycles=i0, in_contact=jnp.bool_(False),
         min_clearance_mm=jnp.float32(jnp.inf), turn_rate_sq=f0, overflow_cycles=i0,
         failure=i0, failure_cycle=jnp.int32(-1), start_clearance_mm=jnp.float32(jnp.nan),
         released=jnp.bool_(False), stalled_cycles=i0,
@@ -100,7 +100,7 @@ class CycleRecord(NamedTuple):
     """What one cycle contributes to the metrics."""
 
     mode: jnp.ndarray  # int32, FSM state the cycle started in
-    readings: controller.Readings
+    readings: controllers.Readings
     true_left_mm: jnp.ndarray
     true_right_mm: jnp.ndarray
     clearance_mm: jnp.ndarray
@@ -137,8 +137,8 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     new_failure = healthy & (rec.failure != 0)
     live = healthy & ~new_failure
 
-    side = jnp.select([rec.mode == controller.FOLLOW_WALL_LEFT,
-                       rec.mode == controller.FOLLOW_WALL_RIGHT], [0, 1], -1)
+    side = jnp.select([rec.mode == controllers.FOLLOW_WALL_LEFT,
+                       rec.mode == controllers.FOLLOW_WALL_RIGHT], [0, 1], -1)
     side_range = jnp.where(side == 0, rec.readings.left, rec.readings.right)
     pid_ran = (side >= 0) & (side_range < 2.0 * setpoint_mm)
     error = side_range - setpoint_mm
@@ -158,7 +158,8 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     still_cycles = jnp.where(moved, 0, acc.still_cycles + 1)
     return acc._replace(
         cycles=acc.cycles + live,
-        state_cycles=acc.state_cycles + live * (jnp.arange(5) == rec.mode),
+        state_cycles=acc.state_cycles + live * (jnp.arange(acc.state_cycles.shape[-1])
+                                                == rec.mode),
         follow_n=acc.follow_n + follow,
         follow_sq=acc.follow_sq + jnp.where(follow, error**2, f(0)),
         true_sq=acc.true_sq + jnp.where(follow, true_error**2, f(0)),
@@ -192,8 +193,8 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
         return jnp.where(n > 0, jnp.sqrt(total / jnp.maximum(n, 1)), jnp.nan)
 
     cycles = jnp.maximum(acc.cycles, 1)
-    follow_cycles = (acc.state_cycles[..., controller.FOLLOW_WALL_LEFT]
-                     + acc.state_cycles[..., controller.FOLLOW_WALL_RIGHT])
+    follow_cycles = (acc.state_cycles[..., controllers.FOLLOW_WALL_LEFT]
+                     + acc.state_cycles[..., controllers.FOLLOW_WALL_RIGHT])
     return {
         "rmse_mm": rms(acc.follow_sq, acc.follow_n),
         "settled_rmse_mm": rms(acc.settled_sq, acc.settled_n),
@@ -255,7 +256,7 @@ def summarize(per_robot: dict) -> dict:
     states = np.asarray(per_robot["time_in_state_s"], np.float64)[~failed]
     out["time_in_state_s"] = {
         name: float(states[:, i].mean()) if len(states) else None
-        for i, name in enumerate(controller.STATE_NAMES)}
+        for i, name in enumerate(controllers.STATE_NAMES)}
     out["overflow_cycles"] = int(np.asarray(per_robot["overflow_cycles"]).sum())
     return out
 

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
 
-from mjxbot import controller, files, units
+from mjxbot import controllers, files, units
 from mjxbot.maps import Map
 
 STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e")
@@ -53,7 +53,7 @@ def _frame(ax, m: Map) -> None:
 
 def _state_legend(ax, extra: tuple = ()) -> None:
     handles = [*extra]
-    for state, colour in zip(controller.STATE_NAMES, STATE_COLOURS):
+    for state, colour in zip(controllers.STATE_NAMES, STATE_COLOURS):
         handles.append(ax.plot([], [], color=colour, linewidth=3, label=state)[0])
     handles.append(ax.plot([], [], "o", color="#2ca02c", markeredgecolor="black",
                            label="start")[0])
@@ -152,8 +152,8 @@ def save(fig, path: str | Path) -> None:
 
 
 def learning_curve(path: str | Path, history: list[dict], title: str,
-                   unit: str = "mm") -> None:
-    """Per generation: the objective against the seed gains' on the same seeds (the
+                   unit: str = "mm", reference_label: str = "seed gains") -> None:
+    """Per generation: the objective against the reference's on the same seeds (the
     seeds change every generation, so this ratio is the fair progress measure), the
     objective itself, and the follow fractions."""
     gen = np.array([h["generation"] for h in history])
@@ -174,10 +174,10 @@ def learning_curve(path: str | Path, history: list[dict], title: str,
                    label=label, linewidth=2 if key == "estimate" else 1)
         absolute.plot(gen, series(key), style, marker="o", markersize=3, label=label,
                       linewidth=2 if key == "estimate" else 1)
-    absolute.plot(gen, reference, "--", color="black", label="seed gains")
-    ratio.axhline(1.0, color="black", linestyle="--", label="seed gains")
+    absolute.plot(gen, reference, "--", color="black", label=reference_label)
+    ratio.axhline(1.0, color="black", linestyle="--", label=reference_label)
     ratio.set_yscale("log")
-    ratio.set_ylabel("objective / seed gains'\n(same seeds)")
+    ratio.set_ylabel(f"objective / {reference_label}\n(same seeds)")
     ratio.legend(fontsize=8)
     ratio.grid(True, alpha=0.3)
     ratio.set_title(title, fontsize=10)
@@ -188,7 +188,7 @@ def learning_curve(path: str | Path, history: list[dict], title: str,
     follow.plot(gen, [h["estimate_follow_fraction"] for h in history], "-o", markersize=3,
                 label="estimate")
     follow.plot(gen, [h["reference_follow_fraction"] for h in history], "--",
-                color="black", label="seed gains")
+                color="black", label=reference_label)
     follow.set_ylabel("follow fraction")
     follow.set_xlabel("generation")
     follow.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))

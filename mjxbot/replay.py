@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjxbot import controller, engines, robot, sim, world
+from mjxbot import controllers, engines, robot, sim, world
 
 
 class Trace(NamedTuple):
@@ -35,7 +35,7 @@ class Trace(NamedTuple):
 class Replay:
     """A single robot with C MuJoCo's contacts; `run` simulates and records a trace."""
 
-    def __init__(self, cfg: sim.SimConfig, m, gains: controller.Gains, seed: int,
+    def __init__(self, cfg: sim.SimConfig, m, gains: controllers.Params, seed: int,
                  start: np.ndarray | None = None, map_index: int = 0, robot_index: int = 0,
                  engine: str = "mujoco"):
         """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key as

@@ -6,7 +6,7 @@ A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
    solid at the new pose while it translates: then, as in Stage, the robot stays where it
    was, its velocity is zeroed and ARIA sees a stall; MobileSim's odometry follows;
 2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm);
-3. the seed controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
+3. the controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
    ARIA's clock in ms);
 4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
 5. MobileSim's update applies the command ARIA sent two cycles ago (for stretches, the
@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import aria, controller, geometry, metrics, motion, robot, sonar, units, world
+from mjxbot import aria, controllers, geometry, metrics, motion, robot, sonar, units, world
 from mjxbot import peoplebot as pb
 from mjxbot.config import CONTROL_PERIOD_S
 
@@ -57,8 +57,7 @@ class SimConfig(NamedTuple):
     """Everything static about a simulation; changing it recompiles."""
 
     physics: robot.PhysicsConfig = robot.PhysicsConfig()
-    fsm: controller.FsmParams = controller.FsmParams()
-    variant: str = "seed"
+    controller: str = "seed"  # a name for `mjxbot.controllers.get`
     sonar_noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM
     start_mode: str = "free"
     limits: motion.MotionLimits = motion.MotionLimits()
@@ -77,7 +76,7 @@ class Move(NamedTuple):
 class Carry(NamedTuple):
     """One robot's state between cycles."""
 
-    fsm: controller.FsmState
+    fsm: object  # the controller's state
     queue: aria.RobotCommand  # commands sent but not yet acted on, oldest first
     early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
     move: Move
@@ -93,8 +92,8 @@ class CycleInfo(NamedTuple):
 
     pose: jnp.ndarray  # (3,) true pose the cycle sensed from
     mode: jnp.ndarray  # FSM state the cycle started in
-    command: controller.Command
-    readings: controller.Readings
+    command: controllers.Command
+    readings: controllers.Readings
     sonar_mm: jnp.ndarray  # (32,)
     stalled: jnp.ndarray  # bool: the last move was blocked
 
@@ -124,19 +123,21 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
     zeros = jnp.zeros(2, jnp.float32)
     solids, _ = nearest_solids(surroundings(w, scn, pose[0], pose[1]), pose)
     clearance = clearance_mm(solids, pose, separations(solids, pose))
-    carry = Carry(fsm=controller.init(srand, cfg.fsm), queue=queue, early=jnp.bool_(False),
-                  move=Move(pose, pose, zeros, clearance), odom=jnp.zeros(3, jnp.float32),
-                  clearance_mm=clearance, key=k_run, cycle=jnp.int32(0),
-                  metrics=metrics.init())
+    carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
+                  early=jnp.bool_(False), move=Move(pose, pose, zeros, clearance),
+                  odom=jnp.zeros(3, jnp.float32), clearance_mm=clearance, key=k_run,
+                  cycle=jnp.int32(0), metrics=metrics.init())
     return carry, jnp.bool_(False)
 
 
-def observe(odom, sonar_mm, cycle, timing: MobileSimTiming) -> controller.Observation:
-    """The controller's view: ARIA's odometry (mm, deg) and ARIA's clock (ms)."""
+def observe(odom, sonar_mm, cycle, stalled,
+            timing: MobileSimTiming) -> controllers.Observation:
+    """The controller's view: ARIA's odometry (mm, deg), ARIA's clock (ms) and its stall
+    flags (the last move was refused)."""
     x_mm, y_mm, th_deg = aria.odometry(odom)
-    return controller.Observation(
+    return controllers.Observation(
         sonar_mm=sonar_mm, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
-        time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32))
+        time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32), stalled=stalled)
 
 
 class Surroundings(NamedTuple):
@@ -239,7 +240,7 @@ def _odometry(odom, vel, key, enabled: bool):
                       motion.wrap_angle(odom[2] + vel[1] * PERIOD_S * (1.0 + e[1]))])
 
 
-def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller.Gains,
+def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controllers.Params,
           carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
     """One 100 ms control cycle of one robot (pure; jit and vmap it from outside).
 
@@ -260,8 +261,9 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     origins, headings = sonar.transducer_poses(pose[0], pose[1], pose[2])
     sonar_mm = sonar.measure(w.field, scn.grid, origins, headings, k_noise,
                              cfg.sonar_noise_mm)
-    obs = observe(odom, sonar_mm, carry.cycle, cfg.timing)
-    fsm, command, readings = controller.step(gains, cfg.fsm, carry.fsm, obs, cfg.variant)
+    obs = observe(odom, sonar_mm, carry.cycle, blocked, cfg.timing)
+    ctl = controllers.get(cfg.controller)
+    fsm, command, readings = ctl.step(gains, carry.fsm, obs)
     sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
 
     # This update acts on the oldest command in flight, or for stretches on the next one.
@@ -282,14 +284,14 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     slots, missed = robot.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
     true_left_mm, true_right_mm = true_distances(near, pose)
     record = metrics.CycleRecord(
-        mode=carry.fsm.mode, readings=readings,
+        mode=ctl.mode(carry.fsm), readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
         turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed | crowded,
         failure=_failure(pose, vel, clearance, scn.bounds), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
                         units.rad_to_deg(pose[2])]))
     acc = metrics.account_contact(carry.metrics, blocked)
-    acc = metrics.update(acc, record, cfg.fsm.follow_wall_distance_mm)
+    acc = metrics.update(acc, record, ctl.fsm.follow_wall_distance_mm)
 
     move = Move(pose, target, vel_next, clearance_mm(solids, target, seps))
     carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
@@ -300,7 +302,8 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
 
 def finish(cfg: SimConfig, carry: Carry) -> dict:
     """Per-robot metrics after the last cycle."""
-    return metrics.finalize(carry.metrics, cfg.fsm.follow_wall_distance_mm, PERIOD_S)
+    setpoint = controllers.get(cfg.controller).fsm.follow_wall_distance_mm
+    return metrics.finalize(carry.metrics, setpoint, PERIOD_S)
 
 
 # --- MJX ------------------------------------------------------------------------------------
@@ -354,7 +357,7 @@ def start(cfg: SimConfig, w: world.World, map_index, keys, poses=None,
 
 
 def advance_batch(cfg: SimConfig, physics: Physics, w: world.World, map_index,
-                  gains: controller.Gains, state: BatchState, n_cycles) -> BatchState:
+                  gains: controllers.Params, state: BatchState, n_cycles) -> BatchState:
     """``n_cycles`` more control cycles for every robot of the batch.
 
     Gains, maps and the number of cycles are traced: changing them never recompiles.
@@ -379,7 +382,7 @@ advance = jax.jit(advance_batch, static_argnames=("cfg",), donate_argnames=("sta
 
 @functools.partial(jax.jit, static_argnames=("cfg",))
 def step_mjx(cfg: SimConfig, physics: Physics, w: world.World, map_index,
-             gains: controller.Gains, carry: Carry, touched):
+             gains: controllers.Params, carry: Carry, touched):
     """One cycle of every robot with MJX's contacts, and its trace."""
     scn = _robot_scenarios(w, map_index)
 
@@ -391,7 +394,7 @@ def step_mjx(cfg: SimConfig, physics: Physics, w: world.World, map_index,
 
 
 @functools.partial(jax.jit, static_argnames=("cfg",), donate_argnames=("carry",))
-def cycle_batch(cfg: SimConfig, w: world.World, map_index, gains: controller.Gains,
+def cycle_batch(cfg: SimConfig, w: world.World, map_index, gains: controllers.Params,
                 carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
     """One cycle of every robot of a batch, for an engine that computes the contacts
     outside the jitted program (`engines.MujocoEngine`)."""
@@ -430,6 +433,6 @@ def plan(n_robots: int, n_maps: int, n_gain_sets: int, seed: int) -> Batch:
     return Batch(m, g, r, keys)
 
 
-def gather_gains(gain_sets: controller.Gains, index) -> controller.Gains:
-    """Per-robot gains from a pytree of (G,) gain sets."""
+def gather_gains(gain_sets: controllers.Params, index) -> controllers.Params:
+    """Per-robot parameters from a pytree of (G,) parameter sets."""
     return jax.tree.map(lambda a: jnp.asarray(a, jnp.float32)[index], gain_sets)

@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from mjxbot import config, controller, evaluate, files, gains, provenance, sim
+from mjxbot import config, controllers, evaluate, files, gains, provenance, sim
 from mjxbot.commands import load_maps
 
 ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
@@ -37,12 +37,12 @@ def _floats(text: str) -> list[float]:
 
 
 def candidates(p: list[float], d: list[float], i: list[float], clamp: list[float]
-               ) -> list[controller.Gains]:
+               ) -> list[controllers.Params]:
     """The seed gains first, then every P x D x (I, clamp) combination (I = 0 once)."""
     integral = [(0.0, 0.0)] + [(gi, c) for gi in i if gi > 0 for c in clamp]
-    out = [controller.SEED_GAINS]
+    out = [controllers.SEED_GAINS]
     for gp, gd, (gi, c) in itertools.product(p, d, integral):
-        out.append(controller.Gains(gp, gi, gd, 0.0 - c, c))  # 0.0 - 0.0 is not -0.0
+        out.append({"p": gp, "i": gi, "d": gd, "i_min": 0.0 - c, "i_max": c})  # no -0.0
     return out
 
 
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                        progress)
     rows = []
     for g, gain in enumerate(candidate_gains):
-        row = {"gains": {k: float(v) for k, v in gain._asdict().items()},
+        row = {"gains": {k: float(v) for k, v in gain.items()},
                "maps": {}}
         for k, m in enumerate(maps):
             summary = map_summary(per_robot, g, k)
@@ -151,13 +151,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def write_best(path: str, best: dict, seed: dict, settings: dict) -> None:
     """The best candidate as a gains file, its sweep and its figures recorded."""
-    chosen = controller.Gains(**best["gains"])
     tuning = {"method": "sweep", "settings": settings,
               "objective": "sum over maps of rmse, settled and report-style rmse in "
                            "ratio to the seed gains', over robots never stuck",
               "best_objective": best["objective"], "seed_objective": seed["objective"]}
     gains.write(path, gains.record(
-        chosen, "seed", sim.SimConfig().fsm, config.CONTROL_PERIOD_MS,
+        best["gains"], "seed", config.CONTROL_PERIOD_MS,
         tuning, {"maps": best["maps"], "seed_gains": seed["maps"]}, provenance.stamp(),
         provenance.command_line(), []))
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from office_map import office_map_text
 
-from mjxbot import controller, evaluate, maps, raster, replay, sim, units, world
+from mjxbot import controllers, evaluate, maps, raster, replay, sim, units, world
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 CFG = sim.SimConfig()
@@ -74,7 +74,7 @@ def test_maps_of_very_different_sizes_batch_without_changing_each_other(office):
     small = maps.load_map("map1")
     both = evaluate.Evaluator([small, office], CFG, 3, "mujoco")
     alone = evaluate.Evaluator([small], CFG, 3, "mujoco")
-    gains = evaluate.gain_sets_of([controller.SEED_GAINS])
+    gains = evaluate.gain_sets_of([controllers.SEED_GAINS])
     together = both.run(gains, 8.0, 5)
     single = alone.run(gains, 8.0, 5)
     np.testing.assert_array_equal(together["pose"][0, 0], single["pose"][0, 0])
@@ -86,7 +86,7 @@ def test_maps_of_very_different_sizes_batch_without_changing_each_other(office):
 
 
 def test_a_robot_drives_the_office_without_overflow(office):
-    runner = replay.Replay(CFG, office, controller.SEED_GAINS, 0)
+    runner = replay.Replay(CFG, office, controllers.SEED_GAINS, 0)
     result, trace = runner.run(300)
     assert np.hypot(*np.ptp(trace.pose[:, :2], axis=0)) > 1.0  # it got somewhere in 30 s
     assert result["overflow_cycles"] == 0 and result["failure"] == 0
@@ -115,6 +115,6 @@ def test_the_real_aria_maps_at_hand_load_and_drive(source, tmp_path):
         m = maps.load_map(str(path))
         g = world.geometry(m)
         assert g.overfull_cells == 0 and len(g.free_mm) > 100, path
-        result, _ = replay.Replay(CFG, m, controller.SEED_GAINS, 0).run(100)
+        result, _ = replay.Replay(CFG, m, controllers.SEED_GAINS, 0).run(100)
         assert result["overflow_cycles"] == 0 and result["failure"] == 0, path
         assert np.isfinite(result["min_clearance_mm"]), path

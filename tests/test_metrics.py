@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import controller, metrics
+from mjxbot import controllers, metrics
 
 SETPOINT = 500.0
 
@@ -14,7 +14,7 @@ def record(mode, left=5000.0, right=5000.0, failure=0, clearance=300.0, stalled=
            pose=(0.0, 0.0, 0.0)):
     return metrics.CycleRecord(
         mode=jnp.int32(mode),
-        readings=controller.Readings(jnp.float32(left), jnp.float32(right),
+        readings=controllers.Readings(jnp.float32(left), jnp.float32(right),
                                      jnp.float32(5000.0)),
         true_left_mm=jnp.float32(left - 10), true_right_mm=jnp.float32(right + 10),
         clearance_mm=jnp.float32(clearance), turn_rate_deg_s=jnp.float32(3.0),
@@ -37,10 +37,10 @@ def run(update, records, touches=None):
 
 
 def test_follow_cycles_episodes_and_settling(update):
-    left = [record(controller.FOLLOW_WALL_LEFT, left=520.0)] * 40  # a 4 s episode
-    wander = [record(controller.WANDER)] * 10
-    right = [record(controller.FOLLOW_WALL_RIGHT, right=470.0)] * 20  # 2 s: too short
-    lost = [record(controller.FOLLOW_WALL_LEFT, left=1200.0)]  # PID does not run
+    left = [record(controllers.FOLLOW_WALL_LEFT, left=520.0)] * 40  # a 4 s episode
+    wander = [record(controllers.WANDER)] * 10
+    right = [record(controllers.FOLLOW_WALL_RIGHT, right=470.0)] * 20  # 2 s: too short
+    lost = [record(controllers.FOLLOW_WALL_LEFT, left=1200.0)]  # PID does not run
     out = run(update, left + wander + right + lost)
     assert out["rmse_mm"] == pytest.approx(np.sqrt((40 * 20**2 + 20 * 30**2) / 60))
     assert out["settled_rmse_mm"] == pytest.approx(20.0)  # cycles 30..39 of the left wall
@@ -52,9 +52,9 @@ def test_follow_cycles_episodes_and_settling(update):
 
 
 def test_seed_rmse_is_the_rms_of_episode_means(update):
-    first = [record(controller.FOLLOW_WALL_LEFT, left=v) for v in [480.0, 540.0] * 20]
-    gap = [record(controller.OBSTACLE_INFRONT)]
-    second = [record(controller.FOLLOW_WALL_RIGHT, right=440.0)] * 30
+    first = [record(controllers.FOLLOW_WALL_LEFT, left=v) for v in [480.0, 540.0] * 20]
+    gap = [record(controllers.OBSTACLE_INFRONT)]
+    second = [record(controllers.FOLLOW_WALL_RIGHT, right=440.0)] * 30
     out = run(update, first + gap + second)
     # Episode means 510 and 440: errors 10 and -60.
     assert out["seed_rmse_mm"] == pytest.approx(np.sqrt((10**2 + 60**2) / 2))
@@ -62,7 +62,7 @@ def test_seed_rmse_is_the_rms_of_episode_means(update):
 
 
 def test_undefined_metrics_are_nan_not_zero(update):
-    out = run(update, [record(controller.WANDER)] * 5)
+    out = run(update, [record(controllers.WANDER)] * 5)
     for name in ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm"):
         assert np.isnan(out[name])
     assert out["follow_fraction"] == 0.0
@@ -70,7 +70,7 @@ def test_undefined_metrics_are_nan_not_zero(update):
 
 def test_contact_events_count_rising_edges(update):
     touches = [False, True, True, False, True, True, True, False]
-    out = run(update, [record(controller.WANDER, clearance=-1.0)] * 8, touches)
+    out = run(update, [record(controllers.WANDER, clearance=-1.0)] * 8, touches)
     assert out["collisions"] == 2
     assert out["contact_time_s"] == pytest.approx(0.5)
     assert out["min_clearance_mm"] == pytest.approx(-1.0)
@@ -84,34 +84,34 @@ def test_min_clearance_leaves_out_a_start_near_a_wall(update):
     """A robot placed 110 mm from a wall: the cycles before it first gets farther away
     do not count, unless it comes closer than it started."""
     gaps = [110, 110, 112, 300, 250, 180, 400]
-    out = run(update, [record(controller.WANDER, clearance=c, pose=moving(k))
+    out = run(update, [record(controllers.WANDER, clearance=c, pose=moving(k))
                        for k, c in enumerate(gaps)])
     assert out["min_clearance_mm"] == pytest.approx(180.0)
     assert out["start_clearance_mm"] == pytest.approx(110.0)
-    closer = run(update, [record(controller.WANDER, clearance=c, pose=moving(k))
+    closer = run(update, [record(controllers.WANDER, clearance=c, pose=moving(k))
                           for k, c in enumerate([110, 95, 300])])
     assert closer["min_clearance_mm"] == pytest.approx(95.0)
-    never = run(update, [record(controller.WANDER, clearance=110.0, pose=moving(k))
+    never = run(update, [record(controllers.WANDER, clearance=110.0, pose=moving(k))
                          for k in range(5)])
     assert never["min_clearance_mm"] == pytest.approx(110.0)  # never got away: its start
 
 
 def test_stalls_and_a_stuck_robot(update):
     """Stalled cycles count; 10 s without moving more than 20 mm or 5 deg is stuck."""
-    going = [record(controller.FOLLOW_WALL_RIGHT, right=500.0, pose=moving(k))
+    going = [record(controllers.FOLLOW_WALL_RIGHT, right=500.0, pose=moving(k))
              for k in range(20)]
-    wedged = [record(controller.FOLLOW_WALL_RIGHT, right=103.0, stalled=True,
+    wedged = [record(controllers.FOLLOW_WALL_RIGHT, right=103.0, stalled=True,
                      pose=(1000.0 + 0.5 * (k % 2), 0.0, 3.0 * (k % 2))) for k in range(130)]
     out = run(update, going + wedged)
     assert out["stalled_fraction"] == pytest.approx(130 / 150)
     assert out["stuck"] and out["stuck_time_s"] == pytest.approx(3.0)  # 130 - 100 cycles
-    turning = [record(controller.OBSTACLE_INFRONT, pose=(1000.0, 0.0, 6.0 * k))
+    turning = [record(controllers.OBSTACLE_INFRONT, pose=(1000.0, 0.0, 6.0 * k))
                for k in range(130)]
     assert not run(update, going + turning)["stuck"]  # turning in place is motion
 
 
 def test_over_cycles_is_the_simulators_accumulation(update):
-    records = [record(controller.FOLLOW_WALL_LEFT, left=480.0 + k, clearance=300.0 - k,
+    records = [record(controllers.FOLLOW_WALL_LEFT, left=480.0 + k, clearance=300.0 - k,
                       pose=moving(k), stalled=k % 7 == 0) for k in range(40)]
     touched = [k % 7 == 0 for k in range(40)]
     stepwise = run(update, records, touched)
@@ -123,9 +123,9 @@ def test_over_cycles_is_the_simulators_accumulation(update):
 
 
 def test_a_failed_robot_stops_accumulating(update):
-    good = [record(controller.FOLLOW_WALL_LEFT, left=510.0)] * 10
-    broken = [record(controller.FOLLOW_WALL_LEFT, left=900.0, failure=1)]
-    after = [record(controller.FOLLOW_WALL_LEFT, left=100.0)] * 10
+    good = [record(controllers.FOLLOW_WALL_LEFT, left=510.0)] * 10
+    broken = [record(controllers.FOLLOW_WALL_LEFT, left=900.0, failure=1)]
+    after = [record(controllers.FOLLOW_WALL_LEFT, left=100.0)] * 10
     out = run(update, good + broken + after, [False] * 15 + [True] * 6)
     assert out["failure"] == 1 and out["failure_time_s"] == pytest.approx(1.0)
     assert out["rmse_mm"] == pytest.approx(10.0)

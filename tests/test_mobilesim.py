@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
-from mjxbot import controller, maps, tables
+from mjxbot import controllers, maps, tables
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, probe, runlog, tools
 
@@ -38,7 +38,7 @@ SHORT_LOG = DATA / "map1-seed-30s.log"
 def test_a_real_log_parses_with_its_header_and_every_cycle():
     log = runlog.load(SHORT_LOG)
     assert log.complete and log.cycles == 300
-    assert log.gains == tuple(float(v) for v in controller.SEED_GAINS)
+    assert log.gains == tuple(float(v) for v in controllers.SEED_GAINS.values())
     assert log.header["map"] == "map1" and log.header["start"].startswith("5000 2000")
     np.testing.assert_array_equal(log.columns["cycle"], np.arange(300))
     pose = log.true_pose()
@@ -52,9 +52,9 @@ def test_metrics_of_a_real_log_are_the_ones_its_cycles_give():
     log = runlog.load(SHORT_LOG)
     scores = runlog.score(log, maps.load_map("map1"))
     c = log.columns
-    mode = np.concatenate([[controller.WANDER], c["state"][:-1]])
-    side = np.where(mode == controller.FOLLOW_WALL_LEFT, c["left"],
-                    np.where(mode == controller.FOLLOW_WALL_RIGHT, c["right"], np.inf))
+    mode = np.concatenate([[controllers.WANDER], c["state"][:-1]])
+    side = np.where(mode == controllers.FOLLOW_WALL_LEFT, c["left"],
+                    np.where(mode == controllers.FOLLOW_WALL_RIGHT, c["right"], np.inf))
     followed = side < 1000
     assert followed.sum() > 50
     error = side[followed] - 500.0

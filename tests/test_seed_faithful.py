@@ -4,7 +4,7 @@
 `mjxbot mobilesim` builds against the real ARIA); ``tests/seed_cpp`` holds a minimal stand-in
 for the ARIA classes it uses (``Aria.h``) and a harness that feeds it cycles from stdin and
 routes its ``rand()`` calls to draws given with each cycle. The same cycles go through
-`mjxbot.controller.transition` (``variant="seed"``) inside one jitted `jax.lax.scan`, and
+`SeedController.transition` (``mjxbot.controllers.SEED``) inside one jitted `jax.lax.scan`, and
 every output of every cycle is compared.
 
 The two random generators differ (glibc ``rand()`` against JAX keys), so the cycle-by-cycle
@@ -26,8 +26,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import aria, controller, crand
-from mjxbot.controller import (
+from mjxbot import aria, controllers, crand
+from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
     OBSTACLE_INFRONT,
@@ -35,12 +35,14 @@ from mjxbot.controller import (
     TURN_RANDOMLY,
     WANDER,
 )
+from mjxbot.controllers.base import Draws, random_between
+from mjxbot.controllers.seed import SEED
 from mjxbot.peoplebot import SONAR_TABLE
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
 SEED_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
-PARAMS = controller.FsmParams()
-RAND_MAX = controller.RAND_MAX
+PARAMS = SEED.fsm
+RAND_MAX = crand.RAND_MAX
 NUM_SONAR = 32
 PERIOD_MS = 100
 BATCH, LENGTH = 8, 12_500  # every random-sequence call: 8 robots x 12,500 cycles = 100,000
@@ -139,10 +141,8 @@ TRACES = Counter()
 def _run_one(gains, state0, sonar, x, y, th, time_ms, draws):
     def body(state, xs):
         s, xx, yy, tt, ms, d = xs
-        obs = controller.Observation(s, xx, yy, tt, ms)
-        new, cmd, rd = controller.transition(gains, PARAMS, state, obs,
-                                             controller.Draws(d[0], d[1], d[2]),
-                                             variant="seed")
+        obs = controllers.Observation(s, xx, yy, tt, ms, jnp.bool_(False))
+        new, cmd, rd = SEED.transition(gains, state, obs, Draws(d[0], d[1], d[2]))
         return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
                      new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
                      new.start_wander_y_mm, new.wander_distance_mm, rd.left, rd.right,
@@ -159,19 +159,20 @@ def run_ours_jit(gains, state0, sonar, x, y, th, time_ms, draws):
         gains, state0, sonar, x, y, th, time_ms, draws)
 
 
-def as_gains(p, i, d, i_min, i_max) -> controller.Gains:
-    return controller.Gains(*(jnp.float32(v) for v in (p, i, d, i_min, i_max)))
+def as_gains(p, i, d, i_min, i_max) -> controllers.Params:
+    return {k: jnp.float32(v) for k, v in zip(("p", "i", "d", "i_min", "i_max"),
+                                             (p, i, d, i_min, i_max))}
 
 
 def initial_states(seeds, raws=None):
-    """`controller.init` per srand seed; with ``raws``, its wander distance from those raw
+    """`SEED.init` per srand seed; with ``raws``, its wander distance from those raw
     draws instead of the seed's first rand()."""
     seeds = jnp.asarray(seeds, jnp.uint32)
-    states = jax.vmap(lambda s: controller.init(s, PARAMS))(seeds)
+    states = jax.vmap(SEED.init)(seeds)
     if raws is None:
         raws = jax.vmap(lambda s: crand.peek(crand.seed(s))[0])(seeds)
     else:
-        wander = controller.random_between(jnp.asarray(raws, jnp.int32), PARAMS.wander_min_mm,
+        wander = random_between(jnp.asarray(raws, jnp.int32), PARAMS.wander_min_mm,
                                            PARAMS.wander_max_mm)
         states = states._replace(wander_distance_mm=wander.astype(jnp.float32))
     return states, np.asarray(raws)
@@ -414,7 +415,7 @@ def test_random_sequences_match_cycle_by_cycle(harness, capsys):
     """100,000 random cycles: C++ and JAX agree on every output of every cycle."""
     seqs = random_batch(seed=20141022)
     state0, raws = initial_states(np.arange(BATCH) + 7)
-    gains = as_gains(*controller.SEED_GAINS)
+    gains = as_gains(**controllers.SEED_GAINS)
     ours = run_ours(gains, state0, seqs)
     cpp = run_cpp_batch(harness, seqs, raws)
     assert_same(seqs, cpp, ours)
@@ -453,11 +454,11 @@ def scripted(cycles: list[dict], raws=(0,)):
     return {k: v[None] for k, v in seq.items()}
 
 
-def run_both(harness, seqs, raw: int, gains=controller.SEED_GAINS):
+def run_both(harness, seqs, raw: int, gains=controllers.SEED_GAINS):
     state0, raws = initial_states([1], [raw])
-    ours = run_ours(as_gains(*gains), state0, seqs)
-    cpp = run_cpp_batch(harness, seqs, raws, None if gains is controller.SEED_GAINS
-                        else list(gains))
+    ours = run_ours(as_gains(**gains), state0, seqs)
+    cpp = run_cpp_batch(harness, seqs, raws, None if gains is controllers.SEED_GAINS
+                        else [gains[k] for k in ("p", "i", "d", "i_min", "i_max")])
     assert_same(seqs, cpp, ours)
     return {k: v[0] for k, v in cpp.items()}, {k: v[0] for k, v in ours.items()}
 
@@ -557,7 +558,7 @@ def test_wander_distance_exact_boundary_pythagorean(harness):
     seqs = scripted([{"x": 217, "y": 456}])
     state0, raws = initial_states([1], [5])  # 505 mm
     cpp = run_cpp_batch(harness, seqs, raws)
-    ours = run_ours(as_gains(*controller.SEED_GAINS), state0, seqs)
+    ours = run_ours(as_gains(**controllers.SEED_GAINS), state0, seqs)
     if cpp["state"][0, 0] != WANDER or cpp["wander_distance"][0, 0] != 505:
         pytest.fail("the C++ should keep wandering at exactly its wander distance")
     assert ours["state"][0, 0] == WANDER, "ours turned at exactly the wander distance"
@@ -585,9 +586,9 @@ def test_rand_is_glibcs(harness):
 
     _, d = jax.lax.scan(draws, crand.seed(seed), None, length=n)
     d = np.asarray(d)
-    ours = np.stack([np.asarray(controller.random_between(d[:, 0], 500, 1500)),
-                     np.asarray(controller.random_between(d[:, 1], 20, 160)),
-                     np.asarray(controller.random_between(d[:, 2], 0, 1))], axis=1)
+    ours = np.stack([np.asarray(random_between(d[:, 0], 500, 1500)),
+                     np.asarray(random_between(d[:, 1], 20, 160)),
+                     np.asarray(random_between(d[:, 2], 0, 1))], axis=1)
     np.testing.assert_array_equal(ours, cpp)
     for col, (lo, hi) in enumerate([(500, 1500), (20, 160), (0, 1)]):
         bins = hi - lo + 1
@@ -598,11 +599,11 @@ def test_rand_is_glibcs(harness):
 
 @jax.jit
 def _run_stepping(gains, state0, sonar, x, y, th, time_ms):
-    """`controller.step` over cycles: its draws from (and consumed in) its own rand()."""
+    """`SEED.step` over cycles: its draws from (and consumed in) its own rand()."""
     def body(state, xs):
         s, xx, yy, tt, ms = xs
-        new, cmd, rd = controller.step(gains, PARAMS, state,
-                                       controller.Observation(s, xx, yy, tt, ms))
+        new, cmd, rd = SEED.step(gains, state,
+                                 controllers.Observation(s, xx, yy, tt, ms, jnp.bool_(False)))
         return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
                      new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
                      new.start_wander_y_mm, new.wander_distance_mm, rd.left, rd.right,
@@ -617,8 +618,8 @@ def test_same_rand_stream_as_the_cpp_with_glibc(harness):
     our controller on its own rand() make the same draws and agree on every cycle."""
     seqs = random_batch(seed=77)
     seeds = np.arange(BATCH) + 1
-    state0 = jax.vmap(lambda s: controller.init(s, PARAMS))(jnp.asarray(seeds, jnp.uint32))
-    out = _run_stepping(as_gains(*controller.SEED_GAINS), state0,
+    state0 = jax.vmap(SEED.init)(jnp.asarray(seeds, jnp.uint32))
+    out = _run_stepping(as_gains(**controllers.SEED_GAINS), state0,
                         jnp.asarray(seqs["sonar"], jnp.float32),
                         jnp.asarray(seqs["x"], jnp.float32), jnp.asarray(seqs["y"], jnp.float32),
                         jnp.asarray(seqs["th"], jnp.float32),
@@ -640,7 +641,7 @@ def test_gains_are_traced_and_match_with_working_integrator(harness):
     seqs = random_batch(seed=3404)
     state0, raws = initial_states(np.arange(BATCH) + 11)
     before = TRACES["run_ours"]
-    run_ours(as_gains(*controller.SEED_GAINS), state0, seqs)
+    run_ours(as_gains(**controllers.SEED_GAINS), state0, seqs)
     traced = TRACES["run_ours"]
     assert traced >= 1 and traced - before <= 1
     gains = (0.05, 0.01, 1.0, -100.0, 100.0)
@@ -655,5 +656,5 @@ def test_gains_are_traced_and_match_with_working_integrator(harness):
     assert (i_state == 100).sum() > MIN_COUNT and (i_state == -100).sum() > MIN_COUNT
     assert (np.abs(i_state) < 100).sum() > MIN_COUNT
     # ... and the output differs from the seed gains' on those cycles.
-    seed_run = run_ours(as_gains(*controller.SEED_GAINS), state0, seqs)
+    seed_run = run_ours(as_gains(**controllers.SEED_GAINS), state0, seqs)
     assert not np.allclose(seed_run["delta_heading"], ours["delta_heading"])

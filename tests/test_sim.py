@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import controller, evaluate, maps, metrics, replay, sim, world
+from mjxbot import controllers, evaluate, maps, metrics, replay, sim, world
 
 CFG = sim.SimConfig()
 SEED = 7
@@ -32,7 +32,7 @@ def batches(three_maps):
 
 
 def seed_gain_sets(n=1):
-    return evaluate.gain_sets_of([controller.SEED_GAINS] * n)
+    return evaluate.gain_sets_of([controllers.SEED_GAINS] * n)
 
 
 def test_both_engines_give_the_same_robots(batches):
@@ -47,14 +47,14 @@ def test_both_engines_give_the_same_robots(batches):
 def test_a_replay_is_the_batch_robot_with_the_same_key(three_maps, batches):
     _, batch = batches["mujoco"]
     for index in (0, 2):
-        runner = replay.Replay(CFG, three_maps[index], controller.SEED_GAINS, SEED,
+        runner = replay.Replay(CFG, three_maps[index], controllers.SEED_GAINS, SEED,
                                map_index=index, robot_index=1)
         result, trace = runner.run(round(SECONDS / sim.PERIOD_S))
         np.testing.assert_allclose(np.asarray(runner.state.carry.move.start[0]),
                                    batch["pose"][0, index, 1], atol=1e-5)
         assert result["rmse_mm"] == pytest.approx(batch["rmse_mm"][0, index, 1], rel=1e-5)
         assert len(trace.mode) == round(SECONDS / sim.PERIOD_S)
-        assert set(np.unique(trace.mode)) >= {controller.WANDER, controller.OBSTACLE_INFRONT}
+        assert set(np.unique(trace.mode)) >= {controllers.WANDER, controllers.OBSTACLE_INFRONT}
 
 
 def test_a_command_moves_the_robot_three_cycles_later(three_maps):
@@ -64,7 +64,7 @@ def test_a_command_moves_the_robot_three_cycles_later(three_maps):
     timing = sim.MobileSimTiming(early_enter=0.0)
     cfg = CFG._replace(timing=timing)
     start = np.array([5.0, 4.0, 0.0], np.float32)  # map1's open middle, facing +x
-    runner = replay.Replay(cfg, three_maps[0], controller.SEED_GAINS, 0, start)
+    runner = replay.Replay(cfg, three_maps[0], controllers.SEED_GAINS, 0, start)
     _, trace = runner.run(6)
     moved = np.abs(trace.pose[:, 0] - start[0]) > 1e-6
     assert moved.tolist() == [False, False, False, True, True, True]
@@ -92,7 +92,7 @@ def test_a_robot_that_drives_into_an_obstacle_stalls_and_stays(tmp_path):
     m = maps.load_map(path)
     start = np.array([3.0, 3.0, 0.0], np.float32)
     for engine in ("mujoco", "mjx"):
-        runner = replay.Replay(CFG, m, controller.SEED_GAINS, 0, start, engine=engine)
+        runner = replay.Replay(CFG, m, controllers.SEED_GAINS, 0, start, engine=engine)
         result, trace = runner.run(160)
         assert (trace.front_mm > 1100).all()  # the sonar never saw the point
         first = int(np.argmax(trace.stalled))
@@ -112,7 +112,7 @@ def test_a_corner_reaching_into_the_octagons_cut_corner_stops_the_robot(tmp_path
     path = tmp_path / "corner_room.mjxmap"
     path.write_text(POINT_ROOM.replace("point: 3290 3090", "point: 3290 3110"))
     m = maps.load_map(path)
-    runner = replay.Replay(CFG, m, controller.SEED_GAINS, 0, np.array([3.0, 3.0, 0.0]))
+    runner = replay.Replay(CFG, m, controllers.SEED_GAINS, 0, np.array([3.0, 3.0, 0.0]))
     result, trace = runner.run(160)
     assert (trace.front_mm > 1100).all()  # the sonar never saw the cell
     assert trace.stalled.any() and result["stuck"]
@@ -137,8 +137,8 @@ def test_gain_sets_share_seeds_and_changing_gains_does_not_recompile(three_maps,
     compiled = sim.advance._cache_size()
     same = one_per_map.run(seed_gain_sets(2), 5.0, SEED)
     np.testing.assert_array_equal(same["pose"][0], same["pose"][1])
-    other = controller.Gains(p=0.05, i=0.001, d=1.0, i_min=-50.0, i_max=50.0)
-    mixed = one_per_map.run(evaluate.gain_sets_of([controller.SEED_GAINS, other]), 5.0,
+    other = {"p": 0.05, "i": 0.001, "d": 1.0, "i_min": -50.0, "i_max": 50.0}
+    mixed = one_per_map.run(evaluate.gain_sets_of([controllers.SEED_GAINS, other]), 5.0,
                             SEED)
     np.testing.assert_array_equal(mixed["pose"][0], same["pose"][0])
     assert not np.array_equal(mixed["pose"][1], mixed["pose"][0])

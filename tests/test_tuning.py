@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
-from mjxbot import cli, controller, files, gains
+from mjxbot import cli, controllers, files, gains
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
@@ -90,13 +90,29 @@ def test_failed_candidates_rank_last_and_do_not_break_the_step():
 
 
 def test_search_space_round_trip_and_bounds():
-    g = controller.Gains(p=0.3, i=0.002, d=4.0, i_min=-250.0, i_max=250.0)
-    back = space.decode(space.encode(g))
-    for a, b in zip(g, back):
-        assert float(b) == pytest.approx(float(a), rel=1e-9)
-    low = space.decode(np.zeros(4))
-    high = space.decode(np.full(4, 2.0))  # outside [0, 1]: clipped to the bounds
-    assert float(low.p) == pytest.approx(1e-3) and float(high.d) == pytest.approx(30.0)
+    seed_space = space.Space(controllers.SEED)
+    assert seed_space.names == ("p", "i", "d", "i_max")
+    g = {"p": 0.3, "i": 0.002, "d": 4.0, "i_min": -250.0, "i_max": 250.0}
+    back = space.as_list(seed_space.decode(seed_space.encode(g), controllers.SEED_GAINS))[0]
+    for name, value in g.items():
+        assert back[name] == pytest.approx(value, rel=1e-9)
+    low = seed_space.decode(np.zeros(4), g)
+    high = seed_space.decode(np.full(4, 2.0), g)  # outside [0, 1]: clipped to the bounds
+    assert float(low["p"][0]) == pytest.approx(1e-3)
+    assert float(high["d"][0]) == pytest.approx(30.0)
+    assert float(high["i_min"][0]) == -float(high["i_max"][0])  # the clamp is symmetric
+
+
+def test_search_space_linear_scales_and_held_parameters():
+    robust = space.Space(controllers.get("robust"))
+    assert "backoff_speed_mm_s" not in robust.names  # declared as not tuned
+    start = controllers.get("robust").defaults() | {"backoff_speed_mm_s": 123.0}
+    mid = space.as_list(robust.decode(np.full(robust.dim, 0.5), start))[0]
+    smoothing = controllers.get("robust").parameter("smoothing").search
+    assert mid["smoothing"] == pytest.approx(sum(smoothing) / 2)  # linear: the middle
+    p_low, p_high = controllers.get("robust").parameter("p").search
+    assert mid["p"] == pytest.approx(np.sqrt(p_low * p_high))  # log: the geometric middle
+    assert mid["backoff_speed_mm_s"] == 123.0  # held at the start value
 
 
 # --- the objective ----------------------------------------------------------------------------
@@ -166,7 +182,7 @@ def tuned(tmp_path_factory):
 
 def test_tune_writes_a_complete_gains_file(tuned):
     record = json.loads(tuned.read_text())
-    assert record["schema"] == gains.SCHEMA and record["schema_version"] == 1
+    assert record["schema"] == gains.SCHEMA and record["schema_version"] == 2
     for field in ("gains", "units", "setpoint_mm", "control_period_ms", "fsm", "tuning",
                   "evaluation", "software", "device", "created", "command"):
         assert field in record, field
@@ -185,11 +201,11 @@ def test_tune_writes_a_complete_gains_file(tuned):
 def test_gains_file_round_trips_and_drives_replay_and_eval(tuned, capsys):
     loaded = gains.load(tuned)
     record = json.loads(tuned.read_text())
-    assert loaded.gains._asdict() == record["gains"]
-    assert loaded.variant == "seed"
+    assert loaded.gains == record["gains"]
+    assert loaded.controller == "seed"
     assert cli.main(["replay", "--map", "map2", "--gains", str(tuned), "--seconds", "2"]) == 0
     printed = capsys.readouterr().out
-    assert f"P={loaded.gains.p:.4g}" in printed
+    assert f"P={loaded.gains['p']:.4g}" in printed
 
 
 def test_tuning_gives_the_same_gains_for_the_same_command_and_seed(tuned, tmp_path):
@@ -324,7 +340,7 @@ GOOD = {"schema": "mjxbot-gains", "schema_version": 1, "controller": "seed",
 
 @pytest.mark.parametrize("change, words", [
     ({"schema": "something"}, ["schema"]),
-    ({"schema_version": 2}, ["schema_version 2"]),
+    ({"schema_version": 3}, ["schema_version 3"]),
     ({"controller": "magic"}, ["controller"]),
     ({"gains": None}, ["gains"]),
     ({"gains": {"p": 0.1, "i": 0.0, "d": 2.0, "i_min": 0.0}}, ["gains.i_max", "missing"]),

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controller, gains, provenance, tables
+from mjxbot import config, gains, provenance, tables
 from mjxbot.commands import describe_gains, load_maps
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 from tuning import settings as tune_settings
@@ -32,7 +32,7 @@ def given(args: argparse.Namespace) -> dict:
     if args.maps is not None:
         values["maps"] = tuple(s.strip() for s in args.maps.split(",") if s.strip())
     if args.start_gains is not None:
-        values["start"] = gains.resolve(args.start_gains).gains
+        values["start"] = gains.resolve(args.start_gains, args.controller).gains
     if args.error_scale is not None:
         values["relative_error"] = args.error_scale == "relative"
     return values
@@ -70,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
         tuner = Tuner(settings, loaded, checkpoint, command, outputs, args.engine)
     out, plot = Path(tuner.outputs["out"]), Path(tuner.outputs["plot"])
     n_sets = tuner.optimizer.population + 2
-    print(f"tune: {settings.optimizer} over {tuner.optimizer.searched} of the "
+    searched = ("a P x D grid" if settings.optimizer == "grid"
+                else tuner.space.describe())
+    print(f"tune: {settings.optimizer} over {searched} of the "
           f"{settings.controller} controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
           f"{settings.robots} robots x {settings.seconds:g} s per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
@@ -107,21 +109,24 @@ def run(args: argparse.Namespace) -> int:
     names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
     title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
              f"{settings.robots} robots/map, {settings.seconds:g} s, seed {settings.seed}")
-    unit = ("sum over metrics of % of the seed gains' error"
+    reference = ("seed gains" if settings.controller in ("seed", "fixed")
+                 else f"{settings.controller} defaults")
+    unit = (f"sum over metrics of % of the {reference}' error"
             if settings.relative_error else "mm")
-    plots.learning_curve(plot, result.history, title, unit)
+    plots.learning_curve(plot, result.history, title, unit, reference)
     print(f"wrote {plot}")
     if result.landscape:
         landscape = plot.with_name(plot.stem + "-landscape.png")
         plots.heatmap(landscape, np.array(result.landscape["p"]),
                       np.array(result.landscape["d"]),
                       np.array(result.landscape["objective"]),
-                      {"seed gains": (controller.SEED_GAINS.p, controller.SEED_GAINS.d),
-                       "tuned": (result.tuned.p, result.tuned.d)},
-                      f"objective over P x D (I, clamp as the start), generation 0; {title}",
+                      {"reference": (tuner.reference["p"], tuner.reference["d"]),
+                       "tuned": (result.tuned["p"], result.tuned["d"])},
+                      f"objective over P x D (the rest as the start), generation 0; {title}",
                       unit)
         print(f"wrote {landscape}")
-    print(f"tuned: {describe_gains(result.tuned)}; comparing with the seed gains on fresh "
+    print(f"tuned: {describe_gains(result.tuned, settings.controller)}; comparing with "
+          f"the seed controller and gains on fresh "
           f"seeds, {settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...",
           flush=True)
     bar = tqdm(total=config.cycles(settings.eval_seconds, "eval_seconds"), unit="cycle",

@@ -1,24 +1,25 @@
-"""Optimisers over the normalised gain space [0, 1]^4, with one ask/tell shape.
+"""Optimisers over the normalised parameter space [0, 1]^dim, with one ask/tell shape.
 
 Each optimiser has a typed state (a NamedTuple; ES keeps optax's state inside it) and
 the same calls, as evosax's strategies do:
 
     state = opt.init(x0)
-    population = opt.ask(rng, state)             # (population, 4) points in [0, 1]
+    population = opt.ask(rng, state)             # (population, dim) points in [0, 1]
     state = opt.tell(population, fitness, state)  # lower fitness is better
     x = opt.estimate(state)                       # the current best guess
 
 ``rng`` is a ``numpy.random.Generator``; the tuner derives it from (seed, generation), so
 a resumed run asks the same questions. `dump` / `load` turn a state into JSON-ready
 lists and back. `landscape` gives what a generation shows of the objective over P x D
-(the grid's heatmap; None for the others).
+(the grid's heatmap; None for the others). ``dim`` is the number of parameters searched
+(`tuning.space.Space`); the grid varies the two at ``axes`` (P and D) and holds the rest.
 
 - `EvolutionStrategy`: antithetic Gaussian perturbations, centred-rank fitness shaping,
   the gradient estimate applied with optax's Adam (OpenAI-ES).
 - `CMAES`: covariance matrix adaptation (Hansen's standard update), written here: the
-  problem has four dimensions and the whole cost is the batched rollout, so a library
+  problem has a few dimensions and the whole cost is the batched rollout, so a library
   would add dependencies and no speed.
-- `GridSearch`: a P x D grid (I and clamp held at the start point) that zooms in around
+- `GridSearch`: a P x D grid (the rest held at the start point) that zooms in around
   the best point each generation.
 """
 
@@ -30,8 +31,6 @@ from typing import Any, NamedTuple
 import jax
 import numpy as np
 import optax
-
-DIM = 4
 
 
 def centred_ranks(fitness: np.ndarray) -> np.ndarray:
@@ -52,9 +51,8 @@ def _host(tree):
 
 
 class _Optimizer:
-    """What every optimiser shares: JSON round trips of its state."""
-
-    searched = "P, I, D and clamp"  # what a generation varies, for people
+    """What every optimiser shares: JSON round trips of its state (``dim`` is each
+    optimiser's field)."""
 
     def init(self, x0: np.ndarray) -> Any:
         raise NotImplementedError
@@ -63,7 +61,7 @@ class _Optimizer:
         return [np.asarray(leaf).tolist() for leaf in jax.tree.leaves(state)]
 
     def load(self, data: list):
-        template = self.init(np.zeros(DIM))
+        template = self.init(np.zeros(self.dim))
         leaves = jax.tree.leaves(template)
         if len(data) != len(leaves):
             raise ValueError(f"expected {len(leaves)} state arrays, got {len(data)}")
@@ -76,7 +74,7 @@ class _Optimizer:
 
 
 class ESState(NamedTuple):
-    mean: np.ndarray  # (4,)
+    mean: np.ndarray  # (dim,)
     sigma: np.ndarray  # ()
     opt_state: Any  # optax Adam's state
 
@@ -89,6 +87,7 @@ class EvolutionStrategy(_Optimizer):
     sigma_min: float = 0.02
     learning_rate: float = 0.05
     name: str = "es"
+    dim: int = 4
 
     @property
     def population(self) -> int:
@@ -102,7 +101,7 @@ class EvolutionStrategy(_Optimizer):
         return ESState(mean, np.float64(self.sigma), _host(self._adam().init(mean)))
 
     def ask(self, rng: np.random.Generator, state: ESState) -> np.ndarray:
-        eps = rng.standard_normal((self.pairs, DIM))
+        eps = rng.standard_normal((self.pairs, self.dim))
         eps = np.concatenate([eps, -eps])
         return np.clip(state.mean + state.sigma * eps, 0.0, 1.0)
 
@@ -120,11 +119,11 @@ class EvolutionStrategy(_Optimizer):
 
 
 class CMAState(NamedTuple):
-    mean: np.ndarray  # (4,)
+    mean: np.ndarray  # (dim,)
     sigma: np.ndarray  # ()
-    cov: np.ndarray  # (4, 4)
-    path_c: np.ndarray  # (4,)
-    path_sigma: np.ndarray  # (4,)
+    cov: np.ndarray  # (dim, dim)
+    path_c: np.ndarray  # (dim,)
+    path_sigma: np.ndarray  # (dim,)
     count: np.ndarray  # () generations told
 
 
@@ -133,9 +132,10 @@ class CMAES(_Optimizer):
     population: int = 16
     sigma: float = 0.15
     name: str = "cmaes"
+    dim: int = 4
 
     def _constants(self):
-        n, lam = DIM, self.population
+        n, lam = self.dim, self.population
         mu = lam // 2
         w = np.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
         w /= w.sum()
@@ -149,13 +149,14 @@ class CMAES(_Optimizer):
         return mu, w, mueff, cc, cs, c1, cmu, damps, chi_n
 
     def init(self, x0: np.ndarray) -> CMAState:
-        return CMAState(np.asarray(x0, np.float64), np.float64(self.sigma), np.eye(DIM),
-                        np.zeros(DIM), np.zeros(DIM), np.int64(0))
+        return CMAState(np.asarray(x0, np.float64), np.float64(self.sigma),
+                        np.eye(self.dim), np.zeros(self.dim), np.zeros(self.dim),
+                        np.int64(0))
 
     def ask(self, rng: np.random.Generator, state: CMAState) -> np.ndarray:
         eigenvalues, basis = np.linalg.eigh(np.asarray(state.cov))
         scale = np.sqrt(np.maximum(eigenvalues, 1e-20))
-        z = rng.standard_normal((self.population, DIM))
+        z = rng.standard_normal((self.population, self.dim))
         return np.clip(state.mean + state.sigma * (z * scale) @ basis.T, 0.0, 1.0)
 
     def tell(self, population: np.ndarray, fitness: np.ndarray, state: CMAState
@@ -171,7 +172,7 @@ class CMAES(_Optimizer):
         count = int(state.count) + 1
         ps = (1 - cs) * ps + np.sqrt(cs * (2 - cs) * mueff) * inv_sqrt @ y_w
         h_sig = (np.linalg.norm(ps) / np.sqrt(1 - (1 - cs) ** (2 * count)) / chi_n
-                 < 1.4 + 2 / (DIM + 1))
+                 < 1.4 + 2 / (self.dim + 1))
         pc = (1 - cc) * pc + h_sig * np.sqrt(cc * (2 - cc) * mueff) * y_w
         cov = ((1 - c1 - cmu) * cov
                + c1 * (np.outer(pc, pc) + (1 - h_sig) * cc * (2 - cc) * cov)
@@ -188,8 +189,8 @@ class CMAES(_Optimizer):
 class GridState(NamedTuple):
     low: np.ndarray  # (2,) normalised P and D of the grid's corner
     high: np.ndarray  # (2,)
-    x0: np.ndarray  # (4,) the start point (I and clamp are held at it)
-    best: np.ndarray  # (4,)
+    x0: np.ndarray  # (dim,) the start point (all but P and D are held at it)
+    best: np.ndarray  # (dim,)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,7 +198,8 @@ class GridSearch(_Optimizer):
     size: int = 12
     zoom: float = 0.5
     name: str = "grid"
-    searched = "a P x D grid (I and clamp held)"
+    dim: int = 4
+    axes_index: tuple[int, int] = (0, 2)  # the dimensions of P and D
 
     @property
     def population(self) -> int:
@@ -215,14 +217,15 @@ class GridSearch(_Optimizer):
         p_axis, d_axis = self.axes(state)
         p, d = np.meshgrid(p_axis, d_axis, indexing="ij")
         x = np.repeat(np.asarray(state.x0)[None], self.population, axis=0)
-        x[:, 0], x[:, 2] = p.ravel(), d.ravel()
+        x[:, self.axes_index[0]], x[:, self.axes_index[1]] = p.ravel(), d.ravel()
         return x
 
     def tell(self, population: np.ndarray, fitness: np.ndarray, state: GridState
              ) -> GridState:
         best = np.asarray(population)[int(np.argmin(fitness))]
         half = (np.asarray(state.high) - np.asarray(state.low)) * self.zoom / 2
-        low, high = np.clip(best[[0, 2]] - half, 0, 1), np.clip(best[[0, 2]] + half, 0, 1)
+        at = list(self.axes_index)
+        low, high = np.clip(best[at] - half, 0, 1), np.clip(best[at] + half, 0, 1)
         return GridState(low, high, state.x0, best)
 
     def estimate(self, state: GridState) -> np.ndarray:
@@ -235,12 +238,14 @@ class GridSearch(_Optimizer):
                 "objective": np.asarray(fitness).reshape(len(p_axis), len(d_axis))}
 
 
-def make(name: str, population: int | None = None) -> EvolutionStrategy | CMAES | GridSearch:
-    """An optimiser by name; ``population`` is candidates per generation (grid: per axis)."""
+def make(name: str, population: int | None = None, dim: int = 4,
+         grid_axes: tuple[int, int] = (0, 2)) -> EvolutionStrategy | CMAES | GridSearch:
+    """An optimiser by name over ``dim`` dimensions; ``population`` is candidates per
+    generation (grid: per axis, over the dimensions ``grid_axes``)."""
     if name == "es":
-        return EvolutionStrategy(pairs=max(1, (population or 16) // 2))
+        return EvolutionStrategy(pairs=max(1, (population or 16) // 2), dim=dim)
     if name == "cmaes":
-        return CMAES(population=max(4, population or 16))
+        return CMAES(population=max(4, population or 16), dim=dim)
     if name == "grid":
-        return GridSearch(size=max(2, population or 12))
+        return GridSearch(size=max(2, population or 12), dim=dim, axes_index=grid_axes)
     raise ValueError(f"unknown optimizer {name!r}")

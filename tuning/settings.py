@@ -13,10 +13,9 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from mjxbot import config
+from mjxbot import config, controllers
 from mjxbot.config import PhysicsConfig
-from mjxbot.controller import SEED_GAINS, VARIANTS, Gains
-from mjxbot.errors import SettingError
+from mjxbot.errors import InputError, SettingError
 from tuning import objective as scoring
 
 OPTIMIZERS = ("es", "cmaes", "grid")
@@ -43,7 +42,7 @@ HELP = {
     "optimizer": "evolution strategy (default), CMA-ES, or P x D grid",
     "population": "candidates per generation (grid: points per axis)",
     "seed": "random seed (default 0)",
-    "controller": "controller variant to tune (default seed)",
+    "controller": "controller to tune: a built-in name or a .py file (default seed)",
     "objective": "wall-follow error to minimise: one of rmse_mm, true_rmse_mm, "
                  "settled_rmse_mm, seed_rmse_mm or a sum of them (default "
                  "rmse_mm+settled_rmse_mm+seed_rmse_mm)",
@@ -75,7 +74,12 @@ class TuneSettings:
     eval_robots: int = 8
     eval_seconds: float = 600.0
     physics: PhysicsConfig = PhysicsConfig()
-    start: Gains = SEED_GAINS
+    start: dict[str, float] | None = None  # where the search starts (None: the defaults)
+
+    @property
+    def start_values(self) -> dict[str, float]:
+        """Every parameter's start value: the controller's defaults, then ``start``."""
+        return {**controllers.get(self.controller).defaults(), **(self.start or {})}
 
     def validate(self) -> None:
         """Refuses settings that cannot run, with a `SettingError` naming the setting."""
@@ -89,9 +93,13 @@ class TuneSettings:
         if self.optimizer not in OPTIMIZERS:
             raise SettingError("optimizer", f"'{self.optimizer}' is not one of "
                                             f"{', '.join(OPTIMIZERS)}")
-        if self.controller not in VARIANTS:
-            raise SettingError("controller", f"'{self.controller}' is not one of "
-                                             f"{', '.join(VARIANTS)}")
+        try:
+            ctl = controllers.get(self.controller)
+        except InputError as err:
+            raise SettingError("controller", str(err)) from None
+        if self.start is not None and set(self.start) != set(ctl.names):
+            raise SettingError("start", f"holds {', '.join(sorted(self.start))}, not the "
+                                        f"{ctl.name} controller's {', '.join(ctl.names)}")
         try:
             scoring.error_terms(self.objective)
         except ValueError as err:
@@ -105,7 +113,8 @@ class TuneSettings:
         data = dataclasses.asdict(self)
         data["maps"] = list(self.maps)
         data["weights"] = self.weights._asdict()
-        data["start"] = {k: float(v) for k, v in self.start._asdict().items()}
+        data["start"] = (None if self.start is None
+                         else {k: float(v) for k, v in self.start.items()})
         return data
 
     @classmethod
@@ -114,7 +123,6 @@ class TuneSettings:
         data["maps"] = tuple(data["maps"])
         data["weights"] = scoring.Weights(**data["weights"])
         data["physics"] = PhysicsConfig(**data["physics"])
-        data["start"] = Gains(**data["start"])
         return cls(**data)
 
 
@@ -141,7 +149,7 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
         grid_offsets=given.get("grid_offsets", 1),
         eval_robots=given.get("eval_robots", d["eval_robots"]),
         eval_seconds=given.get("eval_seconds", 600.0), physics=physics,
-        start=given.get("start", SEED_GAINS))
+        start=given.get("start"))
     settings.validate()
     return settings
 

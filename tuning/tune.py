@@ -1,9 +1,12 @@
 """The tuning loop: one batched rollout per generation, a checkpoint after each, and the
 final comparison of the tuned gains with the seed's on fresh seeds and long episodes.
 
-Every generation evaluates the optimiser's candidates, its current estimate and the seed
-gains on the same fresh seeds (start poses, rand() seeds, sonar noise), so candidates are
-compared fairly and the seed gains give the coverage reference. Seeds depend only on the
+Every generation evaluates the optimiser's candidates, its current estimate and the
+reference (the controller's default parameters: for the seed controller, the seed gains)
+on the same fresh seeds (start poses, rand() seeds, sonar noise), so candidates are
+compared fairly and the reference gives the error scale and the coverage reference. The
+final comparison sets the tuned parameters beside the report's controller with the seed
+gains, on the same seeds. Seeds depend only on the
 run's seed and the generation number, so a resumed run continues exactly as an
 uninterrupted one would. With ``grid_offsets`` > 1 every map is tuned on as it is and
 shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's cells.
@@ -19,9 +22,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot import evaluate, files, gains, metrics, provenance, sim, world
-from mjxbot.controller import SEED_GAINS, Gains
-from mjxbot.errors import InputError
+from mjxbot import controllers, evaluate, files, gains, metrics, provenance, sim, world
+from mjxbot.controllers import SEED_GAINS
+from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 from mjxbot.raster import RES_M
 from tuning import objective as scoring
@@ -83,7 +86,8 @@ def read_checkpoint(path: Path) -> dict:
     try:
         settings = TuneSettings.from_json(data["settings"])
         int(data["completed"])
-        optimizers.make(settings.optimizer, settings.population).load(data["state"])
+        make_optimizer(settings, space.Space(controllers.get(settings.controller))).load(
+            data["state"])
         list(data["history"])
         dict(data["outputs"])
     except (KeyError, TypeError, ValueError) as err:
@@ -91,10 +95,21 @@ def read_checkpoint(path: Path) -> dict:
     return data
 
 
+def make_optimizer(settings: TuneSettings, searched: space.Space):
+    """The settings' optimiser over the controller's searched parameters."""
+    axes = (0, 0)
+    if settings.optimizer == "grid":
+        if not {"p", "d"} <= set(searched.names):
+            raise SettingError("optimizer", f"the grid searches P x D, which the "
+                                            f"{settings.controller} controller does not tune")
+        axes = (searched.index("p"), searched.index("d"))
+    return optimizers.make(settings.optimizer, settings.population, searched.dim, axes)
+
+
 class TuneResult(NamedTuple):
     """What a finished run found."""
 
-    tuned: Gains
+    tuned: dict[str, float]
     history: list[dict]
     landscape: dict | None  # the objective over P x D, if the optimiser shows one
 
@@ -112,12 +127,15 @@ class Tuner:
         settings.validate()
         self.settings, self.maps, self.checkpoint = settings, maps, Path(checkpoint)
         self.tune_maps = grid_variants(maps, settings.grid_offsets, settings.seed)
-        self.optimizer = optimizers.make(settings.optimizer, settings.population)
-        self.cfg = sim.SimConfig(physics=settings.physics, variant=settings.controller,
+        self.controller = controllers.get(settings.controller)
+        self.space = space.Space(self.controller)
+        self.optimizer = make_optimizer(settings, self.space)
+        self.reference = self.controller.defaults()
+        self.cfg = sim.SimConfig(physics=settings.physics, controller=settings.controller,
                                  start_mode="free")
         self.engine = engine
         self.evaluator = evaluate.Evaluator(self.tune_maps, self.cfg, settings.robots, engine)
-        self.state = self.optimizer.init(space.encode(settings.start))
+        self.state = self.optimizer.init(self.space.encode(settings.start_values))
         self.history: list[dict] = []
         self.landscape: dict | None = None
         self.outputs = dict(outputs)
@@ -151,9 +169,10 @@ class Tuner:
         asked = self.state
         population = self.optimizer.ask(_rng(self.settings.seed, index), asked)
         estimate = self.optimizer.estimate(asked)
-        candidates = space.decode(np.concatenate([population, estimate[None]]))
-        gain_sets = Gains(*(np.append(np.asarray(v), s)
-                            for v, s in zip(candidates, SEED_GAINS)))
+        candidates = self.space.decode(np.concatenate([population, estimate[None]]),
+                                       self.settings.start_values)
+        gain_sets = {name: np.append(v, self.reference[name])
+                     for name, v in candidates.items()}
         seed = generation_seed(self.settings.seed, index)
         per_robot = self.evaluator.run(gain_sets, self.settings.seconds, seed)
         reference_follow = float(np.mean(per_robot["follow_fraction"][-1]))
@@ -163,8 +182,8 @@ class Tuner:
         if self.landscape is None:
             shown = self.optimizer.landscape(asked, population, fitness)
             if shown is not None:
-                self.landscape = {"p": space.physical(shown["p"], 0).tolist(),
-                                  "d": space.physical(shown["d"], 2).tolist(),
+                self.landscape = {"p": self.space.physical(shown["p"], "p").tolist(),
+                                  "d": self.space.physical(shown["d"], "d").tolist(),
                                   "objective": shown["objective"].tolist()}
         self.state = self.optimizer.tell(population, fitness, asked)
         best = int(np.argmin(fitness))
@@ -186,7 +205,7 @@ class Tuner:
             "reference_follow_fraction": reference_follow,
             "collisions": int(scores["collisions"][: len(population)].sum()),
             "stuck_robots": int(scores["stuck_robots"][: len(population)].sum()),
-            "estimate_gains": _gains_dict(space.as_list(candidates)[-1]),
+            "estimate_gains": space.as_list(candidates)[-1],
             "robot_cycles_per_s": robot_cycles / self.evaluator.run_s,
             "compile_s": self.evaluator.compile_s,
             "wall_s": time.perf_counter() - began,
@@ -207,22 +226,33 @@ class Tuner:
             raise Interrupted(self.checkpoint, saved) from None
         return TuneResult(self.tuned_gains(), self.history, self.landscape)
 
-    def tuned_gains(self) -> Gains:
-        return space.as_list(space.decode(self.optimizer.estimate(self.state)[None]))[0]
+    def tuned_gains(self) -> dict[str, float]:
+        return space.as_list(self.space.decode(self.optimizer.estimate(self.state)[None],
+                                               self.settings.start_values))[0]
 
     # --- the final comparison ----------------------------------------------------------
 
-    def compare(self, tuned: Gains,
+    def compare(self, tuned: dict[str, float],
                 progress: Callable[[int, int, float], None] | None = None) -> dict:
-        """Seed gains and tuned gains on fresh seeds, ``eval_seconds`` per robot, on the
-        maps as they are."""
+        """The report's controller with the seed gains and the tuned parameters on fresh
+        seeds (the same for both), ``eval_seconds`` per robot, on the maps as they are."""
         s = self.settings
-        evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
         seed = evaluation_seed(s.seed)
         used = {record["seed"] for record in self.history}
         assert seed not in used, "evaluation seeds must be fresh"
-        per_robot = evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
-                                  s.eval_seconds, seed, progress)
+        evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
+        if s.controller == "seed":
+            per_robot = evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
+                                      s.eval_seconds, seed, progress)
+        else:
+            baseline = evaluate.Evaluator(self.maps, self.cfg._replace(controller="seed"),
+                                          s.eval_robots, self.engine)
+            runs = [baseline.run(evaluate.gain_sets_of([SEED_GAINS]), s.eval_seconds, seed),
+                    evaluator.run(evaluate.gain_sets_of([tuned]), s.eval_seconds, seed,
+                                  progress)]
+            per_robot = {k: np.concatenate([r[k] for r in runs]) for k in runs[0]}
+            evaluator.run_s += baseline.run_s
+            evaluator.compile_s += baseline.compile_s
         scores = scoring.score(per_robot, 0, s.objective, s.weights, s.relative_error)
         per_map = {}
         for m_index, m in enumerate(self.maps):
@@ -232,6 +262,7 @@ class Tuner:
         failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
                                           ["the seed gains", "the tuned gains"])
         return {"seed": seed, "robots_per_map": s.eval_robots, "seconds": s.eval_seconds,
+                "baseline": "the seed controller with the seed gains",
                 "objective": {"seed_gains": float(scores["objective"][0]),
                               "tuned": float(scores["objective"][1])},
                 "maps": per_map, "failures": failures,
@@ -247,14 +278,10 @@ class Tuner:
             "engine": self.evaluator.engine_name,
             "generation_seeds": [r["seed"] for r in result.history],
             "optimizer_settings": {k: v for k, v in vars(self.optimizer).items()},
-            "search_bounds": {"low": dict(zip(space.NAMES, space.DEFAULT_BOUNDS.low)),
-                              "high": dict(zip(space.NAMES, space.DEFAULT_BOUNDS.high))},
+            "search_bounds": self.space.bounds(),
+            "reference": self.reference,
             "history": result.history,
         }
         return gains.record(
-            result.tuned, s.controller, self.cfg.fsm, round(sim.PERIOD_S * 1000), tuning,
-            comparison, provenance.stamp(), self.commands[0], self.commands[1:])
-
-
-def _gains_dict(g: Gains) -> dict:
-    return {k: float(v) for k, v in g._asdict().items()}
+            result.tuned, s.controller, round(sim.PERIOD_S * 1000), tuning, comparison,
+            provenance.stamp(), self.commands[0], self.commands[1:])

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from mjxbot import controller
+from mjxbot import controllers
 
 RELATIVE_TOLERANCE = 0.15
 SD_TOLERANCE = 1.5
@@ -30,7 +30,7 @@ COMPARED = (
     ("follow_fraction", "follow fraction"),
     ("stalled_fraction", "stalled fraction"),
     ("stuck", "stuck runs"),
-    *((f"time_{name}_s", f"time {name} s") for name in controller.STATE_NAMES),
+    *((f"time_{name}_s", f"time {name} s") for name in controllers.STATE_NAMES),
 )
 
 
@@ -39,7 +39,7 @@ def metric_columns(per_run: dict) -> dict[str, np.ndarray]:
     out = {name: np.asarray(per_run[name], np.float64) for name, _ in COMPARED
            if not name.startswith("time_")}
     times = np.asarray(per_run["time_in_state_s"], np.float64).reshape(-1, 5)
-    for k, name in enumerate(controller.STATE_NAMES):
+    for k, name in enumerate(controllers.STATE_NAMES):
         out[f"time_{name}_s"] = times[:, k]
     return out
 

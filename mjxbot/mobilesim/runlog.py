@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import controller, metrics, sim, units, world
+from mjxbot import controllers, metrics, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
@@ -158,14 +158,14 @@ def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
     pose = log.true_pose()
     state = c["state"].astype(np.int32)
     # The log holds each cycle's state after fire(); a cycle starts in the one before.
-    mode = np.concatenate([[controller.WANDER], state[:-1]]).astype(np.int32)
+    mode = np.concatenate([[controllers.WANDER], state[:-1]]).astype(np.int32)
     stalled = (c["stall_left"] > 0) | (c["stall_right"] > 0)
     qpos = np.stack([units.mm_to_m(pose[:, 0]), units.mm_to_m(pose[:, 1]),
                      units.deg_to_rad(pose[:, 2])], axis=1).astype(np.float32)
     f32 = np.float32
     record = metrics.CycleRecord(
         mode=mode,
-        readings=controller.Readings(c["left"].astype(f32), c["right"].astype(f32),
+        readings=controllers.Readings(c["left"].astype(f32), c["right"].astype(f32),
                                      c["front"].astype(f32)),
         true_left_mm=None, true_right_mm=None, clearance_mm=None,
         turn_rate_deg_s=c["rot_vel"].astype(f32),
@@ -192,5 +192,5 @@ def score(log: RunLog, m: Map) -> dict:
     record, qpos, stalled = records(log)
     w = jax.tree.map(jnp.asarray, world.build([m]))
     out = _score(w, record, qpos, stalled,
-                 setpoint_mm=controller.FsmParams().follow_wall_distance_mm)
+                 setpoint_mm=controllers.FsmParams().follow_wall_distance_mm)
     return {k: np.asarray(v) for k, v in jax.device_get(out).items()}

@@ -1,0 +1,96 @@
+"""Controllers: the built-in ones by name, and a user's own from a Python file.
+
+``get("seed")``, ``get("fixed")``, ``get("robust")``, or ``get("path/to/file.py")``: a
+file that defines ``CONTROLLER``, an instance of `Controller` (see docs/CONTROLLERS.md).
+A controller is named in settings by that string, so configurations stay hashable and a
+run's checkpoint and gains file can name it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from mjxbot.config import CONTROLLER_NAMES
+from mjxbot.controllers.base import (
+    FOLLOW_WALL_LEFT,
+    FOLLOW_WALL_RIGHT,
+    OBSTACLE_INFRONT,
+    RECOVER,
+    STATE_NAMES,
+    TURN_RANDOMLY,
+    WANDER,
+    Command,
+    Controller,
+    FsmParams,
+    Observation,
+    Parameter,
+    Params,
+    Readings,
+)
+from mjxbot.controllers.robust import ROBUST
+from mjxbot.controllers.seed import FIXED, SEED, SEED_GAINS
+from mjxbot.errors import InputError
+
+BUILTIN: dict[str, Controller] = {c.name: c for c in (SEED, FIXED, ROBUST)}
+assert tuple(BUILTIN) == CONTROLLER_NAMES
+_FROM_FILES: dict[str, Controller] = {}
+
+__all__ = [
+    "BUILTIN",
+    "FIXED",
+    "FOLLOW_WALL_LEFT",
+    "FOLLOW_WALL_RIGHT",
+    "OBSTACLE_INFRONT",
+    "RECOVER",
+    "ROBUST",
+    "SEED",
+    "SEED_GAINS",
+    "STATE_NAMES",
+    "TURN_RANDOMLY",
+    "WANDER",
+    "Command",
+    "Controller",
+    "FsmParams",
+    "Observation",
+    "Parameter",
+    "Params",
+    "Readings",
+    "get",
+    "names",
+]
+
+
+def names() -> tuple[str, ...]:
+    return tuple(BUILTIN)
+
+
+def get(spec: str) -> Controller:
+    """A built-in controller by name, or the ``CONTROLLER`` of a Python file."""
+    if spec in BUILTIN:
+        return BUILTIN[spec]
+    if not spec.endswith(".py"):
+        raise InputError(f"unknown controller '{spec}': one of {', '.join(BUILTIN)} or a "
+                         ".py file defining CONTROLLER")
+    if spec not in _FROM_FILES:
+        _FROM_FILES[spec] = _load(Path(spec))
+    return _FROM_FILES[spec]
+
+
+def _load(path: Path) -> Controller:
+    if not path.is_file():
+        raise InputError("no such controller file", path)
+    module_spec = importlib.util.spec_from_file_location(f"mjxbot_user_{path.stem}", path)
+    module = importlib.util.module_from_spec(module_spec)
+    try:
+        module_spec.loader.exec_module(module)
+    except Exception as err:  # a user's file: any error in it is reported in one line
+        raise InputError(f"cannot load the controller: {type(err).__name__}: {err}",
+                         path) from None
+    found = getattr(module, "CONTROLLER", None)
+    if not isinstance(found, Controller):
+        raise InputError("defines no CONTROLLER (an instance of "
+                         "mjxbot.controllers.Controller)", path)
+    if not found.name:
+        raise InputError("its CONTROLLER has no name", path)
+    return found

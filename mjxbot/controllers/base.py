@@ -1,0 +1,213 @@
+"""What every controller shares: its parameters, the cycle's inputs and outputs, and the
+FSM vocabulary of the seed (states, sectors, thresholds) in ARIA's units (mm, deg, ms).
+
+A controller is a `Controller`: it declares its parameters (`Parameter`: name, default,
+the range a gains file may hold, the range the optimiser searches and on which scale),
+builds its state (`init`) and runs one 100 ms cycle as a pure function of pytrees
+(`step`): parameters, state and an `Observation` in, the next state, a `Command` and the
+sector `Readings` out. Parameters are a dict of arrays (one value per robot in a batch),
+traced, so new values never recompile. `mode` says which FSM state a controller's state
+is in, for the metrics; `header` writes its parameters as an ARIA C++ header, and
+`cpp_source` names its C++ twin in ``mjxbot/aria_cpp/`` where it has one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from mjxbot import aria, crand
+from mjxbot.peoplebot import SONAR_TABLE
+
+# The FSM states of the seed, and the one more that a controller may add (RECOVER: backing
+# off after a stall). Every controller reports its state as one of these.
+WANDER, FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, RECOVER = range(6)
+STATE_NAMES = ("WANDER", "FOLLOW_WALL_LEFT", "FOLLOW_WALL_RIGHT", "OBSTACLE_INFRONT",
+               "TURN_RANDOMLY", "RECOVER")
+RAND_MAX = crand.RAND_MAX  # glibc's: the draws are raw rand() values in [0, RAND_MAX]
+
+Params = dict[str, Any]  # parameter name -> value (a float, or an array over robots)
+
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """One number a controller reads.
+
+    ``valid``: the values a gains file may hold; ``search``: the range the optimiser
+    explores (None: not tuned, kept at its value), on a ``"log"`` or ``"linear"`` scale.
+    """
+
+    name: str
+    default: float
+    valid: tuple[float, float]
+    search: tuple[float, float] | None = None
+    scale: str = "log"
+    unit: str = ""
+
+    @property
+    def tuned(self) -> bool:
+        return self.search is not None
+
+    def __post_init__(self):
+        low, high = self.valid
+        if not low <= self.default <= high:
+            raise ValueError(f"{self.name}: default {self.default} outside {self.valid}")
+        if self.scale not in ("log", "linear"):
+            raise ValueError(f"{self.name}: scale must be 'log' or 'linear'")
+        if self.search is not None:
+            s_low, s_high = self.search
+            if not (low <= s_low < s_high <= high) or (self.scale == "log" and s_low <= 0):
+                raise ValueError(f"{self.name}: search range {self.search} is not inside "
+                                 f"{self.valid} (and positive on a log scale)")
+
+
+class FsmParams(NamedTuple):
+    """The seed's thresholds and sectors (header #defines and literals of ``fire``)."""
+
+    full_speed_mm_s: float = 500.0
+    obstacle_distance_mm: float = 100.0
+    obstacle_lookahead_mm: float = 1000.0  # the "+ 1000" added to OBSTACLE_DISTANCE
+    find_wall_distance_mm: float = 1000.0
+    follow_wall_distance_mm: float = 500.0
+    avoid_turn_deg: float = 30.0
+    wander_min_mm: int = 500
+    wander_max_mm: int = 1500
+    turn_min_deg: int = 20
+    turn_max_deg: int = 160
+    turn_duration_ms: int = 2000
+    left_sector: tuple[float, float] = (-20.0, 100.0)
+    right_sector: tuple[float, float] = (-100.0, 20.0)
+    front_sector: tuple[float, float] = (-20.0, 20.0)
+
+
+class Observation(NamedTuple):
+    """What a controller reads in one cycle (ARIA's view of the robot)."""
+
+    sonar_mm: jnp.ndarray  # (32,) latest range of every transducer, whole mm
+    x_mm: jnp.ndarray  # odometric pose
+    y_mm: jnp.ndarray
+    th_deg: jnp.ndarray
+    time_ms: jnp.ndarray  # int32, the cycle's time stamp
+    stalled: jnp.ndarray  # bool: ARIA's isLeftMotorStalled() || isRightMotorStalled()
+
+
+class Command(NamedTuple):
+    """The action's desired state: ``setVel(speed)`` and ``setDeltaHeading(delta)``."""
+
+    speed_mm_s: jnp.ndarray  # int32
+    delta_heading_deg: jnp.ndarray
+
+
+class Readings(NamedTuple):
+    """The three sector readings of a cycle (mm; -1 for an empty sector)."""
+
+    left: jnp.ndarray
+    right: jnp.ndarray
+    front: jnp.ndarray
+
+
+class Draws(NamedTuple):
+    """The next three raw ``rand()`` values, in [0, RAND_MAX], in the order a cycle's
+    calls take them."""
+
+    first: jnp.ndarray  # int32
+    second: jnp.ndarray  # int32
+    third: jnp.ndarray  # int32
+
+
+def draws(rand: crand.State) -> Draws:
+    """The next three ``rand()`` values (not yet consumed)."""
+    first, second, third = crand.peek(rand)
+    return Draws(first, second, third)
+
+
+def random_between(raw, low, high):
+    """The seed's ``rand() % (max - min + 1) + min`` on a raw draw."""
+    return raw % (high - low + 1) + low
+
+
+def read_sectors(sonar_mm, params: FsmParams) -> Readings:
+    """``getClosestSonarRange`` for the seed's left, right and front sectors."""
+    th = jnp.asarray(SONAR_TABLE[:, 2], sonar_mm.dtype)
+
+    def sector(bounds):
+        return aria.closest_sonar_range(sonar_mm, th, bounds[0], bounds[1])
+
+    return Readings(sector(params.left_sector), sector(params.right_sector),
+                    sector(params.front_sector))
+
+
+def where_tree(condition, if_true, if_false):
+    """``jnp.where`` over two pytrees of the same structure."""
+    return jax.tree.map(lambda a, b: jnp.where(condition, a, b), if_true, if_false)
+
+
+class Controller:
+    """A controller: its name, parameters, state and one pure cycle (see the module)."""
+
+    name: str = ""
+    description: str = ""
+    parameters: tuple[Parameter, ...] = ()
+    fsm: FsmParams = FsmParams()
+    cpp_source: str | None = None  # its C++ twin in mjxbot/aria_cpp/, if it has one
+
+    # --- parameters --------------------------------------------------------------------
+
+    def parameter(self, name: str) -> Parameter:
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def defaults(self) -> dict[str, float]:
+        return {p.name: float(p.default) for p in self.parameters}
+
+    def derive(self, values: dict[str, float]) -> dict[str, float]:
+        """A point the optimiser proposes, completed: parameters that it does not search
+        but that follow from those it does (default: none do)."""
+        return dict(values)
+
+    def check(self, values: dict[str, float]) -> str | None:
+        """What is wrong with a full set of values (None: nothing)."""
+        for p in self.parameters:
+            v = values[p.name]
+            if not math.isfinite(v):
+                return f"{p.name} is not finite ({v})"
+            if not p.valid[0] <= v <= p.valid[1]:
+                return f"{p.name} = {v} is outside [{p.valid[0]:g}, {p.valid[1]:g}]"
+        return None
+
+    def describe(self, values: dict[str, float]) -> str:
+        """The values on one line."""
+        return " ".join(f"{name}={float(values[name]) + 0.0:.4g}" for name in self.names)
+
+    # --- the cycle ----------------------------------------------------------------------
+
+    def init(self, srand, dtype=jnp.float32):
+        """The state before the first cycle, its ``rand()`` seeded with ``srand``."""
+        raise NotImplementedError
+
+    def step(self, params: Params, state, obs: Observation):
+        """One cycle: ``(next state, Command, Readings)``."""
+        raise NotImplementedError
+
+    def mode(self, state) -> jnp.ndarray:
+        """The FSM state (one of `STATE_NAMES`) that ``state`` is in."""
+        return state.mode
+
+    # --- export -------------------------------------------------------------------------
+
+    def header(self, values: dict[str, float], notes: dict[str, str]) -> str:
+        """The parameters as an ARIA C++ header (constants, and how to use them)."""
+        raise NotImplementedError(f"the {self.name} controller has no C++ header")
+
+    def __repr__(self) -> str:
+        return f"<controller {self.name}>"

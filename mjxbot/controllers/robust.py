@@ -1,0 +1,214 @@
+"""``robust``: the seed's FSM with the wall-follower a careful engineer would write.
+
+The seed's five states, sectors and thresholds stay as they are (WANDER, FOLLOW_WALL_LEFT,
+FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions and
+``rand()`` calls); three things change:
+
+- **Stall recovery** (a sixth state, RECOVER). ARIA reports a stall when the robot could
+  not move as commanded; after ``stall_cycles`` stalled cycles in a row the robot backs
+  off at ``backoff_speed_mm_s`` for ``backoff_ms`` while turning ``recover_turn_deg`` a
+  cycle toward the more open side, then wanders on. If backing off stalls too for
+  ``stall_cycles`` cycles, it turns on the spot for the rest of the recovery. So no robot
+  stays wedged against a wall or in a corner.
+- **The derivative on a filtered measurement.** Each side keeps a first-order filter of
+  its reading (weight ``smoothing`` on the new reading) and the derivative is the
+  filtered reading's change, so the 20 mm raster's jitter on angled walls does not kick
+  the heading. Each side has its own PID state, primed on the first cycle of a wall (no
+  derivative kick), with a working symmetric integrator clamp ``i_max``.
+- **Capture without overshoot.** The proportional term sees the distance error clamped
+  to +-``capture_mm``: a wall found 1 m away is approached at the rate where the
+  derivative balances that clamped term (about ``p * capture_mm / d`` mm a cycle), not
+  with the full error's swerve; and the heading change is limited to ``max_turn_deg`` a
+  cycle.
+
+Its C++ twin is ``mjxbot/aria_cpp/robustFollow.cpp`` (tests/test_robust_faithful.py checks
+them cycle by cycle).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from mjxbot import crand
+from mjxbot.controllers import seed
+from mjxbot.controllers.base import (
+    FOLLOW_WALL_LEFT,
+    FOLLOW_WALL_RIGHT,
+    OBSTACLE_INFRONT,
+    RECOVER,
+    TURN_RANDOMLY,
+    WANDER,
+    Command,
+    Controller,
+    Observation,
+    Parameter,
+    Params,
+    draws,
+    read_sectors,
+    where_tree,
+)
+
+PER_MM = "deg of heading change per cycle per mm"
+PARAMETERS = (
+    Parameter("p", 0.2, (0.0, 10.0), (0.02, 2.0), unit=f"{PER_MM} of error"),
+    Parameter("i", 0.0, (0.0, 10.0), (1e-6, 0.01), unit=f"{PER_MM} of accumulated error"),
+    Parameter("d", 2.0, (0.0, 100.0), (0.1, 20.0),
+              unit=f"{PER_MM} of change in the filtered reading"),
+    Parameter("i_max", 0.0, (0.0, 1e6), (1.0, 1e4),
+              unit="mm (symmetric integrator clamp)"),
+    Parameter("smoothing", 0.5, (0.01, 1.0), (0.1, 1.0), "linear",
+              unit="weight of the new reading in the derivative's filter (1: none)"),
+    Parameter("capture_mm", 150.0, (1.0, 1000.0), (30.0, 500.0),
+              unit="mm: the largest distance error the P term sees"),
+    Parameter("max_turn_deg", 30.0, (1.0, 180.0), (5.0, 90.0),
+              unit="deg: the largest heading change a cycle while following"),
+    Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
+              unit="stalled cycles in a row that start a recovery"),
+    Parameter("backoff_ms", 1500.0, (0.0, 10000.0), (500.0, 4000.0), "linear",
+              unit="ms a recovery lasts"),
+    Parameter("backoff_speed_mm_s", 200.0, (0.0, 750.0), unit="mm/s backwards"),
+    Parameter("recover_turn_deg", 30.0, (0.0, 180.0), (10.0, 60.0), "linear",
+              unit="deg of heading change a cycle while recovering"),
+)
+
+
+class PidState(NamedTuple):
+    """Per side ([left, right]): the filtered reading, the integrator, and whether the
+    filter holds this wall's reading."""
+
+    filtered: jnp.ndarray  # (2,)
+    i_state: jnp.ndarray  # (2,)
+    primed: jnp.ndarray  # (2,) bool
+
+
+class RobustState(NamedTuple):
+    mode: jnp.ndarray  # int32, one of WANDER..RECOVER
+    speed_mm_s: jnp.ndarray  # int32
+    delta_heading_deg: jnp.ndarray
+    pid: PidState
+    start_wander_x_mm: jnp.ndarray
+    start_wander_y_mm: jnp.ndarray
+    wander_distance_mm: jnp.ndarray
+    started_random_ms: jnp.ndarray  # int32
+    obstacle_left: jnp.ndarray  # bool
+    stall_count: jnp.ndarray  # int32: stalled cycles in a row
+    recover_started_ms: jnp.ndarray  # int32
+    recover_left: jnp.ndarray  # bool: the recovery turns left (counter-clockwise)
+    rand: crand.State
+
+
+def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side: int):
+    """FOLLOW_WALL_LEFT (side 0) or FOLLOW_WALL_RIGHT (side 1)."""
+    dtype = state.delta_heading_deg.dtype
+    reading = readings.left if side == 0 else readings.right
+    setpoint = fsm.follow_wall_distance_mm
+    pid = state.pid
+    primed = pid.primed[side]
+    old = pid.filtered[side]
+    filtered = jnp.where(primed, old + params["smoothing"] * (reading - old), reading)
+    rate = jnp.where(primed, filtered - old, 0.0)
+    error = setpoint - reading
+    capture = params["capture_mm"]
+    clamped = jnp.clip(error, -capture, capture)
+    i_state = jnp.clip(pid.i_state[side] + error, -params["i_max"], params["i_max"])
+    output = params["p"] * clamped + params["i"] * i_state - params["d"] * rate
+    turn = jnp.clip(output, -params["max_turn_deg"], params["max_turn_deg"])
+    following = state._replace(
+        speed_mm_s=jnp.int32(fsm.full_speed_mm_s),
+        delta_heading_deg=(-turn if side == 0 else turn).astype(dtype),
+        pid=PidState(pid.filtered.at[side].set(filtered), pid.i_state.at[side].set(i_state),
+                     pid.primed.at[side].set(True)))
+    return seed.lose_wall_or_block(fsm, state, following, obs, draws, readings,
+                                   reading < 2.0 * setpoint)
+
+
+def _recover(params: Params, state: RobustState, obs: Observation):
+    """RECOVER: back off turning toward the open side (only turn if backing off stalls
+    too), then WANDER from here."""
+    dtype = state.delta_heading_deg.dtype
+    spin = state.stall_count >= params["stall_cycles"]
+    backwards = -jnp.asarray(params["backoff_speed_mm_s"]).astype(jnp.int32)
+    turn = jnp.where(state.recover_left, params["recover_turn_deg"],
+                     -params["recover_turn_deg"])
+    state = state._replace(speed_mm_s=jnp.where(spin, 0, backwards).astype(jnp.int32),
+                           delta_heading_deg=turn.astype(dtype))
+    done = obs.time_ms - state.recover_started_ms > params["backoff_ms"]
+    return where_tree(done, seed.restart_wander(state, obs), state)
+
+
+class RobustController(Controller):
+    name = "robust"
+    description = ("the seed's FSM with stall recovery, a filtered derivative and a "
+                   "clamped capture")
+    parameters = PARAMETERS
+    cpp_source = "robustFollow.cpp"
+
+    def init(self, srand, dtype=jnp.float32) -> RobustState:
+        s = seed.init_fsm(srand, self.fsm, dtype)
+        zeros2 = jnp.zeros(2, dtype)
+        return RobustState(
+            mode=s.mode, speed_mm_s=s.speed_mm_s, delta_heading_deg=s.delta_heading_deg,
+            pid=PidState(zeros2, zeros2, jnp.zeros(2, bool)),
+            start_wander_x_mm=s.start_wander_x_mm, start_wander_y_mm=s.start_wander_y_mm,
+            wander_distance_mm=s.wander_distance_mm, started_random_ms=s.started_random_ms,
+            obstacle_left=s.obstacle_left, stall_count=jnp.int32(0),
+            recover_started_ms=jnp.int32(0), recover_left=jnp.bool_(False), rand=s.rand)
+
+    def transition(self, params: Params, state: RobustState, obs: Observation, draws):
+        """One call of the C++ twin's ``fire`` given the cycle's raw draws."""
+        fsm = self.fsm
+        readings = read_sectors(obs.sonar_mm, fsm)
+        stall_count = jnp.where(obs.stalled, state.stall_count + 1, 0).astype(jnp.int32)
+        enter = (state.mode != RECOVER) & (stall_count >= params["stall_cycles"])
+        state = state._replace(
+            mode=jnp.where(enter, RECOVER, state.mode).astype(jnp.int32),
+            stall_count=jnp.where(enter, 0, stall_count).astype(jnp.int32),
+            recover_started_ms=jnp.where(enter, obs.time_ms, state.recover_started_ms),
+            recover_left=jnp.where(enter, readings.left > readings.right,
+                                   state.recover_left))
+        branches = [None] * 6
+        branches[WANDER] = seed.wander(fsm, state, obs, readings,
+                                       seed.wander_distance_squared(state, obs))
+        branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
+        branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, readings, 1)
+        branches[OBSTACLE_INFRONT] = seed.obstacle_in_front(fsm, state, obs, readings)
+        branches[TURN_RANDOMLY] = seed.turn_randomly(fsm, state, obs, draws)
+        branches[RECOVER] = _recover(params, state, obs)
+        which = [state.mode == mode for mode in range(6)]
+        new = jax.tree.map(lambda *leaves: jnp.select(which, leaves, leaves[0]), *branches)
+        # A wall's filter and integrator are forgotten when its FOLLOW episode ends.
+        following = jnp.array([new.mode == FOLLOW_WALL_LEFT, new.mode == FOLLOW_WALL_RIGHT])
+        new = new._replace(pid=new.pid._replace(primed=new.pid.primed & following))
+        return new, Command(new.speed_mm_s, new.delta_heading_deg), readings, state
+
+    def step(self, params, state, obs):
+        new, command, readings, entered = self.transition(params, state, obs,
+                                                          draws(state.rand))
+        consumed = seed.seed_rand_calls(self.fsm, entered.mode, entered.started_random_ms,
+                                        obs, readings)
+        return new._replace(rand=crand.advance(state.rand, consumed)), command, readings
+
+    def header(self, values, notes):
+        lines = [
+            f"// Parameters tuned by mjxbot for the {self.name} wall-follower",
+            "// (mjxbot/aria_cpp/robustFollow.cpp). Generated from "
+            f"{notes['source']}; do not edit by hand.",
+            f"//   tuned with: {notes['command']}",
+            f"//   created: {notes['created']}",
+            "// Include it before robustFollow.cpp (or compile that file with",
+            "// -DMJXBOT_PARAMS_HEADER='\"this file\"'): RobustFSM's constructor reads these.",
+            "#ifndef MJXBOT_ROBUST_PARAMS_H",
+            "#define MJXBOT_ROBUST_PARAMS_H",
+            "",
+        ]
+        for p in self.parameters:
+            lines.append(f"#define MJXBOT_{p.name.upper()} {float(values[p.name]) + 0.0!r}"
+                         f"  // {p.unit}")
+        lines += ["", "#endif  // MJXBOT_ROBUST_PARAMS_H", ""]
+        return "\n".join(lines)
+
+
+ROBUST = RobustController()
