@@ -1,15 +1,17 @@
-// The report's controller (wanderAndAvoid.cpp and .h, compiled unchanged) connected to a
-// robot or MobileSim, with the standard ARIA main() the report leaves out and a task that
-// logs every cycle for `mjxbot mobilesim`.
+// The report's controller (wanderAndAvoid.cpp and .h, compiled unchanged), or with
+// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), connected to a robot or
+// MobileSim, with the standard ARIA main() the report leaves out and a task that logs
+// every cycle for `mjxbot mobilesim`.
 //
 // usage: mobilesim_controller -mjxbotLog FILE -mjxbotCycles N [-mjxbotSrand S]
-//            [-mjxbotGains P I D I_MIN I_MAX] [-mjxbotHeader TEXT]... [ARIA options]
+//            [-mjxbotParam NAME VALUE]... [-mjxbotHeader TEXT]... [ARIA options]
 //   e.g. ARIA options -rh localhost -rrtp 8101 for MobileSim on port 8101.
-// Gains: the seed's own (its constructor), then those of the header named by
-// -DMJXBOT_GAINS_HEADER at compile time (an `mjxbot export` header), then -mjxbotGains.
-// Without -mjxbotSrand, rand() keeps its default seed, as in the report.
+// Parameters (mjxbot's names: p i d i_min i_max for the seed): the controller's own (its
+// constructor), then those of the header named by -DMJXBOT_GAINS_HEADER at compile time
+// (an `mjxbot export` header), then -mjxbotParam. Without -mjxbotSrand, rand() keeps its
+// default seed, as in the report.
 //
-// The log is text: '#' lines (format, gains, the -mjxbotHeader texts, the column names),
+// The log is text: '#' lines (format, parameters, the -mjxbotHeader texts, the columns),
 // one line per cycle, and "# end" after the last cycle. A cycle line is written by a user
 // task, after the action handler and the state reflector, so it holds this cycle's sonar
 // and odometry, the FSM's state after fire(), its sector readings and its command.
@@ -17,26 +19,63 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Aria.h>
 
 #include "mjxbot_sim.h"
+#ifdef MJXBOT_ROBUST
+#include "robustFollow.h"
+typedef RobustFSM Controller;
+#else
 #include "wanderAndAvoid.h"
 #ifdef MJXBOT_GAINS_HEADER
 #include MJXBOT_GAINS_HEADER
 #endif
-
+typedef FSM Controller;
 // The seed's PID globals, defined in wanderAndAvoid.cpp.
 extern double pGain, iGain, dGain, iMin, iMax;
+#endif
 
 namespace {
 
 const int LOGGED_SONARS = 24;  // the transducers MobileSim simulates
 
+#ifdef MJXBOT_ROBUST
+bool setParameter(Controller *fsm, const char *name, double value) {
+    return fsm->setParameter(name, value);
+}
+
+void printParameters(const Controller *fsm, FILE *out) { fsm->printParameters(out); }
+#else
+struct SeedGain {
+    const char *name;
+    double *value;
+} const SEED_GAINS[] = {{"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_min", &iMin},
+                        {"i_max", &iMax}};
+
+bool setParameter(Controller *, const char *name, double value) {
+    for (const SeedGain &gain : SEED_GAINS) {
+        if (strcmp(gain.name, name) == 0) {
+            *gain.value = value;
+            return true;
+        }
+    }
+    return false;
+}
+
+void printParameters(const Controller *, FILE *out) {
+    for (const SeedGain &gain : SEED_GAINS) {
+        fprintf(out, "%s%s=%.17g", gain.name == SEED_GAINS[0].name ? "" : " ", gain.name,
+                *gain.value);
+    }
+}
+#endif
+
 class CycleLog {
 public:
-    CycleLog(ArRobot *robot, FSM *fsm, mjxbot::SimStat *sim, FILE *out, long cycles)
+    CycleLog(ArRobot *robot, Controller *fsm, mjxbot::SimStat *sim, FILE *out, long cycles)
         : myRobot(robot), myFsm(fsm), mySim(sim), myOut(out), myCycles(cycles), myCount(0),
           myTask(this, &CycleLog::cycle) {}
 
@@ -45,8 +84,9 @@ public:
 
     void header(const std::vector<std::string> &notes) {
         fprintf(myOut, "# mjxbot-mobilesim-log 1\n");
-        fprintf(myOut, "# gains: %.17g %.17g %.17g %.17g %.17g\n", pGain, iGain, dGain, iMin,
-                iMax);
+        fprintf(myOut, "# gains: ");
+        printParameters(myFsm, myOut);
+        fprintf(myOut, "\n");
         for (const std::string &note : notes) {
             fprintf(myOut, "# %s\n", note.c_str());
         }
@@ -91,7 +131,7 @@ private:
     }
 
     ArRobot *myRobot;
-    FSM *myFsm;
+    Controller *myFsm;
     mjxbot::SimStat *mySim;
     FILE *myOut;
     long myCycles;
@@ -102,7 +142,7 @@ private:
 
 void usage(const char *why) {
     fprintf(stderr, "mobilesim_controller: %s\nusage: mobilesim_controller -mjxbotLog FILE "
-                    "-mjxbotCycles N [-mjxbotSrand S] [-mjxbotGains P I D I_MIN I_MAX] "
+                    "-mjxbotCycles N [-mjxbotSrand S] [-mjxbotParam NAME VALUE]... "
                     "[-mjxbotHeader TEXT]... [ARIA options]\n", why);
     exit(2);
 }
@@ -114,8 +154,7 @@ int main(int argc, char **argv) {
     long cycles = 0;
     bool haveSrand = false;
     unsigned int srandSeed = 1;
-    bool haveGains = false;
-    double gains[5] = {0, 0, 0, 0, 0};
+    std::vector<std::pair<std::string, double> > params;
     std::vector<std::string> notes;
     std::vector<char *> ariaArgs(1, argv[0]);
     for (int i = 1; i < argc; i++) {
@@ -127,11 +166,9 @@ int main(int argc, char **argv) {
         } else if (strcmp(arg, "-mjxbotSrand") == 0 && i + 1 < argc) {
             haveSrand = true;
             srandSeed = static_cast<unsigned int>(strtoul(argv[++i], NULL, 10));
-        } else if (strcmp(arg, "-mjxbotGains") == 0 && i + 5 < argc) {
-            haveGains = true;
-            for (int k = 0; k < 5; k++) {
-                gains[k] = atof(argv[++i]);
-            }
+        } else if (strcmp(arg, "-mjxbotParam") == 0 && i + 2 < argc) {
+            const char *name = argv[++i];
+            params.push_back(std::make_pair(std::string(name), atof(argv[++i])));
         } else if (strcmp(arg, "-mjxbotHeader") == 0 && i + 1 < argc) {
             notes.push_back(argv[++i]);
         } else if (strncmp(arg, "-mjxbot", 7) == 0) {
@@ -168,16 +205,14 @@ int main(int argc, char **argv) {
     if (haveSrand) {
         srand(srandSeed);
     }
-    FSM fsm;  // the seed's constructor: its gains and the first wander distance
-#ifdef MJXBOT_GAINS_HEADER
+    Controller fsm;  // its constructor: its parameters and the first wander distance
+#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST)
     mjxbotApplyTunedGains();
 #endif
-    if (haveGains) {
-        pGain = gains[0];
-        iGain = gains[1];
-        dGain = gains[2];
-        iMin = gains[3];
-        iMax = gains[4];
+    for (size_t k = 0; k < params.size(); k++) {
+        if (!setParameter(&fsm, params[k].first.c_str(), params[k].second)) {
+            usage(("unknown parameter " + params[k].first).c_str());
+        }
     }
 
     mjxbot::SimStat sim(&robot);

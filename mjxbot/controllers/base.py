@@ -154,6 +154,7 @@ class Controller:
     parameters: tuple[Parameter, ...] = ()
     fsm: FsmParams = FsmParams()
     cpp_source: str | None = None  # its C++ twin in mjxbot/aria_cpp/, if it has one
+    cpp_define: str | None = None  # the macro that selects it in mobilesim_controller.cpp
 
     # --- parameters --------------------------------------------------------------------
 

@@ -113,7 +113,8 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     error = setpoint - reading
     capture = params["capture_mm"]
     clamped = jnp.clip(error, -capture, capture)
-    i_state = jnp.clip(pid.i_state[side] + error, -params["i_max"], params["i_max"])
+    i_prev = jnp.where(primed, pid.i_state[side], 0.0)
+    i_state = jnp.clip(i_prev + error, -params["i_max"], params["i_max"])
     output = params["p"] * clamped + params["i"] * i_state - params["d"] * rate
     turn = jnp.clip(output, -params["max_turn_deg"], params["max_turn_deg"])
     following = state._replace(
@@ -145,6 +146,7 @@ class RobustController(Controller):
                    "clamped capture")
     parameters = PARAMETERS
     cpp_source = "robustFollow.cpp"
+    cpp_define = "MJXBOT_ROBUST"
 
     def init(self, srand, dtype=jnp.float32) -> RobustState:
         s = seed.init_fsm(srand, self.fsm, dtype)
@@ -198,8 +200,8 @@ class RobustController(Controller):
             f"{notes['source']}; do not edit by hand.",
             f"//   tuned with: {notes['command']}",
             f"//   created: {notes['created']}",
-            "// Include it before robustFollow.cpp (or compile that file with",
-            "// -DMJXBOT_PARAMS_HEADER='\"this file\"'): RobustFSM's constructor reads these.",
+            "// Compile robustFollow.cpp with -DMJXBOT_GAINS_HEADER='\"this file\"': the",
+            "// constructor of RobustFSM then starts from these values.",
             "#ifndef MJXBOT_ROBUST_PARAMS_H",
             "#define MJXBOT_ROBUST_PARAMS_H",
             "",

@@ -9,8 +9,8 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from mjxbot import config, files, gains, provenance, sim, tables
-from mjxbot.commands import describe_gains, load_maps, physics_config
+from mjxbot import config, controllers, files, provenance, sim, tables
+from mjxbot.commands import describe_gains, load_maps, physics_config, resolve_gains
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
@@ -24,18 +24,21 @@ def run(args: argparse.Namespace) -> int:
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
-    chosen = gains.resolve(args.gains)
-    if chosen.variant != "seed":
-        raise InputError(f"--gains {args.gains} is for the '{chosen.variant}' controller; "
-                         "MobileSim runs the report's (seed) controller")
+    chosen, controller = resolve_gains(args)
+    if controllers.get(controller).cpp_source is None:
+        raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
+                         "so it cannot run in MobileSim")
+    chosen = chosen._replace(controller=controller)
     plan = session.Plan(
         maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
-        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen,
+        gains_label=args.gains or ("seed" if controller in ("seed", "fixed") else "defaults"),
         runtime_gains=args.runtime_gains)
     n_runs = len(plan.runs())
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
           f"{args.repeats} repeat(s)) of {args.seconds:g} s with "
-          f"{describe_gains(chosen.gains)}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"the {controller} controller, {describe_gains(chosen.gains, controller)}; "
+          f"MobileSim {toolchain.mobilesim}, ARIA "
           f"{toolchain.aria}; logs in {logs}", flush=True)
     bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
@@ -57,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
     for status in failed:
         sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
     scores = session.score_runs(plan, runs, statuses)
-    cfg = sim.SimConfig(physics=physics_config(args), start_mode="map")
+    cfg = sim.SimConfig(physics=physics_config(args), controller=controller,
+                        start_mode="map")
     robots = max(len(s) for s in plan.starts) * args.robots
     print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
           f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
@@ -78,8 +82,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
-            "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
-                         "gain_values": chosen.gains._asdict(), "starts": args.starts,
+            "settings": {"maps": [m.name for m in loaded], "controller": controller,
+                         "gains": args.gains, "gain_values": chosen.gains,
+                         "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
                          "runtime_gains": args.runtime_gains,
@@ -100,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
                            session.replayed_paths(plan, cfg, args.seed),
                            ("MobileSim (true pose)", "mjxbot (C MuJoCo replay)"),
-                           f"{describe_gains(chosen.gains)}, {args.seconds:g} s per run")
+                           f"{controller}: {describe_gains(chosen.gains, controller)}, "
+                           f"{args.seconds:g} s per run")
         print(f"wrote {args.plot}")
     return EXIT_FAILURE if failed else EXIT_OK
 

@@ -38,7 +38,8 @@ def metric_columns(per_run: dict) -> dict[str, np.ndarray]:
     """The compared metrics of a set of runs (or robots): name -> (n,) values."""
     out = {name: np.asarray(per_run[name], np.float64) for name, _ in COMPARED
            if not name.startswith("time_")}
-    times = np.asarray(per_run["time_in_state_s"], np.float64).reshape(-1, 5)
+    times = np.asarray(per_run["time_in_state_s"], np.float64)
+    times = times.reshape(-1, len(controllers.STATE_NAMES))
     for k, name in enumerate(controllers.STATE_NAMES):
         out[f"time_{name}_s"] = times[:, k]
     return out

@@ -1,7 +1,7 @@
 """The controller's per-cycle log from a MobileSim run, parsed and scored.
 
 The log (written by ``aria_cpp/mobilesim_controller.cpp``) is text: ``#`` lines first
-(``mjxbot-mobilesim-log 1``, ``gains: P I D I_MIN I_MAX``, ``key: value`` notes written by
+(``mjxbot-mobilesim-log 1``, ``gains: name=value ...``, ``key: value`` notes written by
 `mjxbot.mobilesim.runner`, ``columns: ...``), one whitespace-separated line per cycle, and
 ``# end: N cycles`` once the run finished. A log without the end line is a run that was
 cut short; its cycles still count.
@@ -40,7 +40,7 @@ class RunLog(NamedTuple):
 
     source: str
     header: dict[str, str]
-    gains: tuple[float, float, float, float, float]
+    gains: dict[str, float]  # the controller's parameters, by name
     columns: dict[str, np.ndarray]
     complete: bool  # the run reached its last cycle
 
@@ -96,12 +96,7 @@ def parse(text: str, source: str) -> RunLog:
                     raise InputError("unexpected columns (written by another version of "
                                      "the controller?)", source, number)
             elif key == "gains":
-                try:
-                    gains = tuple(float(v) for v in value.split())
-                except ValueError:
-                    gains = ()
-                if len(gains) != 5 or not np.all(np.isfinite(gains)):
-                    raise InputError("gains: expected five finite numbers", source, number)
+                gains = _parameters(value, source, number)
             elif key == "end":
                 complete = True
             else:
@@ -134,6 +129,27 @@ def parse(text: str, source: str) -> RunLog:
         raise InputError("the log holds a value that is not finite", source)
     data = {name: table[:, k] for k, name in enumerate(COLUMNS)}
     return RunLog(source, header, gains, data, complete)
+
+
+SEED_NAMES = ("p", "i", "d", "i_min", "i_max")
+
+
+def _parameters(text: str, source: str, number: int) -> dict[str, float]:
+    """``name=value ...``, or the first format's five seed gains ``P I D I_MIN I_MAX``."""
+    items = text.split()
+    try:
+        if items and all("=" not in item for item in items):
+            if len(items) != len(SEED_NAMES):
+                raise ValueError
+            values = dict(zip(SEED_NAMES, map(float, items)))
+        else:
+            values = {k: float(v) for k, v in (item.split("=", 1) for item in items)}
+    except ValueError:
+        raise InputError("gains: expected name=value pairs (or the seed's five numbers)",
+                         source, number) from None
+    if not values or not np.all(np.isfinite(list(values.values()))):
+        raise InputError("gains: expected finite numbers", source, number)
+    return values
 
 
 def load(path: str | Path) -> RunLog:

@@ -51,17 +51,17 @@ class RunSpec:
 
 
 def controller_command(controller: Path, log: Path, cycles: int, srand: int | None = None,
-                       gains: tuple[float, ...] | None = None,
+                       gains: dict[str, float] | None = None,
                        notes: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The controller's options: its log, its length, ``srand`` (None: rand()'s default
-    seed, as in the report), gains passed at run time (None: the compiled-in ones) and
-    "key: value" notes for the log's header."""
+    seed, as in the report), parameters passed at run time by name (None: the compiled-in
+    ones) and "key: value" notes for the log's header."""
     args = [str(Path(controller).resolve()), "-mjxbotLog", str(Path(log).resolve()),
             "-mjxbotCycles", str(cycles)]
     if srand is not None:
         args += ["-mjxbotSrand", str(srand)]
-    if gains is not None:
-        args += ["-mjxbotGains", *(repr(float(g)) for g in gains)]
+    for name, value in (gains or {}).items():
+        args += ["-mjxbotParam", name, repr(float(value))]
     for note in notes:
         args += ["-mjxbotHeader", note]
     return tuple(args)

@@ -18,7 +18,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import aria_header, config, evaluate, files, gains, maps, sim, units, world
+from mjxbot import (
+    aria_header,
+    config,
+    controllers,
+    evaluate,
+    files,
+    gains,
+    maps,
+    sim,
+    units,
+    world,
+)
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, runlog, runner, tools
@@ -78,18 +89,21 @@ def _spec_notes(plan: Plan, run: Run) -> tuple[str, ...]:
     return (f"run: {run.name(m)}", f"map: {m.name}", f"map_source: {m.source}",
             f"start: {x:.0f} {y:.0f} {th:.6f}", f"start_index: {run.start_index}",
             f"repeat: {run.repeat}", f"srand: {run.repeat + 1}",
-            f"gains_label: {plan.gains_label}", f"cycles: {plan.cycles}")
+            f"controller: {plan.chosen.controller}", f"gains_label: {plan.gains_label}",
+            f"cycles: {plan.cycles}")
 
 
-def _reusable(log_path: Path, notes: tuple[str, ...], expected_gains) -> bool:
-    """A complete log of the same run (map, start, repeat, gains, length)."""
+def _reusable(log_path: Path, notes: tuple[str, ...], expected: dict[str, float]) -> bool:
+    """A complete log of the same run (map, start, repeat, controller, gains, length)."""
     try:
         log = runlog.load(log_path)
     except InputError:
         return False
     wanted = dict(note.split(": ", 1) for note in notes)
     return (log.complete and all(log.header.get(k) == v for k, v in wanted.items())
-            and np.allclose(log.gains, expected_gains, rtol=1e-12, atol=0.0))
+            and set(log.gains) == set(expected)
+            and all(np.isclose(log.gains[k], v, rtol=1e-12, atol=0.0)
+                    for k, v in expected.items()))
 
 
 def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool,
@@ -101,14 +115,15 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
     flight (KeyboardInterrupt is re-raised); complete logs stay for a later ``reuse``.
     """
     logs.mkdir(parents=True, exist_ok=True)
+    ctl = controllers.get(plan.chosen.controller)
     header = None
     if plan.chosen.record and not plan.runtime_gains:
-        header = logs / "tuned_gains.h"
+        header = logs / f"tuned_{ctl.name}.h"
         files.write_atomic(header, aria_header.aria_header(plan.chosen, plan.gains_label)
                            .encode())
-    controller = tools.build_controller(toolchain, logs / "build", header)
-    g = plan.chosen.gains
-    expected = tuple(float(v) for v in (g.p, g.i, g.d, g.i_min, g.i_max))
+    controller = tools.build_controller(toolchain, logs / "build", ctl.cpp_source,
+                                        ctl.cpp_define, header)
+    expected = {k: float(v) for k, v in plan.chosen.gains.items()}
     runtime = expected if plan.runtime_gains else None
     specs, statuses, todo = [], [], []
     reused = 0

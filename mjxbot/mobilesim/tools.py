@@ -1,4 +1,4 @@
-"""Finding ARIA, MobileSim, Xvfb and g++, and building the report's controller against ARIA.
+"""Finding ARIA, MobileSim, Xvfb and g++, and building a controller's C++ against ARIA.
 
 ARIA is a folder with ``include/`` (``Aria.h`` directly, as the official package installs
 it, or under ``include/Aria/`` as AriaCoda builds it) and ``lib/libAria.so``. MobileSim is
@@ -23,8 +23,8 @@ from mjxbot.errors import InputError
 
 OFFICIAL_ARIA = Path("/usr/local/Aria")
 OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
-CONTROLLER_SOURCES = ("mobilesim_controller.cpp", "wanderAndAvoid.cpp")
-HEADERS = ("wanderAndAvoid.h", "mjxbot_sim.h", "linux_prelude.h")
+CONTROLLER_MAIN = "mobilesim_controller.cpp"
+HEADERS = ("wanderAndAvoid.h", "robustFollow.h", "mjxbot_sim.h", "linux_prelude.h")
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR, or install "
                 "the official packages")
 
@@ -121,10 +121,10 @@ def _source_dir():
 
 
 def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...],
-           gains_header: Path | None = None) -> Path:
+           gains_header: Path | None = None, defines: tuple[str, ...] = ()) -> Path:
     """A program of ``sources`` linked against ARIA, cached by content."""
     src_dir = _source_dir()
-    digest = hashlib.sha256(str(tools.aria).encode())
+    digest = hashlib.sha256(str(tools.aria).encode() + " ".join(defines).encode())
     for source in sources + HEADERS:
         digest.update((src_dir / source).read_bytes())
     if gains_header is not None:
@@ -138,6 +138,7 @@ def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...
                    str(src / "linux_prelude.h"), f"-I{src}", *tools.include_flags()]
         if gains_header is not None:
             command.append(f'-DMJXBOT_GAINS_HEADER="{Path(gains_header).resolve()}"')
+        command += [f"-D{define}" for define in defines]
         partial = exe.with_name(exe.name + ".partial")
         command += ["-o", str(partial), *(str(src / n) for n in sources),
                     f"-L{tools.aria / 'lib'}", "-lAria", "-lpthread", "-ldl", "-lrt",
@@ -151,11 +152,13 @@ def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...
     return exe
 
 
-def build_controller(tools: Toolchain, build_dir: Path, gains_header: Path | None = None
-                     ) -> Path:
-    """The report's controller linked against ARIA, with the gains of an `mjxbot export`
-    header compiled in (or the seed's own gains without one)."""
-    return _build(tools, build_dir, "controller", CONTROLLER_SOURCES, gains_header)
+def build_controller(tools: Toolchain, build_dir: Path, source: str,
+                     define: str | None = None, gains_header: Path | None = None) -> Path:
+    """A controller's C++ (``source`` in aria_cpp/, compiled with ``define``) in the
+    MobileSim program, linked against ARIA, with the parameters of an `mjxbot export`
+    header compiled in (or the controller's own defaults without one)."""
+    return _build(tools, build_dir, f"controller-{Path(source).stem}",
+                  (CONTROLLER_MAIN, source), gains_header, (define,) if define else ())
 
 
 def build_probe(tools: Toolchain, build_dir: Path) -> Path:

@@ -1,5 +1,6 @@
-// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp)
-// uses, for the cycle-by-cycle comparison in tests/test_seed_faithful.py. Written for these
+// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp) and
+// the robust one (robustFollow.cpp) use, for the cycle-by-cycle comparisons in
+// tests/test_seed_faithful.py and tests/test_robust_faithful.py. Written for these
 // tests from the documented semantics (the reference notes aria-mobilesim.md, §1); it is
 // not ARIA. Units are ARIA's: mm, degrees, ms.
 #ifndef MJXBOT_TESTS_ARIA_STUB_H
@@ -62,7 +63,7 @@ class ArRobot {
 public:
     static const int NUM_SONAR = 32;
 
-    ArRobot() : myX(0), myY(0), myTh(0) {
+    ArRobot() : myX(0), myY(0), myTh(0), myStalled(false) {
         // Mounting headings `th` of the SonarUnit table of peoplebot-sh.p (deg, robot frame,
         // counter-clockwise from forward) = mjxbot.peoplebot.SONAR_TABLE[:, 2].
         static const double kSonarTh[NUM_SONAR] = {
@@ -97,6 +98,11 @@ public:
         return closest == -1 ? -1 : mySonarRange[closest];
     }
 
+    // The stall flags of the robot's last packet (the harness sets both at once).
+    bool isLeftMotorStalled() const { return myStalled; }
+    bool isRightMotorStalled() const { return myStalled; }
+    void setStalled(bool stalled) { myStalled = stalled; }
+
     double getX() const { return myX; }
     double getY() const { return myY; }
     double getTh() const { return myTh; }
@@ -110,6 +116,7 @@ private:
     double mySonarTh[NUM_SONAR];
     int mySonarRange[NUM_SONAR];
     double myX, myY, myTh;
+    bool myStalled;
 };
 
 // What an action asks of the robot this cycle.

@@ -1,0 +1,219 @@
+// mjxbot's "robust" wall-follower (see robustFollow.h). Compiled against ARIA (or the test
+// stand-in). Its parameters start at mjxbot's defaults; an `mjxbot export` header named by
+// -DMJXBOT_GAINS_HEADER="file" at compile time replaces them, and setParameter() at run
+// time.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include <Aria.h>
+
+#include "robustFollow.h"
+#ifdef MJXBOT_GAINS_HEADER
+#include MJXBOT_GAINS_HEADER
+#endif
+
+namespace {
+
+// The seed's randomBetween: rand() % (max - min + 1) + min.
+int robustRandomBetween(int min, int max) {
+    return rand() % (max - min + 1) + min;
+}
+
+double clampTo(double value, double low, double high) {
+    return value < low ? low : (value > high ? high : value);
+}
+
+}  // namespace
+
+RobustFSM::RobustFSM() : ArAction("RobustFSM") {
+    pGain = 0.2;
+    iGain = 0.0;
+    dGain = 2.0;
+    iMax = 0.0;
+    smoothing = 0.5;
+    captureMm = 150.0;
+    maxTurnDeg = 30.0;
+    stallCycles = 5.0;
+    backoffMs = 1500.0;
+    backoffSpeedMmS = 200.0;
+    recoverTurnDeg = 30.0;
+#ifdef MJXBOT_GAINS_HEADER
+    pGain = MJXBOT_P;
+    iGain = MJXBOT_I;
+    dGain = MJXBOT_D;
+    iMax = MJXBOT_I_MAX;
+    smoothing = MJXBOT_SMOOTHING;
+    captureMm = MJXBOT_CAPTURE_MM;
+    maxTurnDeg = MJXBOT_MAX_TURN_DEG;
+    stallCycles = MJXBOT_STALL_CYCLES;
+    backoffMs = MJXBOT_BACKOFF_MS;
+    backoffSpeedMmS = MJXBOT_BACKOFF_SPEED_MM_S;
+    recoverTurnDeg = MJXBOT_RECOVER_TURN_DEG;
+#endif
+    currentState = WANDER;
+    startWanderX = 0;
+    startWanderY = 0;
+    wanderDistance = robustRandomBetween(500, 1500);
+    speed = FULL_SPEED;
+    deltaHeading = 0;
+    leftSonar = rightSonar = frontSonar = 0;
+    obstacleLeft = false;
+    recoverLeft = false;
+    stallCount = 0;
+    for (int side = 0; side < 2; side++) {
+        filtered[side] = 0;
+        iState[side] = 0;
+        primed[side] = false;
+    }
+}
+
+bool RobustFSM::setParameter(const char *name, double value) {
+    struct Entry {
+        const char *name;
+        double *field;
+    } entries[] = {
+        {"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_max", &iMax},
+        {"smoothing", &smoothing}, {"capture_mm", &captureMm},
+        {"max_turn_deg", &maxTurnDeg}, {"stall_cycles", &stallCycles},
+        {"backoff_ms", &backoffMs}, {"backoff_speed_mm_s", &backoffSpeedMmS},
+        {"recover_turn_deg", &recoverTurnDeg},
+    };
+    for (const Entry &entry : entries) {
+        if (strcmp(entry.name, name) == 0) {
+            *entry.field = value;
+            return true;
+        }
+    }
+    return false;
+}
+
+void RobustFSM::printParameters(FILE *out) const {
+    fprintf(out, "p=%.17g i=%.17g d=%.17g i_max=%.17g smoothing=%.17g capture_mm=%.17g "
+                 "max_turn_deg=%.17g stall_cycles=%.17g backoff_ms=%.17g "
+                 "backoff_speed_mm_s=%.17g recover_turn_deg=%.17g",
+            pGain, iGain, dGain, iMax, smoothing, captureMm, maxTurnDeg, stallCycles,
+            backoffMs, backoffSpeedMmS, recoverTurnDeg);
+}
+
+// The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
+// reading's change; the first cycle of a wall starts the filter (no derivative kick).
+double RobustFSM::followPid(int side, double reading) {
+    double old = filtered[side];
+    double now = primed[side] ? old + smoothing * (reading - old) : reading;
+    double rate = primed[side] ? now - old : 0.0;
+    double error = FOLLOW_WALL_DISTANCE - reading;
+    double integral = clampTo((primed[side] ? iState[side] : 0.0) + error, -iMax, iMax);
+    double output = pGain * clampTo(error, -captureMm, captureMm) + iGain * integral -
+                    dGain * rate;
+    filtered[side] = now;
+    iState[side] = integral;
+    primed[side] = true;
+    return clampTo(output, -maxTurnDeg, maxTurnDeg);
+}
+
+void RobustFSM::restartWander() {
+    currentState = WANDER;
+    startWanderX = myRobot->getX();
+    startWanderY = myRobot->getY();
+}
+
+ArActionDesired *RobustFSM::fire(ArActionDesired) {
+    leftSonar = myRobot->getClosestSonarRange(-20, 100);
+    rightSonar = myRobot->getClosestSonarRange(-100, 20);
+    frontSonar = myRobot->getClosestSonarRange(-20, 20);
+    double dx = myRobot->getX() - startWanderX, dy = myRobot->getY() - startWanderY;
+    double currentDistance = sqrt(dx * dx + dy * dy);
+
+    bool stalled = myRobot->isLeftMotorStalled() || myRobot->isRightMotorStalled();
+    stallCount = stalled ? stallCount + 1 : 0;
+    if (currentState != RECOVER && stallCount >= stallCycles) {
+        currentState = RECOVER;
+        stallCount = 0;
+        startedRecover.setToNow();
+        recoverLeft = leftSonar > rightSonar;  // toward the more open side
+    }
+
+    switch (currentState) {
+    case WANDER:
+        speed = FULL_SPEED;
+        deltaHeading = 0;
+        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
+            currentState = OBSTACLE_INFRONT;
+            obstacleLeft = leftSonar < rightSonar;
+        } else if (leftSonar < FIND_WALL_DISTANCE) {
+            currentState = FOLLOW_WALL_LEFT;
+        } else if (rightSonar < FIND_WALL_DISTANCE) {
+            currentState = FOLLOW_WALL_RIGHT;
+        }
+        if (currentState == WANDER && currentDistance > wanderDistance) {
+            currentState = TURN_RANDOMLY;
+            startedRandom.setToNow();
+        }
+        break;
+
+    case OBSTACLE_INFRONT:
+        speed = 0;
+        deltaHeading = obstacleLeft ? -30 : 30;
+        if (frontSonar >= OBSTACLE_DISTANCE + 1000) {
+            restartWander();
+        }
+        break;
+
+    case TURN_RANDOMLY:
+        speed = 0;
+        deltaHeading = robustRandomBetween(20, 160);
+        if (robustRandomBetween(0, 1) == 0) {
+            deltaHeading = -deltaHeading;
+        }
+        if (startedRandom.mSecSince() > 2000) {
+            restartWander();
+            wanderDistance = robustRandomBetween(500, 1500);
+        }
+        break;
+
+    case FOLLOW_WALL_LEFT:
+    case FOLLOW_WALL_RIGHT: {
+        bool left = currentState == FOLLOW_WALL_LEFT;
+        double reading = left ? leftSonar : rightSonar;
+        speed = FULL_SPEED;
+        if (reading < 2 * FOLLOW_WALL_DISTANCE) {
+            double turn = followPid(left ? 0 : 1, reading);
+            deltaHeading = left ? -turn : turn;
+        } else {
+            restartWander();
+            wanderDistance = robustRandomBetween(500, 1500);
+        }
+        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
+            currentState = OBSTACLE_INFRONT;
+            speed = 0;
+            deltaHeading = 0;
+            obstacleLeft = leftSonar < rightSonar;
+        }
+        break;
+    }
+
+    case RECOVER:
+        // Back off turning toward the open side; if backing off stalls too, only turn.
+        speed = stallCount >= stallCycles ? 0 : -static_cast<int>(backoffSpeedMmS);
+        deltaHeading = recoverLeft ? recoverTurnDeg : -recoverTurnDeg;
+        if (startedRecover.mSecSince() > backoffMs) {
+            restartWander();
+        }
+        break;
+    }
+
+    // A wall's filter and integrator are forgotten when its FOLLOW episode ends.
+    if (currentState != FOLLOW_WALL_LEFT) {
+        primed[0] = false;
+    }
+    if (currentState != FOLLOW_WALL_RIGHT) {
+        primed[1] = false;
+    }
+
+    desiredState.reset();
+    desiredState.setVel(speed);
+    desiredState.setDeltaHeading(deltaHeading);
+    return &desiredState;
+}

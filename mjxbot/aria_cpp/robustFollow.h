@@ -1,0 +1,68 @@
+// mjxbot's "robust" wall-follower for ARIA: the seed's FSM (wanderAndAvoid.cpp) with stall
+// recovery, a filtered derivative and a clamped capture. It is the C++ twin of
+// mjxbot/controllers/robust.py, cycle for cycle (tests/test_robust_faithful.py).
+// Units are ARIA's: mm, degrees, ms.
+#ifndef MJXBOT_ROBUST_FOLLOW_H
+#define MJXBOT_ROBUST_FOLLOW_H
+
+class RobustFSM : public ArAction {
+public:
+    RobustFSM();
+    virtual ~RobustFSM() {}
+    virtual ArActionDesired *fire(ArActionDesired currentDesired);
+    // Sets a parameter by its mjxbot name; false for an unknown name.
+    bool setParameter(const char *name, double value);
+    // Writes "name=value" for every parameter, separated by spaces.
+    void printParameters(FILE *out) const;
+
+    ArActionDesired desiredState;
+
+    enum state {
+        WANDER,
+        FOLLOW_WALL_LEFT,
+        FOLLOW_WALL_RIGHT,
+        OBSTACLE_INFRONT,
+        TURN_RANDOMLY,
+        RECOVER
+    };
+
+    // Parameters (mjxbot's names in the comments).
+    double pGain;  // p
+    double iGain;  // i
+    double dGain;  // d
+    double iMax;  // i_max: the integrator is clamped to [-iMax, iMax]
+    double smoothing;  // smoothing: weight of the new reading in the derivative's filter
+    double captureMm;  // capture_mm: the P term sees the error clamped to +-captureMm
+    double maxTurnDeg;  // max_turn_deg: the heading change while following is clamped
+    double stallCycles;  // stall_cycles: stalled cycles in a row that start a recovery
+    double backoffMs;  // backoff_ms: how long a recovery lasts
+    double backoffSpeedMmS;  // backoff_speed_mm_s: reverse speed while recovering
+    double recoverTurnDeg;  // recover_turn_deg: heading change a cycle while recovering
+
+    int speed;  // mm/s
+    double deltaHeading;  // deg
+    double leftSonar, rightSonar, frontSonar;
+    state currentState;
+    double startWanderX, startWanderY;
+    double wanderDistance;
+    ArTime startedRandom;
+    ArTime startedRecover;
+    bool obstacleLeft;
+    bool recoverLeft;  // the recovery turns left (counter-clockwise)
+    int stallCount;  // stalled cycles in a row
+    // Per side (0 left, 1 right): filtered reading, integrator, filter holds this wall.
+    double filtered[2];
+    double iState[2];
+    bool primed[2];
+
+    static const int FULL_SPEED = 500;
+    static const int OBSTACLE_DISTANCE = 100;
+    static const int FIND_WALL_DISTANCE = 1000;
+    static const int FOLLOW_WALL_DISTANCE = 500;
+
+private:
+    double followPid(int side, double reading);
+    void restartWander();
+};
+
+#endif  // MJXBOT_ROBUST_FOLLOW_H
