@@ -38,7 +38,7 @@ SHORT_LOG = DATA / "map1-seed-30s.log"
 def test_a_real_log_parses_with_its_header_and_every_cycle():
     log = runlog.load(SHORT_LOG)
     assert log.complete and log.cycles == 300
-    assert log.gains == tuple(float(v) for v in controllers.SEED_GAINS.values())
+    assert log.gains == controllers.SEED_GAINS
     assert log.header["map"] == "map1" and log.header["start"].startswith("5000 2000")
     np.testing.assert_array_equal(log.columns["cycle"], np.arange(300))
     pose = log.true_pose()

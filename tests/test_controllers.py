@@ -1,0 +1,186 @@
+"""Controllers as plug-ins: the registry, a user's own file, and what the robust
+controller adds to the seed's FSM (stall recovery, capture, derivative filter)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjxbot import aria_header, cli, config, controllers, gains
+from mjxbot.controllers import (
+    FOLLOW_WALL_LEFT,
+    OBSTACLE_INFRONT,
+    RECOVER,
+    ROBUST,
+    WANDER,
+    Observation,
+)
+from mjxbot.errors import InputError
+
+ROOT = Path(__file__).parent.parent
+EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
+
+
+def test_builtin_controllers_are_named_once():
+    assert tuple(controllers.BUILTIN) == config.CONTROLLER_NAMES
+    for ctl in controllers.BUILTIN.values():
+        assert ctl.check(ctl.defaults()) is None
+        assert len(set(ctl.names)) == len(ctl.names)
+    with pytest.raises(InputError, match="unknown controller 'magic'"):
+        controllers.get("magic")
+
+
+def test_a_controller_file_loads_and_bad_ones_are_refused_in_one_line(tmp_path):
+    example = controllers.get(str(EXAMPLE))
+    assert example.name == "p_follower" and example.names == ("p", "speed_mm_s")
+    cases = {"missing.py": None, "broken.py": "def (:\n", "empty.py": "x = 1\n",
+             "wrong.py": "CONTROLLER = 3\n"}
+    for name, text in cases.items():
+        path = tmp_path / name
+        if text is not None:
+            path.write_text(text)
+        with pytest.raises(InputError) as err:
+            controllers.get(str(path))
+        assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
+
+
+def test_a_user_controller_runs_from_the_command_line(capsys, tmp_path):
+    out = tmp_path / "replay.json"
+    code = cli.main(["replay", "--controller", str(EXAMPLE), "--map", "map2", "--seconds",
+                     "3", "--json", str(out)])
+    assert code == 0
+    record = json.loads(out.read_text())
+    assert record["controller"] == str(EXAMPLE)
+    assert record["gains"] == controllers.get(str(EXAMPLE)).defaults()
+
+
+def test_gains_for_another_controller_are_refused(capsys):
+    assert cli.main(["replay", "--controller", "robust", "--gains", "seed", "--map",
+                     "map1", "--seconds", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "robust" in err
+
+
+# --- the robust controller, one cycle at a time -------------------------------------------
+
+@jax.jit
+def run(params, sonar, stalled, time_ms):
+    """ROBUST over cycles with fixed odometry; per cycle: mode, speed, heading change."""
+    def body(state, xs):
+        s, st, t = xs
+        obs = Observation(s, jnp.float32(0), jnp.float32(0), jnp.float32(0), t, st)
+        state, cmd, _ = ROBUST.step(params, state, obs)
+        return state, (state.mode, cmd.speed_mm_s, cmd.delta_heading_deg)
+
+    return jax.lax.scan(body, ROBUST.init(jnp.uint32(1)), (sonar, stalled, time_ms))[1]
+
+
+def sonar_with(left=5000, right=5000, front=5000, n=1):
+    """(n, 32) ranges: the left-only sonars at ``left``, the right-only at ``right``, the
+    two front ones (in every sector) at ``front``."""
+    s = np.full((n, 32), 5000.0, np.float32)
+    s[:, [0, 1, 2]] = left  # 90, 50, 30 deg
+    s[:, [5, 6, 7]] = right  # -30, -50, -90 deg
+    s[:, [3, 4]] = front  # +-10 deg
+    return s
+
+
+def params(**changes):
+    return {k: jnp.float32(v) for k, v in (ROBUST.defaults() | changes).items()}
+
+
+def test_a_stalled_robot_backs_off_turns_toward_open_space_and_wanders_on():
+    p = params(stall_cycles=4, backoff_ms=1000)
+    n = 40
+    sonar = sonar_with(left=3000, right=700, front=3000, n=n)  # more room on the left
+    stalled = np.zeros(n, bool)
+    stalled[:4] = True  # the wall stops it for 4 cycles; backing off is free
+    mode, speed, turn = map(np.asarray, run(p, sonar, stalled, 100 * np.arange(n)))
+    assert mode[2] != RECOVER and mode[3] == RECOVER  # on the 4th stalled cycle
+    recovering = mode == RECOVER
+    assert recovering.sum() == 11  # 1000 ms after it began (strictly more than 1000)
+    assert (speed[recovering] == -200).all()  # backing off
+    assert (turn[recovering] == 30.0).all()  # toward the open left
+    after = np.flatnonzero(recovering)[-1] + 1
+    assert mode[after] != RECOVER  # then the FSM goes on
+
+
+def test_backing_off_into_something_turns_on_the_spot():
+    p = params(stall_cycles=3, backoff_ms=3000)
+    n = 20
+    stalled = np.ones(n, bool)  # it is stalled whatever it does
+    mode, speed, _ = map(np.asarray, run(p, sonar_with(n=n), stalled, 100 * np.arange(n)))
+    recovering = np.flatnonzero(mode == RECOVER)
+    assert speed[recovering[0]] == -200 and speed[recovering[1]] == -200
+    assert (speed[recovering[3:]] == 0).all()  # 3 more stalled cycles: turning only
+
+
+def test_capture_is_limited_and_has_no_derivative_kick():
+    n = 6
+    readings = np.array([990, 980, 970, 960, 950, 940], np.float32)
+    sonar = sonar_with(n=n)
+    sonar[:, [0, 1, 2]] = readings[:, None]  # a wall on the left, 1 m away and nearing
+    mode, _, turn = map(np.asarray, run(params(), sonar, np.zeros(n, bool),
+                                        100 * np.arange(n)))
+    assert mode[0] == FOLLOW_WALL_LEFT
+    # First cycle of the wall: P on the clamped error only, no derivative of a jump
+    # from 0 (the seed's kick would be d * 990 = 1980 deg).
+    assert turn[1] == pytest.approx(-(-0.2 * 150.0))
+    # Nearing at 10 mm a cycle: the derivative (on the filtered reading) opposes the turn.
+    assert abs(turn[-1]) < abs(turn[1])
+    seed_turn = 0.2 * (500 - 990)  # the seed's P term alone with the same gain
+    assert abs(turn[1]) < abs(seed_turn) / 3
+
+
+def test_an_obstacle_ahead_still_stops_the_robot():
+    n = 3
+    sonar = sonar_with(front=800, n=n)
+    mode, speed, _ = map(np.asarray, run(params(), sonar, np.zeros(n, bool),
+                                         100 * np.arange(n)))
+    assert mode[0] == OBSTACLE_INFRONT and speed[1] == 0
+    assert WANDER not in mode[:2]
+
+
+# --- parameters out: the gains file and the C++ header ---------------------------------------
+
+def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
+    values = ROBUST.defaults() | {"p": 0.31, "capture_mm": 123.0, "stall_cycles": 7.0}
+    record = gains.record(values, "robust", 100, None, None,
+                          {"software": {}, "device": "test", "created": "now"}, "test", [])
+    path = tmp_path / "robust.json"
+    gains.write(path, record)
+    loaded = gains.load(path)
+    assert loaded.controller == "robust" and loaded.gains == values
+    header = aria_header.aria_header(loaded, "robust.json")
+    for name, value in values.items():
+        assert f"#define MJXBOT_{name.upper()} {float(value)!r}" in header
+    gxx = shutil.which("g++")
+    if gxx is None:
+        pytest.skip("g++ is not on PATH: the header cannot be compiled into robustFollow.cpp")
+    (tmp_path / "robust.h").write_text(header)
+    exe = tmp_path / "harness"
+    subprocess.run([gxx, "-std=c++17", f'-DMJXBOT_GAINS_HEADER="{tmp_path / "robust.h"}"',
+                    "-I", str(ROOT / "tests" / "seed_cpp"), "-I",
+                    str(ROOT / "mjxbot" / "aria_cpp"), "-o", str(exe),
+                    str(ROOT / "tests" / "seed_cpp" / "robust_harness.cpp")], check=True)
+    first = subprocess.run([str(exe), "1"], input="", capture_output=True, text=True,
+                           check=True).stdout.splitlines()[0]
+    compiled = {k: float(v) for k, v in (item.split("=") for item in first[2:].split())}
+    assert compiled == values
+
+
+def test_a_robust_gains_file_missing_a_parameter_names_it(tmp_path):
+    record = gains.record(ROBUST.defaults(), "robust", 100, None, None,
+                          {"software": {}, "device": "test", "created": "now"}, "test", [])
+    del record["gains"]["backoff_ms"]
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(record))
+    with pytest.raises(InputError, match=r"gains\.backoff_ms is missing"):
+        gains.load(path)
