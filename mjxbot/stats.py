@@ -1,0 +1,232 @@
+"""Uncertainty of batch results: intervals of ratios between two gain sets run on the
+same seeds, robust companions of the means, and binomial intervals of stuck rates.
+
+Two gain sets evaluated in one batch meet the same robots (start poses, random draws), so
+their per-robot results come in pairs. A ratio of means is then bootstrapped over robots,
+*paired*: each resample draws robot indices once and takes both gain sets' results of
+those robots, so the robot-to-robot spread they share (a hard start, an unlucky draw)
+cancels in the ratio instead of widening it. With several maps the robots are resampled
+within each map (stratified), as the batch drew them. The interval is the percentile
+interval of the resampled ratios; resampling is seeded, so the same data give the same
+interval. For a handful of pairs (a MobileSim check: three starts per map) a bootstrap has
+too few distinct resamples; `paired_ratio_t` gives a delta-method interval with Student's
+t instead.
+
+Per-robot metrics have heavy tails: the few robots that wedge against a wall for good
+carry errors tens of times the others'. Beside every mean this module therefore gives the
+median and the mean over the robots that never got stuck, and the stuck rate with its
+Wilson score interval.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from statistics import NormalDist
+
+import numpy as np
+
+LEVEL = 0.95
+RESAMPLES = 2000
+SEED = 19  # fixed: the same data give the same interval
+
+
+def _z(level: float) -> float:
+    return NormalDist().inv_cdf(0.5 + level / 2.0)
+
+
+def wilson(k: int, n: int, level: float = LEVEL) -> tuple[float, float] | None:
+    """Wilson score interval of a binomial proportion ``k`` of ``n`` (None for n = 0)."""
+    if n <= 0:
+        return None
+    z = _z(level)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (0.0 if k == 0 else max(0.0, centre - half),
+            1.0 if k == n else min(1.0, centre + half))
+
+
+def stuck_rate(stuck: np.ndarray, level: float = LEVEL) -> dict:
+    """Share of robots (or runs) that got stuck, with its Wilson interval."""
+    stuck = np.asarray(stuck, bool).ravel()
+    k, n = int(stuck.sum()), int(stuck.size)
+    interval = wilson(k, n, level)
+    return {"k": k, "n": n, "rate": k / n if n else None,
+            "low": None if interval is None else interval[0],
+            "high": None if interval is None else interval[1]}
+
+
+def _finite_mean(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Mean over the finite values along ``axis``; NaN where there are none."""
+    finite = np.isfinite(x)
+    count = finite.sum(axis=axis)
+    total = np.where(finite, x, 0.0).sum(axis=axis)
+    return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def _finite_median(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    x = np.where(np.isfinite(x), x, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices give NaN
+        return np.nanmedian(x, axis=axis)
+
+
+STATISTICS: dict[str, Callable[[np.ndarray, int], np.ndarray]] = {
+    "mean": _finite_mean, "median": _finite_median}
+
+
+def _none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _percentiles(samples: np.ndarray, level: float) -> tuple[float | None, float | None]:
+    samples = samples[np.isfinite(samples)]
+    if samples.size == 0:
+        return None, None
+    low, high = np.quantile(samples, [0.5 - level / 2.0, 0.5 + level / 2.0])
+    return float(low), float(high)
+
+
+def resamples(n: int, count: int, seed: int = SEED) -> np.ndarray:
+    """``count`` bootstrap resamples of ``n`` indices, (count, n), seeded."""
+    return np.random.default_rng([seed, n]).integers(0, n, size=(count, n))
+
+
+def paired_ratio(reference: np.ndarray, other: np.ndarray, statistic: str = "mean",
+                 count: int = RESAMPLES, seed: int = SEED, level: float = LEVEL) -> dict:
+    """statistic(other) / statistic(reference) over paired robots, with a paired
+    percentile-bootstrap interval.
+
+    ``reference[j]`` and ``other[j]`` are robot ``j``'s values under the two gain sets;
+    non-finite values (a robot with no value for a metric, or left out, e.g. as stuck)
+    are left out of their side's statistic, as the objective does. Returns ``ratio``,
+    ``low``, ``high`` (None where undefined) and ``n`` (pairs).
+    """
+    a, b = (np.asarray(v, np.float64).ravel() for v in (reference, other))
+    if a.shape != b.shape:
+        raise ValueError(f"paired values differ in length: {a.size} and {b.size}")
+    f = STATISTICS[statistic]
+    out = {"ratio": None, "low": None, "high": None, "n": int(a.size)}
+    if a.size == 0:
+        return out
+    sa, sb = f(a, -1), f(b, -1)
+    if not (np.isfinite(sa) and np.isfinite(sb)) or sa == 0:
+        return out
+    out["ratio"] = float(sb / sa)
+    idx = resamples(a.size, count, seed)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = f(b[idx], -1) / f(a[idx], -1)
+    out["low"], out["high"] = _percentiles(ratios, level)
+    return out
+
+
+def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVEL
+                   ) -> dict:
+    """mean(other) / mean(reference) over the pairs where both are finite, with a
+    delta-method interval and Student's t on n - 1 degrees of freedom (for a few pairs,
+    where a bootstrap has too few distinct resamples). With one pair, no interval."""
+    from scipy import stats as scipy_stats
+
+    a, b = (np.asarray(v, np.float64).ravel() for v in (reference, other))
+    keep = np.isfinite(a) & np.isfinite(b)
+    a, b = a[keep], b[keep]
+    out = {"ratio": None, "low": None, "high": None, "n": int(a.size)}
+    if a.size == 0 or a.mean() == 0:
+        return out
+    ratio = b.mean() / a.mean()
+    out["ratio"] = float(ratio)
+    if a.size < 2:
+        return out
+    residual = b - ratio * a  # the ratio's linearisation
+    se = residual.std(ddof=1) / (math.sqrt(a.size) * abs(a.mean()))
+    half = float(scipy_stats.t.ppf(0.5 + level / 2.0, a.size - 1)) * se
+    out["low"], out["high"] = float(ratio - half), float(ratio + half)
+    return out
+
+
+def stratified_ratio(groups: list[dict[str, np.ndarray]],
+                     ratio: Callable[[list[dict[str, np.ndarray]]], float],
+                     count: int = 1000, seed: int = SEED, level: float = LEVEL) -> dict:
+    """A ratio computed from several groups of paired robots (one group per map), with
+    a percentile-bootstrap interval resampling robots within each group.
+
+    Each group maps names to arrays whose first axis is the robot (both gain sets' values
+    of a robot on that axis' entry, so resampling keeps the pairs); ``ratio(groups)``
+    computes the ratio from such groups.
+    """
+    out = {"ratio": None, "low": None, "high": None,
+           "n": int(sum(len(next(iter(g.values()))) for g in groups))}
+    value = ratio(groups)
+    if not np.isfinite(value):
+        return out
+    out["ratio"] = float(value)
+    draws = [resamples(len(next(iter(g.values()))), count, seed + k)
+             for k, g in enumerate(groups)]
+    ratios = np.array([ratio([{name: v[d[b]] for name, v in g.items()}
+                              for g, d in zip(groups, draws)]) for b in range(count)])
+    out["low"], out["high"] = _percentiles(ratios, level)
+    return out
+
+
+def half_width(interval: dict) -> float | None:
+    """An interval's half-width relative to its ratio (0.05: +-5 %)."""
+    if interval["low"] is None or not interval["ratio"]:
+        return None
+    return (interval["high"] - interval["low"]) / 2.0 / abs(interval["ratio"])
+
+
+def mean_interval(values: np.ndarray, count: int = RESAMPLES, seed: int = SEED,
+                  level: float = LEVEL) -> dict:
+    """Mean of the finite values with a percentile-bootstrap interval."""
+    x = np.asarray(values, np.float64).ravel()
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"mean": None, "low": None, "high": None, "n": 0}
+    means = x[resamples(x.size, count, seed)].mean(axis=1)
+    low, high = _percentiles(means, level)
+    return {"mean": float(x.mean()), "low": low, "high": high, "n": int(x.size)}
+
+
+def robust(values: np.ndarray, stuck: np.ndarray) -> dict:
+    """The median of the finite values and their mean over the robots never stuck."""
+    x = np.asarray(values, np.float64).ravel()
+    moving = x[~np.asarray(stuck, bool).ravel()]
+    return {"median": _none(_finite_median(x)), "moving_mean": _none(_finite_mean(moving)),
+            "moving_n": int(np.isfinite(moving).sum())}
+
+
+def without_stuck(values: np.ndarray, stuck: np.ndarray) -> np.ndarray:
+    """The values with those of stuck robots made NaN (left out of means)."""
+    return np.where(np.asarray(stuck, bool), np.nan, np.asarray(values, np.float64))
+
+
+def ratio_row(reference: np.ndarray, other: np.ndarray, stuck_reference: np.ndarray,
+              stuck_other: np.ndarray, count: int = RESAMPLES, seed: int = SEED) -> dict:
+    """One metric's ratio other/reference over paired robots: of the means, of the
+    medians and of the never-stuck means, each with its 95 % interval."""
+    return {
+        "mean": paired_ratio(reference, other, "mean", count, seed),
+        "median": paired_ratio(reference, other, "median", count, seed),
+        "moving_mean": paired_ratio(without_stuck(reference, stuck_reference),
+                                    without_stuck(other, stuck_other), "mean", count, seed),
+    }
+
+
+def fmt_interval(interval: dict | None, digits: int = 2) -> str:
+    """'0.41 [0.35, 0.48]', or '-' where undefined."""
+    if not interval or interval.get("ratio") is None:
+        return "-"
+    if interval["low"] is None:
+        return f"{interval['ratio']:.{digits}f}"
+    return (f"{interval['ratio']:.{digits}f} [{interval['low']:.{digits}f}, "
+            f"{interval['high']:.{digits}f}]")
+
+
+def fmt_rate(rate: dict) -> str:
+    """'2 of 96 (2.1 %, 0.6-7.3 %)'."""
+    if not rate["n"]:
+        return "-"
+    return (f"{rate['k']} of {rate['n']} ({100 * rate['rate']:.1f} %, "
+            f"{100 * rate['low']:.1f}-{100 * rate['high']:.1f} %)")
