@@ -181,6 +181,10 @@ def build_parser() -> Parser:
                       help="where the search starts: 'seed' (default) or a gains file")
     tune.add_argument("--eval-robots", type=positive_int, help=HELP["eval_robots"])
     tune.add_argument("--eval-seconds", type=positive_float, help=HELP["eval_seconds"])
+    tune.add_argument("--eval-target", type=positive_float, metavar="FRACTION",
+                      help=HELP["eval_target"])
+    tune.add_argument("--eval-time", type=non_negative_float,
+                      metavar="SECONDS", help=HELP["eval_time"])
     tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                       help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
                            "uses tens of thousands of robots; auto picks by the JAX device")

@@ -230,3 +230,50 @@ def fmt_rate(rate: dict) -> str:
         return "-"
     return (f"{rate['k']} of {rate['n']} ({100 * rate['rate']:.1f} %, "
             f"{100 * rate['low']:.1f}-{100 * rate['high']:.1f} %)")
+
+
+# Metrics whose ratio between two gain sets is reported (stuck: as two rates instead).
+RATIO_METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm",
+                 "follow_fraction", "collisions", "stalled_fraction")
+
+
+def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tuned"),
+                 few: bool = False, count: int = RESAMPLES, seed: int = SEED) -> dict:
+    """Two gain sets on the same robots (or runs) of one map: per metric, the ratio
+    second/first of the means, of the medians and of the never-stuck means, with 95 %
+    intervals; per gain set, each metric's median and never-stuck mean and the stuck rate
+    with its Wilson interval.
+
+    ``per_robot`` holds arrays with leading axes (2, robots); robots that failed
+    numerically (``failure`` != 0) are left out. With ``few`` (a handful of MobileSim
+    runs) the intervals are `paired_ratio_t`'s and the medians' ratio has none.
+    """
+    failed = np.asarray(per_robot["failure"]) != 0 if "failure" in per_robot else None
+    stuck = np.asarray(per_robot["stuck"], bool)
+    if failed is not None:
+        stuck = stuck & ~failed
+    out: dict = {"labels": list(labels), "ratios": {}}
+    for g, label in enumerate(labels):
+        keep = slice(None) if failed is None else ~failed[g]
+        out[label] = {"stuck_rate": stuck_rate(stuck[g][keep]), "robust": {}}
+    for name in RATIO_METRICS:
+        if name not in per_robot:
+            continue
+        values = np.asarray(per_robot[name], np.float64)
+        if failed is not None:
+            values = np.where(failed, np.nan, values)
+        a, b = values
+        for g, label in enumerate(labels):
+            out[label]["robust"][name] = robust(values[g], stuck[g])
+        if few:
+            median = {"ratio": None, "low": None, "high": None, "n": int(a.size)}
+            ma, mb = _finite_median(a), _finite_median(b)
+            if np.isfinite(ma) and np.isfinite(mb) and ma != 0:
+                median["ratio"] = float(mb / ma)
+            out["ratios"][name] = {
+                "mean": paired_ratio_t(a, b), "median": median,
+                "moving_mean": paired_ratio_t(without_stuck(a, stuck[0]),
+                                              without_stuck(b, stuck[1]))}
+        else:
+            out["ratios"][name] = ratio_row(a, b, stuck[0], stuck[1], count, seed)
+    return out

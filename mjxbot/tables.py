@@ -3,6 +3,8 @@ comparison and mobilesim's MobileSim-vs-mjxbot comparison."""
 
 from __future__ import annotations
 
+from mjxbot import stats
+
 EVAL_COLUMNS = (("rmse_mm", "rmse mm"), ("settled_rmse_mm", "settled mm"),
                 ("seed_rmse_mm", "report-st mm"), ("true_rmse_mm", "true rmse mm"),
                 ("follow_fraction", "follow frac"), ("collisions", "stalls"),
@@ -34,34 +36,59 @@ def eval_table(summaries: dict) -> str:
     return "\n".join(rows)
 
 
-TUNE_COLUMNS = (("rmse_mm", "rmse"), ("settled_rmse_mm", "settled"),
-                ("seed_rmse_mm", "report-st"), ("true_rmse_mm", "true rmse"),
-                ("follow_fraction", "follow"), ("collisions", "stalls"), ("stuck", "stuck"),
-                ("min_clearance_mm", "min clear"))
+RATIO_LABELS = {"rmse_mm": "rmse mm", "settled_rmse_mm": "settled rmse mm",
+                "seed_rmse_mm": "report-style rmse mm", "true_rmse_mm": "true rmse mm",
+                "follow_fraction": "follow fraction", "collisions": "stalls",
+                "stalled_fraction": "stalled fraction"}
+
+
+def _value(v: float | None, digits: int = 3) -> str:
+    return "n/a" if v is None else f"{v:.{digits}g}"
+
+
+def ratio_block(title: str, entry: dict, labels: tuple[str, str],
+                names: tuple[str, str]) -> list[str]:
+    """One map's ratios of gain set ``labels[1]`` over ``labels[0]`` (entries of
+    `mjxbot.stats.pair_summary` merged with `metrics.summarize`-style means): per metric
+    both means, the ratio of the means, of the medians and of the never-stuck means, each
+    with its 95 % interval; then both stuck rates with their Wilson intervals."""
+    a, b = (entry[label] for label in labels)
+    lines = [f"{title:<24}{names[0] + ' mean':>12}{names[1] + ' mean':>12}"
+             f"{'ratio of means [95 %]':>25}{'of medians [95 %]':>25}"
+             f"{'never-stuck [95 %]':>25}"]
+    for key, ratios in entry["ratios"].items():
+        lines.append(f"  {RATIO_LABELS.get(key, key):<22}{_value(a[key]['mean']):>12}"
+                     f"{_value(b[key]['mean']):>12}"
+                     f"{stats.fmt_interval(ratios['mean']):>25}"
+                     f"{stats.fmt_interval(ratios['median']):>25}"
+                     f"{stats.fmt_interval(ratios['moving_mean']):>25}")
+    lines.append(f"  {'stuck':<22}{names[0]} {stats.fmt_rate(a['stuck_rate'])}; "
+                 f"{names[1]} {stats.fmt_rate(b['stuck_rate'])}")
+    if "min_clearance_mm" in a and a["min_clearance_mm"].get("min") is not None:
+        lo_a, lo_b = a["min_clearance_mm"]["min"], b["min_clearance_mm"]["min"]
+        lines.append(f"  {'min clearance mm':<22}{_value(lo_a):>12}{_value(lo_b):>12}"
+                     "   (the minimum over robots)")
+    return lines
 
 
 def tune_table(comparison: dict) -> str:
-    """Seed gains against tuned gains, per map: means over robots and the ratio."""
-    head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in TUNE_COLUMNS)
-    rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
-            f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
-
-    def shown(stat: dict, key: str) -> float | None:
-        return stat["min"] if key == "min_clearance_mm" else stat["mean"]
-
-    for name, pair in comparison["maps"].items():
-        for label in ("seed_gains", "tuned"):
-            row = f"{name:<16}{label.split('_')[0]:<8}"
-            for key, _ in TUNE_COLUMNS:
-                value = shown(pair[label][key], key)
-                row += f"{'n/a' if value is None else f'{value:.3g}':>11}"
-            rows.append(row)
-        ratio = f"{'':<16}{'ratio':<8}"
-        for key, _ in TUNE_COLUMNS:  # the ratio of the values shown above it
-            seed_v, tuned_v = (shown(pair[label][key], key) for label in ("seed_gains", "tuned"))
-            ok = seed_v not in (None, 0) and tuned_v is not None
-            ratio += f"{f'{tuned_v / seed_v:.2f}' if ok else '-':>11}"
-        rows.append(ratio)
+    """Seed gains against tuned gains: the objective's ratio with its interval and how
+    the comparison was sized, then per map every metric's ratios (`ratio_block`)."""
+    objective = comparison["objective"]
+    width = objective.get("half_width")
+    sized = comparison.get("sized_by", {})
+    rows = [f"final comparison: {comparison['robots_per_map']} robots per map "
+            f"({comparison.get('chunks', 1)} chunk(s)), {comparison['seconds']:g} s "
+            f"episodes, fresh seeds, the same for both gain sets; 95 % intervals: paired "
+            "bootstrap over robots",
+            f"objective (lower is better): seed gains {objective['seed_gains']:.1f}, tuned "
+            f"{objective['tuned']:.1f}; ratio {stats.fmt_interval(objective.get('ratio'))}"
+            + (f" (+-{100 * width:.0f} %)" if width is not None else "")]
+    if sized:
+        rows.append(f"stopped by {sized['reason']}")
+    for name, entry in comparison["maps"].items():
+        rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
+                            ("seed_gains", "tuned"), ("seed", "tuned"))
     return "\n".join(rows)
 
 

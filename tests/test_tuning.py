@@ -22,7 +22,7 @@ from mjxbot import cli, controller, files, gains
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
-        "--eval-robots", "6", "--eval-seconds", "20", "--scale", "cpu"]
+        "--eval-robots", "6", "--eval-seconds", "20", "--eval-time", "0", "--scale", "cpu"]
 
 
 # --- optimisers on a problem with a known answer --------------------------------------------
@@ -280,6 +280,36 @@ def test_a_resumed_run_may_change_how_it_is_evaluated(tuned, tmp_path):
     assert record["gains"] == json.loads(tuned.read_text())["gains"]
 
 
+def test_the_final_comparison_adds_chunks_until_its_interval_is_narrow(tuned, tmp_path):
+    """Resumed with a time cap that allows more chunks: robots are added on fresh seeds
+    until the target or the cap stops it, and the gains file says which."""
+    copy = tmp_path / "gains.checkpoint.json"
+    shutil.copy(tuned.parent / "gains.checkpoint.json", copy)
+    data = json.loads(copy.read_text())
+    data["outputs"] = {"out": str(tmp_path / "gains.json"), "plot": str(tmp_path / "g.png")}
+    copy.write_text(json.dumps(data))
+    assert cli.main(["tune", "--resume", str(copy), "--eval-seconds", "10",
+                     "--eval-time", "10", "--eval-target", "0.3"]) == 0
+    evaluation = json.loads((tmp_path / "gains.json").read_text())["evaluation"]
+    sized, width = evaluation["sized_by"], evaluation["objective"]["half_width"]
+    if sized["stopped_by"] == "target":
+        assert width <= 0.3
+    else:
+        assert sized["stopped_by"] == "time" and evaluation["chunks"] >= 2 and width > 0.3
+    assert evaluation["robots_per_map"] == 6 * evaluation["chunks"]
+    assert len(set(evaluation["seeds"])) == evaluation["chunks"]
+    ratio = evaluation["objective"]["ratio"]
+    assert ratio["low"] <= ratio["ratio"] <= ratio["high"]
+    assert ratio["ratio"] == pytest.approx(evaluation["objective"]["tuned"]
+                                           / evaluation["objective"]["seed_gains"])
+    rmse = evaluation["maps"]["map2"]["ratios"]["rmse_mm"]
+    for kind in ("mean", "median", "moving_mean"):
+        assert rmse[kind]["low"] <= rmse[kind]["ratio"] <= rmse[kind]["high"]
+    assert evaluation["maps"]["map2"]["tuned"]["stuck_rate"]["n"] == 6 * evaluation["chunks"]
+    single = json.loads(tuned.read_text())["evaluation"]
+    assert single["chunks"] == 1 and single["sized_by"]["stopped_by"] in ("time", "target")
+
+
 def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
     code = cli.main(["tune", *TINY, "--out", str(tuned)])
     assert code == 2
@@ -430,15 +460,25 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
     assert best.record["tuning"]["method"] == "sweep"
 
 
-def test_tune_table_ratios_are_of_the_values_shown():
-    from mjxbot import tables
+def test_tune_table_shows_each_ratio_with_its_interval():
+    from mjxbot import stats, tables
 
-    def stats(mean, low):
-        return {key: {"mean": mean, "min": low} for key, _ in tables.TUNE_COLUMNS}
-
-    comparison = {"robots_per_map": 8, "seconds": 600.0, "maps": {
-        "map1": {"seed_gains": stats(40.0, 2.0), "tuned": stats(10.0, 12.0)}}}
-    ratio_row = tables.tune_table(comparison).splitlines()[-1].split()
-    assert ratio_row[0] == "ratio"
-    assert ratio_row[1] == "0.25"  # rmse: mean against mean
-    assert ratio_row[-1] == "6.00"  # min clear: minimum against minimum
+    rng = np.random.default_rng(0)
+    seed_rmse = rng.lognormal(3.5, 0.5, 40)
+    pair = {"rmse_mm": np.stack([seed_rmse, 0.25 * seed_rmse]),
+            "stuck": np.zeros((2, 40), bool), "failure": np.zeros((2, 40), int)}
+    summary = stats.pair_summary(pair)
+    entry = {label: {"robots": 40, "rmse_mm": {"mean": float(v.mean())},
+                     "min_clearance_mm": {"min": 5.0}} | summary[label]
+             for label, v in zip(("seed_gains", "tuned"), pair["rmse_mm"])}
+    entry["ratios"] = summary["ratios"]
+    comparison = {"robots_per_map": 40, "chunks": 5, "seconds": 600.0,
+                  "objective": {"seed_gains": 300.0, "tuned": 75.0,
+                                "ratio": summary["ratios"]["rmse_mm"]["mean"],
+                                "half_width": 0.0},
+                  "sized_by": {"reason": "the target"}, "maps": {"map1": entry}}
+    text = tables.tune_table(comparison)
+    assert "ratio 0.25 [0.25, 0.25] (+-0 %)" in text
+    row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
+    assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
+    assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text

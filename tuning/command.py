@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controller, gains, provenance, tables
+from mjxbot import config, controller, gains, provenance, stats, tables
 from mjxbot.commands import describe_gains, load_maps
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 from tuning import settings as tune_settings
@@ -21,7 +21,8 @@ WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_p
            "coverage_floor", "oscillation_mm_per_deg_s")
 PHYSICS = ("contact_slots",)
 PLAIN = ("robots", "generations", "seconds", "optimizer", "population", "seed",
-         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds")
+         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
+         "eval_target", "eval_time")
 
 
 def given(args: argparse.Namespace) -> dict:
@@ -122,12 +123,25 @@ def run(args: argparse.Namespace) -> int:
                       unit)
         print(f"wrote {landscape}")
     print(f"tuned: {describe_gains(result.tuned)}; comparing with the seed gains on fresh "
-          f"seeds, {settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...",
+          f"seeds, {settings.eval_seconds:g} s episodes, chunks of {settings.eval_robots} "
+          f"robots/map until the objective ratio's 95 % interval is within "
+          f"+-{100 * settings.eval_target:g} % or {settings.eval_time:g} s have passed ...",
           flush=True)
     bar = tqdm(total=config.cycles(settings.eval_seconds, "eval_seconds"), unit="cycle",
                desc="final comparison", file=sys.stderr, dynamic_ncols=True)
+
+    def chunk_done(status: dict) -> None:
+        width = status["half_width"]
+        bar.write(f"  {status['robots_per_map']} robots/map: objective ratio "
+                  f"{stats.fmt_interval(status['objective_ratio'])}"
+                  + (f" (+-{100 * width:.0f} %)" if width is not None else ""),
+                  file=sys.stderr)
+        if not status["stopped_by"]:
+            bar.reset()
+
     try:
-        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n))
+        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n),
+                                   chunk_done)
     except KeyboardInterrupt:
         bar.close()
         sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "

@@ -112,3 +112,31 @@ def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
                                 / np.maximum(followed, 1), np.nan),
             "collisions": per_candidate("collisions").sum(axis=1),
             "stuck_robots": per_candidate("stuck").sum(axis=1), **terms}
+
+
+def score_inputs(spec: str) -> tuple[str, ...]:
+    """The per-robot metrics `score` reads for an objective spec."""
+    return tuple(dict.fromkeys(("failure", "follow_fraction", "collisions", "stuck",
+                                "min_clearance_mm", "heading_rate_rms_deg_s", "rmse_mm",
+                                *error_terms(spec))))
+
+
+def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weights(),
+                   relative: bool = False, count: int = 1000) -> dict:
+    """The objective of gain set 1 over that of gain set 0 (the reference), both run on
+    the same robots, with a 95 % interval from a paired bootstrap over robots within
+    each map (`mjxbot.stats.stratified_ratio`). ``per_robot``: axes (2, map, robot)."""
+    from mjxbot import stats
+
+    names = score_inputs(error_metric)
+    arrays = {k: np.asarray(per_robot[k]) for k in names}
+    groups = [{k: np.moveaxis(v[:, m], 1, 0) for k, v in arrays.items()}
+              for m in range(arrays["failure"].shape[1])]
+
+    def ratio(sample: list[dict]) -> float:
+        joined = {k: np.stack([np.moveaxis(g[k], 0, 1) for g in sample], axis=1)
+                  for k in names}
+        j = score(joined, 0, error_metric, weights, relative)["objective"]
+        return float(j[1] / j[0]) if (j < WORST).all() and j[0] > 0 else float("nan")
+
+    return stats.stratified_ratio(groups, ratio, count)

@@ -27,12 +27,12 @@ DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # Defaults by device: "cpu" finishes in minutes on two cores.
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
-            "eval_robots": 8, "grid_population": 10},
+            "eval_robots": 8, "grid_population": 10, "eval_time": 20.0},
     "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
-            "eval_robots": 256, "grid_population": 32},
+            "eval_robots": 256, "grid_population": 32, "eval_time": 600.0},
 }
 # What a resumed run may change: how long it runs and how it is evaluated at the end.
-RESUMABLE = ("generations", "eval_robots", "eval_seconds")
+RESUMABLE = ("generations", "eval_robots", "eval_seconds", "eval_target", "eval_time")
 
 HELP = {
     "maps": "maps to tune on (default map1,map2,map3); random:N draws N procedural rooms "
@@ -51,7 +51,12 @@ HELP = {
                       "default), or in mm pooled over maps ('mm')",
     "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
                     "cannot exploit one map's cells (default 1: the map as it is)",
-    "eval_robots": "robots per map in the final comparison",
+    "eval_robots": "robots per map in each chunk of the final comparison",
+    "eval_target": "the final comparison adds chunks of robots until the 95 %% interval of "
+                   "the objective's ratio is within this fraction of the ratio (default "
+                   "0.05: +-5 %%)",
+    "eval_time": "wall-time cap of the final comparison in seconds: no chunk is started "
+                   "that would end past it (default: 20 on a CPU, 600 on a GPU)",
     "eval_seconds": "episode length of the final comparison (default 600)",
 }
 
@@ -74,6 +79,8 @@ class TuneSettings:
     grid_offsets: int = 1
     eval_robots: int = 8
     eval_seconds: float = 600.0
+    eval_target: float = 0.05
+    eval_time: float = 20.0
     physics: PhysicsConfig = PhysicsConfig()
     start: Gains = SEED_GAINS
 
@@ -99,6 +106,10 @@ class TuneSettings:
         for name, value in self.weights._asdict().items():
             if not value >= 0.0:
                 raise SettingError(f"weights.{name}", f"must be at least 0, got {value}")
+        if not self.eval_target > 0.0:
+            raise SettingError("eval_target", f"must be above 0, got {self.eval_target}")
+        if not self.eval_time >= 0.0:
+            raise SettingError("eval_time", f"must be at least 0, got {self.eval_time}")
         self.physics.validate()
 
     def to_json(self) -> dict:
@@ -140,7 +151,9 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
         relative_error=given.get("relative_error", True), weights=weights,
         grid_offsets=given.get("grid_offsets", 1),
         eval_robots=given.get("eval_robots", d["eval_robots"]),
-        eval_seconds=given.get("eval_seconds", 600.0), physics=physics,
+        eval_seconds=given.get("eval_seconds", 600.0),
+        eval_target=given.get("eval_target", 0.05),
+        eval_time=given.get("eval_time", d["eval_time"]), physics=physics,
         start=given.get("start", SEED_GAINS))
     settings.validate()
     return settings

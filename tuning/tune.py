@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot import evaluate, files, gains, metrics, provenance, sim, world
+from mjxbot import evaluate, files, gains, metrics, provenance, sim, stats, world
 from mjxbot.controller import SEED_GAINS, Gains
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
@@ -44,9 +44,10 @@ def generation_seed(seed: int, generation: int) -> int:
     return int(np.random.SeedSequence([seed, 1, generation]).generate_state(1)[0] >> 1)
 
 
-def evaluation_seed(seed: int) -> int:
-    """Seeds of the final comparison, from a stream the generations never use."""
-    return int(np.random.SeedSequence([seed, 2]).generate_state(1)[0] >> 1)
+def evaluation_seed(seed: int, chunk: int = 0) -> int:
+    """Seeds of the final comparison's chunks, from a stream the generations never use."""
+    entropy = [seed, 2] if chunk == 0 else [seed, 2, chunk]
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0] >> 1)
 
 
 def _rng(seed: int, generation: int) -> np.random.Generator:
@@ -213,29 +214,85 @@ class Tuner:
     # --- the final comparison ----------------------------------------------------------
 
     def compare(self, tuned: Gains,
-                progress: Callable[[int, int, float], None] | None = None) -> dict:
+                progress: Callable[[int, int, float], None] | None = None,
+                chunk_done: Callable[[dict], None] | None = None) -> dict:
         """Seed gains and tuned gains on fresh seeds, ``eval_seconds`` per robot, on the
-        maps as they are."""
+        maps as they are, sized by the interval.
+
+        Robots are added in chunks of ``eval_robots`` per map (each chunk on its own fresh
+        seeds, the same for both gain sets) until the 95 % interval of the objective's
+        ratio (tuned over seed gains) is within ``eval_target`` of the ratio, or until
+        another chunk would end past ``eval_time`` of wall time (the first chunk always
+        runs). ``chunk_done(status)`` is called after each chunk.
+        """
         s = self.settings
         evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
-        seed = evaluation_seed(s.seed)
         used = {record["seed"] for record in self.history}
-        assert seed not in used, "evaluation seeds must be fresh"
-        per_robot = evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
-                                  s.eval_seconds, seed, progress)
+        chunks: list[dict] = []
+        seeds: list[int] = []
+        began = time.perf_counter()
+        run_s = compile_s = 0.0
+        while True:
+            seed = evaluation_seed(s.seed, len(chunks))
+            assert seed not in used, "evaluation seeds must be fresh"
+            chunk_began = time.perf_counter()
+            chunks.append(evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
+                                        s.eval_seconds, seed, progress))
+            seeds.append(seed)
+            chunk_s = time.perf_counter() - chunk_began
+            run_s += evaluator.run_s
+            compile_s += evaluator.compile_s
+            per_robot = {k: np.concatenate([c[k] for c in chunks], axis=2)
+                         for k in chunks[0]}
+            interval = scoring.ratio_interval(per_robot, s.objective, s.weights,
+                                              s.relative_error)
+            width = stats.half_width(interval)
+            elapsed = time.perf_counter() - began
+            stopped = None
+            if width is not None and width <= s.eval_target:
+                stopped = "target"
+            elif elapsed + chunk_s > s.eval_time:
+                stopped = "time"
+            status = {"chunks": len(chunks), "robots_per_map": len(chunks) * s.eval_robots,
+                      "objective_ratio": interval, "half_width": width,
+                      "elapsed_s": elapsed, "stopped_by": stopped}
+            if chunk_done is not None:
+                chunk_done(status)
+            if stopped:
+                break
         scores = scoring.score(per_robot, 0, s.objective, s.weights, s.relative_error)
         per_map = {}
         for m_index, m in enumerate(self.maps):
+            pair = {k: v[:, m_index] for k, v in per_robot.items()}
             per_map[m.name] = {
-                label: metrics.summarize({k: v[g, m_index] for k, v in per_robot.items()})
+                label: metrics.summarize({k: v[g] for k, v in pair.items()})
                 for g, label in enumerate(("seed_gains", "tuned"))}
+            summary = stats.pair_summary(pair)
+            for label in ("seed_gains", "tuned"):
+                per_map[m.name][label] |= summary[label]
+            per_map[m.name]["ratios"] = summary["ratios"]
         failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
                                           ["the seed gains", "the tuned gains"])
-        return {"seed": seed, "robots_per_map": s.eval_robots, "seconds": s.eval_seconds,
+        reason = (f"the objective ratio's 95 % interval is within +-{100 * s.eval_target:g} %"
+                  if stopped == "target" else
+                  f"the time cap of {s.eval_time:g} s (the interval is "
+                  + (f"+-{100 * width:.0f} %" if width is not None else "undefined")
+                  + f", the target +-{100 * s.eval_target:g} %)")
+        return {"seed": seeds[0], "seeds": seeds, "robots_per_map": len(chunks) * s.eval_robots,
+                "chunk_robots_per_map": s.eval_robots, "chunks": len(chunks),
+                "seconds": s.eval_seconds,
                 "objective": {"seed_gains": float(scores["objective"][0]),
-                              "tuned": float(scores["objective"][1])},
+                              "tuned": float(scores["objective"][1]),
+                              "ratio": interval, "half_width": width},
+                "sized_by": {"stopped_by": stopped, "reason": reason,
+                             "target_half_width": s.eval_target, "time_cap_s": s.eval_time,
+                             "elapsed_s": time.perf_counter() - began},
+                "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
+                                           "(resampled within each map, jointly for both "
+                                           "gain sets)",
+                               "stuck_rate": "95 % Wilson score interval"},
                 "maps": per_map, "failures": failures,
-                "run_s": evaluator.run_s, "compile_s": evaluator.compile_s}
+                "run_s": run_s, "compile_s": compile_s}
 
     def gains_file(self, result: TuneResult, comparison: dict) -> dict:
         """The gains file's content for the tuned gains (see `mjxbot.gains.record`)."""
