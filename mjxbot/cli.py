@@ -191,6 +191,21 @@ def build_parser() -> Parser:
     tune.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
     tune.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    tune.add_argument("--verify", action="store_true",
+                      help="after the search, run the tuned and the seed gains in MobileSim "
+                           "(--verify-starts per map, all at once) and write MobileSim's "
+                           "ratios beside mjxbot's into the gains file")
+    tune.add_argument("--verify-seconds", type=positive_float, default=600.0,
+                      help="robot time per MobileSim run of --verify (default 600)")
+    tune.add_argument("--verify-starts", type=positive_int, default=3,
+                      help="starts per map of --verify (default 3)")
+    tune.add_argument("--verify-logs", metavar="DIR",
+                      help="where --verify's MobileSim logs go (default: beside --out)")
+    tune.add_argument("--aria", metavar="DIR",
+                      help="ARIA's folder for --verify (default: $ARIA, then /usr/local/Aria)")
+    tune.add_argument("--mobilesim", metavar="PATH",
+                      help="MobileSim's executable for --verify (default: "
+                           "$MOBILESIM/MobileSim, PATH, then /usr/local/MobileSim)")
     tune.add_argument("--resume", metavar="CHECKPOINT",
                       help="continue the run saved in this checkpoint")
     weights = tune.add_argument_group("objective weights (see the README)")
@@ -259,6 +274,10 @@ def build_parser() -> Parser:
                     help="comma-separated maps (default: the three built-in maps)")
     ms.add_argument("--gains", default="seed",
                     help="'seed' (the report's) or a gains file (default: seed)")
+    ms.add_argument("--baseline", metavar="GAINS",
+                    help="also run these gains ('seed' or a gains file) from the same "
+                         "starts and repeats, all at once, and give the ratios of --gains "
+                         "over them, paired run by run, with 95 %% intervals")
     ms.add_argument("--starts", type=positive_int, default=3,
                     help="start poses per map: the map's first N, then poses drawn from "
                          "free space (default 3)")

@@ -23,6 +23,7 @@ from mjxbot import (
     metrics,
     provenance,
     sim,
+    stats,
     tables,
     units,
     world,
@@ -221,7 +222,9 @@ def run_eval(args: argparse.Namespace) -> int:
     summaries = {}
     for i, m in enumerate(loaded):
         summaries[m.name] = metrics.summarize({k: v[0, i] for k, v in per_robot.items()})
+        summaries[m.name] |= stats.single_summary({k: v[0, i] for k, v in per_robot.items()})
     print(tables.eval_table(summaries))
+    print(tables.eval_intervals_table(summaries))
     print(f"{n * cycles:.3g} robot-cycles in {elapsed:.1f} s ({n * cycles / elapsed:.3g} "
           f"robot-cycles/s; compile {evaluator.compile_s:.1f} s)")
     failures = metrics.failure_report(per_robot, [m.name for m in loaded],

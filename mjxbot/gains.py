@@ -5,8 +5,8 @@ Required fields: ``schema`` ("mjxbot-gains"), ``schema_version``, ``controller``
 controller variant) and ``gains`` with finite numbers ``p``, ``i``, ``d``, ``i_min``,
 ``i_max`` in the seed's units (degrees of heading change per cycle per mm of error).
 Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, how the
-gains were tuned, their evaluation, software, device, date, command). Files are written
-atomically.
+gains were tuned, their evaluation, whether and how they were verified in MobileSim,
+software, device, date, command). Files are written atomically.
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ UNITS = {
     "i_max": "mm (integrator clamp)",
 }
 FIELDS = ("schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
-          "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
+          "control_period_ms", "fsm", "tuning", "evaluation", "verification", "software",
+          "device",
           "created", "command", "resumed_with")
 
 
@@ -105,14 +106,17 @@ def load(path: str | Path) -> GainsFile:
 
 def record(g: controller.Gains, variant: str, fsm: controller.FsmParams,
            control_period_ms: int, tuning: dict | None, evaluation: dict | None,
-           provenance: dict[str, Any], command: str, resumed_with: list[str]) -> dict:
-    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``."""
+           provenance: dict[str, Any], command: str, resumed_with: list[str],
+           verification: dict | None = None) -> dict:
+    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``;
+    ``verification`` says whether and how the gains were checked in MobileSim."""
     content = {
         "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "controller": variant,
         "gains": {k: float(v) for k, v in g._asdict().items()}, "units": UNITS,
         "setpoint_mm": fsm.follow_wall_distance_mm, "control_period_ms": control_period_ms,
         "fsm": fsm._asdict(), "tuning": tuning, "evaluation": evaluation,
-        "software": provenance["software"], "device": provenance["device"],
+        "verification": verification, "software": provenance["software"],
+        "device": provenance["device"],
         "created": provenance["created"], "command": command, "resumed_with": resumed_with,
     }
     assert tuple(content) == FIELDS

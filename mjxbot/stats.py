@@ -190,10 +190,12 @@ def mean_interval(values: np.ndarray, count: int = RESAMPLES, seed: int = SEED,
 
 
 def robust(values: np.ndarray, stuck: np.ndarray) -> dict:
-    """The median of the finite values and their mean over the robots never stuck."""
+    """The mean and median of the finite values and their mean over the robots never
+    stuck."""
     x = np.asarray(values, np.float64).ravel()
     moving = x[~np.asarray(stuck, bool).ravel()]
-    return {"median": _none(_finite_median(x)), "moving_mean": _none(_finite_mean(moving)),
+    return {"mean": _none(_finite_mean(x)), "median": _none(_finite_median(x)),
+            "moving_mean": _none(_finite_mean(moving)),
             "moving_n": int(np.isfinite(moving).sum())}
 
 
@@ -276,4 +278,18 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
                                               without_stuck(b, stuck[1]))}
         else:
             out["ratios"][name] = ratio_row(a, b, stuck[0], stuck[1], count, seed)
+    return out
+
+
+def single_summary(per_robot: dict, count: int = RESAMPLES, seed: int = SEED) -> dict:
+    """One gain set on one map's robots (arrays with a leading robot axis): per metric of
+    `RATIO_METRICS`, the mean with its 95 % bootstrap interval, the median and the
+    never-stuck mean; the stuck rate with its Wilson interval. Failed robots left out."""
+    failed = np.asarray(per_robot["failure"]) != 0
+    stuck = np.asarray(per_robot["stuck"], bool)[~failed]
+    out: dict = {"stuck_rate": stuck_rate(stuck), "intervals": {}, "robust": {}}
+    for name in RATIO_METRICS:
+        values = np.asarray(per_robot[name], np.float64)[~failed]
+        out["intervals"][name] = mean_interval(values, count, seed)
+        out["robust"][name] = robust(values, stuck)
     return out

@@ -36,6 +36,30 @@ def eval_table(summaries: dict) -> str:
     return "\n".join(rows)
 
 
+def eval_intervals_table(summaries: dict) -> str:
+    """Per map and metric: the mean with its 95 % interval (bootstrap over robots), the
+    median and the mean over the robots that never got stuck; the stuck rate with its
+    Wilson interval (`mjxbot.stats.single_summary`)."""
+    lines = [f"{'map':<10}{'metric':<22}{'mean [95 %]':>26}{'median':>10}"
+             f"{'never-stuck':>13}"]
+    for name, s in summaries.items():
+        for key, interval in s["intervals"].items():
+            digits = 3 if key.endswith("fraction") else 1
+            shown = "n/a" if interval["mean"] is None else (
+                f"{interval['mean']:.{digits}f} [{interval['low']:.{digits}f}, "
+                f"{interval['high']:.{digits}f}]")
+            r = s["robust"][key]
+            lines.append(f"{name:<10}{RATIO_LABELS.get(key, key):<22}{shown:>26}"
+                         f"{_fixed(r['median'], digits):>10}"
+                         f"{_fixed(r['moving_mean'], digits):>13}")
+        lines.append(f"{name:<10}{'stuck':<22}{stats.fmt_rate(s['stuck_rate']):>26}")
+    return "\n".join(lines)
+
+
+def _fixed(v: float | None, digits: int) -> str:
+    return "n/a" if v is None else f"{v:.{digits}f}"
+
+
 RATIO_LABELS = {"rmse_mm": "rmse mm", "settled_rmse_mm": "settled rmse mm",
                 "seed_rmse_mm": "report-style rmse mm", "true_rmse_mm": "true rmse mm",
                 "follow_fraction": "follow fraction", "collisions": "stalls",
@@ -48,8 +72,8 @@ def _value(v: float | None, digits: int = 3) -> str:
 
 def ratio_block(title: str, entry: dict, labels: tuple[str, str],
                 names: tuple[str, str]) -> list[str]:
-    """One map's ratios of gain set ``labels[1]`` over ``labels[0]`` (entries of
-    `mjxbot.stats.pair_summary` merged with `metrics.summarize`-style means): per metric
+    """One map's ratios of gain set ``labels[1]`` over ``labels[0]`` (an entry of
+    `mjxbot.stats.pair_summary`, maybe with `metrics.summarize`'s added): per metric
     both means, the ratio of the means, of the medians and of the never-stuck means, each
     with its 95 % interval; then both stuck rates with their Wilson intervals."""
     a, b = (entry[label] for label in labels)
@@ -57,14 +81,15 @@ def ratio_block(title: str, entry: dict, labels: tuple[str, str],
              f"{'ratio of means [95 %]':>25}{'of medians [95 %]':>25}"
              f"{'never-stuck [95 %]':>25}"]
     for key, ratios in entry["ratios"].items():
-        lines.append(f"  {RATIO_LABELS.get(key, key):<22}{_value(a[key]['mean']):>12}"
-                     f"{_value(b[key]['mean']):>12}"
+        lines.append(f"  {RATIO_LABELS.get(key, key):<22}"
+                     f"{_value(a['robust'][key]['mean']):>12}"
+                     f"{_value(b['robust'][key]['mean']):>12}"
                      f"{stats.fmt_interval(ratios['mean']):>25}"
                      f"{stats.fmt_interval(ratios['median']):>25}"
                      f"{stats.fmt_interval(ratios['moving_mean']):>25}")
     lines.append(f"  {'stuck':<22}{names[0]} {stats.fmt_rate(a['stuck_rate'])}; "
                  f"{names[1]} {stats.fmt_rate(b['stuck_rate'])}")
-    if "min_clearance_mm" in a and a["min_clearance_mm"].get("min") is not None:
+    if a.get("min_clearance_mm", {}).get("min") is not None:
         lo_a, lo_b = a["min_clearance_mm"]["min"], b["min_clearance_mm"]["min"]
         lines.append(f"  {'min clearance mm':<22}{_value(lo_a):>12}{_value(lo_b):>12}"
                      "   (the minimum over robots)")
@@ -90,6 +115,23 @@ def tune_table(comparison: dict) -> str:
         rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
                             ("seed_gains", "tuned"), ("seed", "tuned"))
     return "\n".join(rows)
+
+
+def paired_ratio_table(ratios: dict, chosen: str, baseline: str) -> str:
+    """`mobilesim.session.paired_ratios`: per map, the chosen gains over the baseline's
+    in MobileSim (paired runs, t intervals) and in mjxbot (paired robots, bootstrap)."""
+    lines = [f"ratios of {chosen} over {baseline}, paired over the same starts and "
+             "repeats; 95 % intervals (MobileSim: Student's t over the run pairs; mjxbot: "
+             "bootstrap over its robots)"]
+    for name, entry in ratios.items():
+        if "mobilesim" in entry:
+            lines += ratio_block(f"{name} MobileSim ({entry['runs']} pairs)",
+                                 entry["mobilesim"], ("baseline", "chosen"),
+                                 ("base", "chosen"))
+        if "mjxbot" in entry:
+            lines += ratio_block(f"{name} mjxbot ({entry['robots']} robots)",
+                                 entry["mjxbot"], ("baseline", "chosen"), ("base", "chosen"))
+    return "\n".join(lines)
 
 
 def _stat(s: dict, digits: int) -> str:

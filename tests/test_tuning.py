@@ -468,9 +468,8 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     pair = {"rmse_mm": np.stack([seed_rmse, 0.25 * seed_rmse]),
             "stuck": np.zeros((2, 40), bool), "failure": np.zeros((2, 40), int)}
     summary = stats.pair_summary(pair)
-    entry = {label: {"robots": 40, "rmse_mm": {"mean": float(v.mean())},
-                     "min_clearance_mm": {"min": 5.0}} | summary[label]
-             for label, v in zip(("seed_gains", "tuned"), pair["rmse_mm"])}
+    entry = {label: {"robots": 40, "min_clearance_mm": {"min": 5.0}} | summary[label]
+             for label in ("seed_gains", "tuned")}
     entry["ratios"] = summary["ratios"]
     comparison = {"robots_per_map": 40, "chunks": 5, "seconds": 600.0,
                   "objective": {"seed_gains": 300.0, "tuned": 75.0,

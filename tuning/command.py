@@ -14,6 +14,7 @@ from mjxbot import config, controller, gains, provenance, stats, tables
 from mjxbot.commands import describe_gains, load_maps
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 from tuning import settings as tune_settings
+from tuning import verify
 from tuning.tune import Interrupted, Tuner, read_checkpoint
 
 # Command-line destinations of the settings (the rest are named as the settings are).
@@ -150,8 +151,56 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     bar.close()
     print(tables.tune_table(comparison))
-    gains.write(out, tuner.gains_file(result, comparison))
+    content = tuner.gains_file(result, comparison)
+    content["verification"] = verify.NOT_ASKED
+    gains.write(out, content)
     print(f"wrote {out}")
+    if args.verify:
+        content["verification"] = _verify(args, content, out, loaded, comparison, settings)
+        gains.write(out, content)
+        print(f"wrote {out} (verification: "
+              f"{'verified' if content['verification']['verified'] else 'not verified'})")
     for line in comparison["failures"]:
         sys.stderr.write(f"mjxbot tune: {line}\n")
     return EXIT_FAILURE if comparison["failures"] else EXIT_OK
+
+
+def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
+            comparison: dict, settings: tune_settings.TuneSettings) -> dict:
+    """`verify.verify` with a progress bar; a missing toolchain is one line and a record
+    saying so. Ctrl-C stops MobileSim and records the verification as interrupted."""
+    from tqdm import tqdm
+
+    logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
+    chosen = gains.GainsFile(controller.Gains(**content["gains"]), content["controller"],
+                             content)
+    if chosen.variant != "seed":
+        record = verify.unavailable(f"MobileSim runs the report's (seed) controller, not "
+                                    f"the '{chosen.variant}' one")
+        sys.stderr.write(f"mjxbot tune: {record['how']}\n")
+        return record
+    runs = 2 * len(loaded) * args.verify_starts
+    print(f"verify: {runs} MobileSim runs of {args.verify_seconds:g} s at once (the tuned "
+          f"and the seed gains, {args.verify_starts} start(s) per map; real time); logs "
+          f"in {logs}", flush=True)
+    bar = tqdm(total=round(runs * args.verify_seconds), unit="robot-s",
+               desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
+               mininterval=2.0)
+    try:
+        record = verify.verify(chosen, str(out), loaded, comparison, args.verify_seconds,
+                               args.verify_starts, settings.seed, logs, args.aria,
+                               args.mobilesim,
+                               lambda done, total: bar.update(round(done) - bar.n))
+    except InputError as err:
+        bar.close()
+        record = verify.unavailable(str(err))
+        sys.stderr.write(f"mjxbot tune: --verify skipped: {err}\n")
+        return record
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot tune: --verify interrupted; every MobileSim process it "
+                         f"started is stopped; {out} holds the unverified result\n")
+        return verify.unavailable("interrupted")
+    bar.close()
+    print("\n".join(verify.describe(record)))
+    return record

@@ -32,18 +32,27 @@ def run(args: argparse.Namespace) -> int:
         maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
         repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
         runtime_gains=args.runtime_gains)
-    n_runs = len(plan.runs())
+    plans, folders = [plan], [logs]
+    if args.baseline:
+        baseline = gains.resolve(args.baseline)
+        if baseline.variant != "seed":
+            raise InputError(f"--baseline {args.baseline} is for the '{baseline.variant}' "
+                             "controller; MobileSim runs the report's (seed) controller")
+        plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))
+        folders.append(logs / "baseline")
+    n_runs = len(plan.runs()) * len(plans)
+    against = (f", and {describe_gains(plans[1].chosen.gains)} ({args.baseline}) from the "
+               "same starts" if args.baseline else "")
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
-          f"{args.repeats} repeat(s)) of {args.seconds:g} s with "
-          f"{describe_gains(chosen.gains)}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
+          f"{describe_gains(chosen.gains)}{against}; MobileSim {toolchain.mobilesim}, ARIA "
           f"{toolchain.aria}; logs in {logs}", flush=True)
     bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
                mininterval=2.0)
     try:
-        runs, statuses, reused = session.run_mobilesim(
-            plan, toolchain, logs, args.reuse_logs,
-            lambda done, total: bar.update(round(done) - bar.n))
+        done = session.run_plans(plans, toolchain, folders, args.reuse_logs,
+                                 lambda done, total: bar.update(round(done) - bar.n))
     except KeyboardInterrupt:
         bar.close()
         sys.stderr.write(f"mjxbot mobilesim: interrupted; every process it started is "
@@ -51,9 +60,11 @@ def run(args: argparse.Namespace) -> int:
                          f"--logs {logs} --reuse-logs)\n")
         return EXIT_INTERRUPTED
     bar.close()
+    runs, statuses, _ = done[0]
+    reused = sum(r for _, _, r in done)
     if reused:
         print(f"reused {reused} complete log(s) from {logs}")
-    failed = [s for s in statuses if s.error is not None]
+    failed = [s for _, st, _ in done for s in st if s.error is not None]
     for status in failed:
         sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
     scores = session.score_runs(plan, runs, statuses)
@@ -63,9 +74,15 @@ def run(args: argparse.Namespace) -> int:
           f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
     bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
                file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
-    predicted = session.predict(plan, cfg, args.robots, args.seed,
-                                lambda done, *_: bar.update(done - bar.n))
+    both = session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg, args.robots,
+                                     args.seed, lambda done, *_: bar.update(done - bar.n))
     bar.close()
+    predicted = {k: v[0] for k, v in both.items()}
+    ratios = None
+    if args.baseline:
+        baseline_scores = session.score_runs(plans[1], *done[1][:2])
+        ratios = session.paired_ratios(plan, runs, baseline_scores, scores,
+                                       {k: v[::-1] for k, v in both.items()})
     per_map = session.report(plan, runs, scores, predicted)
     for name, entry in per_map.items():
         if entry["rows"]:
@@ -75,10 +92,13 @@ def run(args: argparse.Namespace) -> int:
                for row in entry["rows"] if row["flagged"]]
     print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
         f"{name} {label}" for name, label in flagged) if flagged else ""))
+    if ratios is not None:
+        print(tables.paired_ratio_table(ratios, args.gains, args.baseline))
     if args.json:
         files.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
             "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
+                         "baseline": args.baseline,
                          "gain_values": chosen.gains._asdict(), "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
@@ -92,7 +112,9 @@ def run(args: argparse.Namespace) -> int:
             "runs": session.per_run_json(plan, runs, statuses, scores),
             "tolerance": {"relative": compare.RELATIVE_TOLERANCE,
                           "mobilesim_sd": compare.SD_TOLERANCE},
-            "maps": per_map})
+            "maps": per_map, "ratios": ratios,
+            "baseline_runs": None if not args.baseline else session.per_run_json(
+                plans[1], *done[1][:2], baseline_scores)})
         print(f"wrote {args.json}")
     if args.plot:
         from mjxbot import plots

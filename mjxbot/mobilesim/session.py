@@ -92,14 +92,9 @@ def _reusable(log_path: Path, notes: tuple[str, ...], expected_gains) -> bool:
             and np.allclose(log.gains, expected_gains, rtol=1e-12, atol=0.0))
 
 
-def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool,
-                  progress: Callable[[float, float], None] | None = None
-                  ) -> tuple[list[Run], list[runner.RunStatus], int]:
-    """Runs in MobileSim every run of the plan not already logged (with ``reuse``).
-
-    Returns the runs, their statuses and how many were reused. Ctrl-C stops the runs in
-    flight (KeyboardInterrupt is re-raised); complete logs stay for a later ``reuse``.
-    """
+def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
+    """The controller built, each run's map written and its spec made; complete logs of
+    the same runs marked done (with ``reuse``). Returns (specs, statuses, to do, reused)."""
     logs.mkdir(parents=True, exist_ok=True)
     header = None
     if plan.chosen.record and not plan.runtime_gains:
@@ -131,15 +126,43 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
         else:
             statuses.append(None)
             todo.append(len(specs) - 1)
+    return specs, statuses, todo, reused
+
+
+def run_plans(plans: list[Plan], toolchain: tools.Toolchain, logs: list[Path], reuse: bool,
+              progress: Callable[[float, float], None] | None = None
+              ) -> list[tuple[list[Run], list[runner.RunStatus], int]]:
+    """Runs in MobileSim every run of every plan not already logged (with ``reuse``), all
+    at once; plan ``k`` logs into ``logs[k]``.
+
+    Returns per plan its runs, their statuses and how many were reused. Ctrl-C stops the
+    runs in flight (KeyboardInterrupt is re-raised); complete logs stay for a later
+    ``reuse``.
+    """
+    prepared = [_prepare(plan, toolchain, folder, reuse) for plan, folder in zip(plans, logs)]
+    todo = [(k, i) for k, (_, _, to_do, _) in enumerate(prepared) for i in to_do]
     if todo:
-        base = reused * plan.cycles * CONTROL_PERIOD_S
-        total = len(specs) * plan.cycles * CONTROL_PERIOD_S
-        done = runner.run_all(toolchain, [specs[i] for i in todo],
+        seconds = [plan.cycles * CONTROL_PERIOD_S for plan in plans]
+        base = sum(reused * s for (_, _, _, reused), s in zip(prepared, seconds))
+        total = sum(len(specs) * s for (specs, _, _, _), s in zip(prepared, seconds))
+        done = runner.run_all(toolchain, [prepared[k][0][i] for k, i in todo],
                               None if progress is None else
                               (lambda robot_s: progress(base + robot_s, total)))
-        for i, status in zip(todo, done):
-            statuses[i] = status
-    return plan.runs(), statuses, reused
+        for (k, i), status in zip(todo, done):
+            prepared[k][1][i] = status
+    return [(plan.runs(), statuses, reused)
+            for plan, (_, statuses, _, reused) in zip(plans, prepared)]
+
+
+def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool,
+                  progress: Callable[[float, float], None] | None = None
+                  ) -> tuple[list[Run], list[runner.RunStatus], int]:
+    """Runs in MobileSim every run of the plan not already logged (with ``reuse``).
+
+    Returns the runs, their statuses and how many were reused. Ctrl-C stops the runs in
+    flight (KeyboardInterrupt is re-raised); complete logs stay for a later ``reuse``.
+    """
+    return run_plans([plan], toolchain, [logs], reuse, progress)[0]
 
 
 def score_runs(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
@@ -159,6 +182,15 @@ def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
             progress=None) -> dict:
     """The MJX batch on the plan's maps, gains and starts: ``robots_per_start`` robots at
     each start (their random draws differ). Per-robot metrics, axes (map, robot)."""
+    out = predict_gain_sets(plan, [plan.chosen.gains], cfg, robots_per_start, seed,
+                            progress)
+    return {k: v[0] for k, v in out.items()}
+
+
+def predict_gain_sets(plan: Plan, gain_list: list, cfg: sim.SimConfig,
+                      robots_per_start: int, seed: int, progress=None) -> dict:
+    """`predict` for several gain sets in one batch, on the same robots (starts, seeds
+    and draws); axes (gain set, map, robot)."""
     n_starts = max(len(s) for s in plan.starts)
     robots = n_starts * robots_per_start
     poses = np.zeros((len(plan.maps), robots, 3), np.float32)
@@ -169,9 +201,37 @@ def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
     # Robot j at a start seeds rand() as repeat j does in MobileSim: srand(j + 1).
     srands = np.arange(robots) // n_starts + 1
     evaluator = evaluate.Evaluator(plan.maps, cfg, robots)
-    out = evaluator.run(evaluate.gain_sets_of([plan.chosen.gains]), plan.seconds, seed,
-                        progress, starts=poses, srands=srands)
-    return {k: v[0] for k, v in out.items()}
+    return evaluator.run(evaluate.gain_sets_of(list(gain_list)), plan.seconds, seed,
+                         progress, starts=poses, srands=srands)
+
+
+def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None],
+                  chosen_scores: list[dict | None], predicted: dict | None,
+                  labels: tuple[str, str] = ("baseline", "chosen")) -> dict:
+    """Per map: the chosen gains' MobileSim runs over the baseline gains' runs from the
+    same starts and repeats (paired; `mjxbot.stats.pair_summary` with t intervals), and,
+    with ``predicted`` (axes (2, map, robot): baseline, chosen), mjxbot's ratios over its
+    paired robots (bootstrap intervals)."""
+    from mjxbot import stats
+
+    out = {}
+    for i, m in enumerate(plan.maps):
+        pairs = [(a, b) for run, a, b in zip(runs, baseline_scores, chosen_scores)
+                 if run.map_index == i and a is not None and b is not None]
+        entry: dict = {"runs": len(pairs)}
+        if pairs:
+            keys = [k for k in pairs[0][0] if k in stats.RATIO_METRICS
+                    or k in ("stuck", "failure")]
+            stacked = {k: np.stack([np.stack([np.asarray(a[k]) for a, _ in pairs]),
+                                    np.stack([np.asarray(b[k]) for _, b in pairs])])
+                       for k in keys}
+            entry["mobilesim"] = stats.pair_summary(stacked, labels, few=True)
+        if predicted is not None:
+            entry["mjxbot"] = stats.pair_summary({k: v[:, i] for k, v in predicted.items()},
+                                                 labels)
+            entry["robots"] = int(np.shape(predicted["failure"])[2])
+        out[m.name] = entry
+    return out
 
 
 def report(plan: Plan, runs: list[Run], scores: list[dict | None], predicted: dict

@@ -1,0 +1,106 @@
+"""``mjxbot tune --verify``: the tuned gains and the seed gains in the real MobileSim,
+from the same starts, all runs at once, and MobileSim's ratios (tuned over seed) set
+beside the ratios of the tune's own final comparison in the gains file.
+
+Each map gets ``starts`` start poses (the map's own, then poses drawn from its free
+space) and one run per start and gain set, seeded alike, so the runs pair up by start.
+With three pairs per map a bootstrap has too few distinct resamples; MobileSim's
+intervals are the delta-method ones with Student's t (`mjxbot.stats.paired_ratio_t`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from mjxbot import gains, provenance, stats
+from mjxbot.maps import Map
+
+NOT_ASKED = {"verified": False,
+             "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
+
+
+def unavailable(reason: str) -> dict:
+    """The record of a verification that could not run (ARIA or MobileSim missing)."""
+    return {"verified": False, "how": f"not verified in MobileSim: {reason}"}
+
+
+def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dict,
+           seconds: float, starts: int, seed: int, logs: Path, aria: str | None = None,
+           mobilesim: str | None = None,
+           progress: Callable[[float, float], None] | None = None) -> dict:
+    """Runs the chosen and the seed gains in MobileSim and returns the gains file's
+    ``verification`` record. A missing ARIA, MobileSim, Xvfb or g++ raises `InputError`
+    (one line); a run that fails is listed in the record and leaves its pair out."""
+    from mjxbot.mobilesim import session, tools
+
+    toolchain = tools.find(aria, mobilesim)
+    plan = session.Plan(maps=maps, starts=[session.choose_starts(m, starts, seed)
+                                           for m in maps],
+                        repeats=1, seconds=seconds, chosen=chosen, gains_label=label)
+    baseline = session.Plan(maps=maps, starts=plan.starts, repeats=1, seconds=seconds,
+                            chosen=gains.resolve("seed"), gains_label="seed")
+    done = session.run_plans([plan, baseline], toolchain, [logs / "tuned", logs / "seed"],
+                             reuse=False, progress=progress)
+    (runs, tuned_statuses, _), (_, seed_statuses, _) = done
+    tuned_scores = session.score_runs(plan, runs, tuned_statuses)
+    seed_scores = session.score_runs(baseline, runs, seed_statuses)
+    ratios = session.paired_ratios(plan, runs, seed_scores, tuned_scores, None,
+                                   ("seed_gains", "tuned"))
+    per_map = {}
+    for m in maps:
+        entry = ratios[m.name]
+        ours = comparison["maps"].get(m.name, {}).get("ratios", {})
+        theirs = entry.get("mobilesim", {}).get("ratios", {})
+        per_map[m.name] = {
+            "pairs": entry["runs"],
+            "ratios": {name: {"mobilesim": theirs.get(name, {}).get("mean"),
+                              "mjxbot": ours.get(name, {}).get("mean")}
+                       for name in stats.RATIO_METRICS},
+            "stuck": {"mobilesim": {label: entry["mobilesim"][label]["stuck_rate"]
+                                    for label in ("seed_gains", "tuned")}
+                      if "mobilesim" in entry else None,
+                      "mjxbot": {label: comparison["maps"][m.name][label]["stuck_rate"]
+                                 for label in ("seed_gains", "tuned")}
+                      if m.name in comparison["maps"] else None},
+            "mobilesim": entry.get("mobilesim"),
+        }
+    failed = [s.spec.name + ": " + s.error for s in (*tuned_statuses, *seed_statuses)
+              if s.error is not None]
+    n_maps = len(maps)
+    return {
+        "verified": not failed,
+        "how": (f"the tuned and the seed gains in MobileSim, {n_maps} map(s) x {starts} "
+                f"start(s) x {seconds:g} s, all {2 * n_maps * starts} runs at once; ratios "
+                "tuned over seed paired by start, 95 % intervals by Student's t over the "
+                "pairs (MobileSim) beside the final comparison's paired bootstrap "
+                "(mjxbot)" + (f"; {len(failed)} run(s) failed" if failed else "")),
+        "created": provenance.now(),
+        "toolchain": {"aria": str(toolchain.aria), "mobilesim": str(toolchain.mobilesim)},
+        "seconds": seconds, "starts_per_map": starts, "seed": seed,
+        "starts": {m.name: s.tolist() for m, s in zip(maps, plan.starts)},
+        "logs": str(logs), "failed_runs": failed, "maps": per_map,
+    }
+
+
+def describe(record: dict) -> list[str]:
+    """The verification, for the terminal: per map and metric MobileSim's ratio beside
+    mjxbot's, each with its interval."""
+    if not record["verified"] and "maps" not in record:
+        return [record["how"]]
+    lines = [f"verified in MobileSim: {record['how']}",
+             f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'mjxbot [95 %]':>26}"]
+    from mjxbot.tables import RATIO_LABELS
+
+    for name, entry in record["maps"].items():
+        for key, pair in entry["ratios"].items():
+            lines.append(f"{name:<8}{RATIO_LABELS.get(key, key):<22}"
+                         f"{stats.fmt_interval(pair['mobilesim']):>26}"
+                         f"{stats.fmt_interval(pair['mjxbot']):>26}")
+        ms = entry["stuck"]["mobilesim"]
+        if ms:
+            lines.append(f"{name:<8}{'stuck runs':<22}seed {ms['seed_gains']['k']} of "
+                         f"{ms['seed_gains']['n']}, tuned {ms['tuned']['k']} of "
+                         f"{ms['tuned']['n']}")
+    return lines
+
