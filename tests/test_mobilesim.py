@@ -231,3 +231,41 @@ def test_comparison_where_every_run_got_stuck_is_over_all_runs():
     assert rows["rmse_mm"]["mobilesim"]["mean"] == pytest.approx(900.0)
     assert rows["stuck"]["flagged"]  # 6 of 6 at a 50 % rate: unlikely
     assert "means over every run" in tables.mobilesim_table("m", list(rows.values()), 6, 48)
+
+
+def test_paired_ratios_of_chosen_over_baseline_runs_and_robots():
+    from mjxbot.mobilesim import session
+
+    plan = session.Plan(maps=[maps.load_map("map1")], starts=[np.zeros((3, 3))], repeats=2,
+                        seconds=10.0, chosen=None, gains_label="x")
+    runs = plan.runs()
+    rng = np.random.default_rng(0)
+
+    def run_scores(scale):
+        return [{"rmse_mm": np.float64(scale * (60.0 + 5.0 * run.start_index)
+                                       + rng.normal(0, 0.5)),
+                 "follow_fraction": np.float64(0.8), "stuck": np.bool_(False),
+                 "failure": np.int32(0)} for run in runs]
+
+    baseline, chosen = run_scores(1.0), run_scores(0.5)
+    chosen[1] = None  # a failed run drops its pair
+    robots = {"rmse_mm": np.stack([rng.normal(60, 10, (1, 64)), rng.normal(30, 5, (1, 64))]),
+              "stuck": np.zeros((2, 1, 64), bool), "failure": np.zeros((2, 1, 64), int)}
+    out = session.paired_ratios(plan, runs, baseline, chosen, robots)["map1"]
+    assert out["runs"] == 5 and out["robots"] == 64
+    ms = out["mobilesim"]["ratios"]["rmse_mm"]["mean"]
+    assert ms["n"] == 5 and ms["low"] < 0.5 < ms["high"] and ms["high"] - ms["low"] < 0.05
+    assert out["mobilesim"]["chosen"]["stuck_rate"]["n"] == 5
+    mj = out["mjxbot"]["ratios"]["rmse_mm"]["mean"]
+    assert mj["low"] < mj["ratio"] < mj["high"]
+    text = tables.paired_ratio_table({"map1": out}, "g.json", "seed")
+    assert "map1 MobileSim (5 pairs)" in text and "map1 mjxbot (64 robots)" in text
+
+
+def test_eval_prints_each_mean_with_its_interval(capsys):
+    from mjxbot import cli
+
+    assert cli.main(["eval", "--maps", "map2", "--robots", "4", "--seconds", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "mean [95 %]" in out and "never-stuck" in out
+    assert "stuck" in out and " of 4 (" in out

@@ -180,6 +180,8 @@ def test_tune_writes_a_complete_gains_file(tuned):
     assert fresh not in record["tuning"]["generation_seeds"]
     assert tuned.with_suffix(".png").stat().st_size > 10_000  # the learning curve
     assert (tuned.parent / "gains.checkpoint.json").exists()
+    assert record["verification"] == {"verified": False, "how": "not verified in MobileSim "
+                                      "(mjxbot tune ran without --verify)"}
 
 
 def test_gains_file_round_trips_and_drives_replay_and_eval(tuned, capsys):
@@ -481,3 +483,40 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
     assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
     assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
+
+
+def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains(
+        tmp_path, capsys):
+    out = tmp_path / "g.json"
+    code = cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
+                     "--aria", str(tmp_path / "no-aria")])
+    assert code == 0
+    lines = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("mjxbot tune:")]
+    assert len(lines) == 1 and "--verify skipped" in lines[0] and "--aria" in lines[0]
+    record = gains.load(out).record
+    assert record["verification"]["verified"] is False
+    assert "no ARIA there" in record["verification"]["how"]
+    assert record["evaluation"]["objective"]["ratio"]["ratio"] is not None
+
+
+def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
+    from mjxbot.errors import InputError
+    from mjxbot.mobilesim import tools
+
+    try:
+        tools.find()
+    except InputError as err:
+        pytest.skip(f"no MobileSim here ({err})")
+    out = tmp_path / "g.json"
+    assert cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
+                     "--verify-seconds", "30"]) == 0
+    verification = gains.load(out).record["verification"]
+    assert verification["verified"] is True and "MobileSim" in verification["how"]
+    entry = verification["maps"]["map2"]
+    assert entry["pairs"] == 3 and len(verification["starts"]["map2"]) == 3
+    assert entry["stuck"]["mobilesim"]["tuned"]["n"] == 3
+    rmse = entry["ratios"]["rmse_mm"]
+    assert rmse["mobilesim"]["ratio"] > 0 and rmse["mjxbot"]["ratio"] > 0
+    logs = sorted(p.name for p in (tmp_path / "g-mobilesim" / "seed").glob("*.log"))
+    assert logs == ["map2-s0-r0.log", "map2-s1-r0.log", "map2-s2-r0.log"]
