@@ -142,7 +142,10 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
     residual = b - ratio * a  # the ratio's linearisation
     se = residual.std(ddof=1) / (math.sqrt(a.size) * abs(a.mean()))
     half = float(scipy_stats.t.ppf(0.5 + level / 2.0, a.size - 1)) * se
-    out["low"], out["high"] = float(ratio - half), float(ratio + half)
+    low = ratio - half
+    if (a >= 0).all() and (b >= 0).all():
+        low = max(low, 0.0)  # a ratio of non-negative means is not negative
+    out["low"], out["high"] = float(low), float(ratio + half)
     return out
 
 
