@@ -24,9 +24,10 @@ def run(args: argparse.Namespace) -> int:
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
-    chosen = gains.resolve(args.gains)
-    if chosen.variant != "seed":
-        raise InputError(f"--gains {args.gains} is for the '{chosen.variant}' controller; "
+    args.gains = args.gains or "seed"
+    chosen = gains.resolve(args.gains, args.controller)
+    if chosen.controller != "seed":
+        raise InputError(f"--gains {args.gains} is for the '{chosen.controller}' controller; "
                          "MobileSim runs the report's (seed) controller")
     plan = session.Plan(
         maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
@@ -35,8 +36,8 @@ def run(args: argparse.Namespace) -> int:
     plans, folders = [plan], [logs]
     if args.baseline:
         baseline = gains.resolve(args.baseline)
-        if baseline.variant != "seed":
-            raise InputError(f"--baseline {args.baseline} is for the '{baseline.variant}' "
+        if baseline.controller != "seed":
+            raise InputError(f"--baseline {args.baseline} is for the '{baseline.controller}' "
                              "controller; MobileSim runs the report's (seed) controller")
         plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))
         folders.append(logs / "baseline")
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             "command": provenance.command_line(), "created": provenance.now(),
             "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
                          "baseline": args.baseline,
-                         "gain_values": chosen.gains._asdict(), "starts": args.starts,
+                         "gain_values": dict(chosen.gains), "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
                          "runtime_gains": args.runtime_gains,

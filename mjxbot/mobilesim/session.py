@@ -103,7 +103,7 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
                            .encode())
     controller = tools.build_controller(toolchain, logs / "build", header)
     g = plan.chosen.gains
-    expected = tuple(float(v) for v in (g.p, g.i, g.d, g.i_min, g.i_max))
+    expected = tuple(float(g[k]) for k in ("p", "i", "d", "i_min", "i_max"))
     runtime = expected if plan.runtime_gains else None
     specs, statuses, todo = [], [], []
     reused = 0
