@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, gains, provenance, stats, tables
+from mjxbot import config, controllers, gains, provenance, stats, tables
 from mjxbot.commands import describe_gains, load_maps
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 from tuning import settings as tune_settings
@@ -178,9 +178,9 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
 
     logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
     chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content)
-    if chosen.controller != "seed":
-        record = verify.unavailable(f"MobileSim runs the report's (seed) controller, not "
-                                    f"the '{chosen.controller}' one")
+    if controllers.get(chosen.controller).cpp_source is None:
+        record = verify.unavailable(f"the {chosen.controller} controller has no C++ twin "
+                                    "to run in MobileSim")
         sys.stderr.write(f"mjxbot tune: {record['how']}\n")
         return record
     runs = 2 * len(loaded) * args.verify_starts

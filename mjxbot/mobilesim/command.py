@@ -9,8 +9,10 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from mjxbot import config, files, gains, provenance, sim, tables
-from mjxbot.commands import describe_gains, load_maps, physics_config
+import numpy as np
+
+from mjxbot import config, controllers, files, gains, provenance, sim, tables
+from mjxbot.commands import describe_gains, load_maps, physics_config, resolve_gains
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
@@ -24,29 +26,32 @@ def run(args: argparse.Namespace) -> int:
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
-    args.gains = args.gains or "seed"
-    chosen = gains.resolve(args.gains, args.controller)
-    if chosen.controller != "seed":
-        raise InputError(f"--gains {args.gains} is for the '{chosen.controller}' controller; "
-                         "MobileSim runs the report's (seed) controller")
+    chosen, controller = resolve_gains(args)
+    if controllers.get(controller).cpp_source is None:
+        raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
+                         "so it cannot run in MobileSim")
+    chosen = chosen._replace(controller=controller)
     plan = session.Plan(
         maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
-        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen,
+        gains_label=args.gains or ("seed" if controller in ("seed", "fixed") else "defaults"),
         runtime_gains=args.runtime_gains)
     plans, folders = [plan], [logs]
     if args.baseline:
         baseline = gains.resolve(args.baseline)
-        if baseline.controller != "seed":
-            raise InputError(f"--baseline {args.baseline} is for the '{baseline.controller}' "
-                             "controller; MobileSim runs the report's (seed) controller")
+        if controllers.get(baseline.controller).cpp_source is None:
+            raise InputError(f"--baseline {args.baseline} is for the {baseline.controller} "
+                             "controller, which has no C++ twin to run in MobileSim")
         plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))
         folders.append(logs / "baseline")
     n_runs = len(plan.runs()) * len(plans)
-    against = (f", and {describe_gains(plans[1].chosen.gains)} ({args.baseline}) from the "
+    against = (f", and {describe_gains(plans[1].chosen.gains, plans[1].chosen.controller)} "
+               f"({args.baseline}) from the "
                "same starts" if args.baseline else "")
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
           f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
-          f"{describe_gains(chosen.gains)}{against}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"the {controller} controller, {describe_gains(chosen.gains, controller)}"
+          f"{against}; MobileSim {toolchain.mobilesim}, ARIA "
           f"{toolchain.aria}; logs in {logs}", flush=True)
     bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
@@ -69,14 +74,24 @@ def run(args: argparse.Namespace) -> int:
     for status in failed:
         sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
     scores = session.score_runs(plan, runs, statuses)
-    cfg = sim.SimConfig(physics=physics_config(args), start_mode="map")
+    cfg = sim.SimConfig(physics=physics_config(args), controller=controller,
+                        start_mode="map")
     robots = max(len(s) for s in plan.starts) * args.robots
     print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
           f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
     bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
                file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
-    both = session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg, args.robots,
-                                     args.seed, lambda done, *_: bar.update(done - bar.n))
+    tick = lambda done, *_: bar.update(done - bar.n)  # noqa: E731
+    if len(plans) == 1 or plans[1].chosen.controller == controller:
+        both = session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg,
+                                         args.robots, args.seed, tick)
+    else:  # another controller: its own batch, on the same robots (seeds)
+        own = session.predict_gain_sets(plan, [chosen.gains], cfg, args.robots, args.seed,
+                                        tick)
+        other = session.predict_gain_sets(
+            plans[1], [plans[1].chosen.gains],
+            cfg._replace(controller=plans[1].chosen.controller), args.robots, args.seed)
+        both = {k: np.concatenate([own[k], other[k]]) for k in own}
     bar.close()
     predicted = {k: v[0] for k, v in both.items()}
     ratios = None
@@ -98,9 +113,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
-            "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
-                         "baseline": args.baseline,
-                         "gain_values": dict(chosen.gains), "starts": args.starts,
+            "settings": {"maps": [m.name for m in loaded], "controller": controller,
+                         "gains": args.gains, "gain_values": chosen.gains,
+                         "baseline": args.baseline, "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
                          "runtime_gains": args.runtime_gains,
@@ -123,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
         plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
                            session.replayed_paths(plan, cfg, args.seed),
                            ("MobileSim (true pose)", "mjxbot (C MuJoCo replay)"),
-                           f"{describe_gains(chosen.gains)}, {args.seconds:g} s per run")
+                           f"{controller}: {describe_gains(chosen.gains, controller)}, "
+                           f"{args.seconds:g} s per run")
         print(f"wrote {args.plot}")
     return EXIT_FAILURE if failed else EXIT_OK
 
