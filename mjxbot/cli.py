@@ -187,12 +187,31 @@ def build_parser() -> Parser:
                       help="where the search starts: 'seed' (default) or a gains file")
     tune.add_argument("--eval-robots", type=positive_int, help=HELP["eval_robots"])
     tune.add_argument("--eval-seconds", type=positive_float, help=HELP["eval_seconds"])
+    tune.add_argument("--eval-target", type=positive_float, metavar="FRACTION",
+                      help=HELP["eval_target"])
+    tune.add_argument("--eval-time", type=non_negative_float,
+                      metavar="SECONDS", help=HELP["eval_time"])
     tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                       help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
                            "uses tens of thousands of robots; auto picks by the JAX device")
     tune.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
     tune.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    tune.add_argument("--verify", action="store_true",
+                      help="after the search, run the tuned and the seed gains in MobileSim "
+                           "(--verify-starts per map, all at once) and write MobileSim's "
+                           "ratios beside mjxbot's into the gains file")
+    tune.add_argument("--verify-seconds", type=positive_float, default=600.0,
+                      help="robot time per MobileSim run of --verify (default 600)")
+    tune.add_argument("--verify-starts", type=positive_int, default=3,
+                      help="starts per map of --verify (default 3)")
+    tune.add_argument("--verify-logs", metavar="DIR",
+                      help="where --verify's MobileSim logs go (default: beside --out)")
+    tune.add_argument("--aria", metavar="DIR",
+                      help="ARIA's folder for --verify (default: $ARIA, then /usr/local/Aria)")
+    tune.add_argument("--mobilesim", metavar="PATH",
+                      help="MobileSim's executable for --verify (default: "
+                           "$MOBILESIM/MobileSim, PATH, then /usr/local/MobileSim)")
     tune.add_argument("--resume", metavar="CHECKPOINT",
                       help="continue the run saved in this checkpoint")
     weights = tune.add_argument_group("objective weights (see the README)")
@@ -263,6 +282,10 @@ def build_parser() -> Parser:
                     help="'seed' (the report's), 'defaults' or a gains file (default: seed "
                          "for the seed controller, else defaults)")
     add_controller_option(ms, "the gains file's, else seed")
+    ms.add_argument("--baseline", metavar="GAINS",
+                    help="also run these gains ('seed' or a gains file) from the same "
+                         "starts and repeats, all at once, and give the ratios of --gains "
+                         "over them, paired run by run, with 95 %% intervals")
     ms.add_argument("--starts", type=positive_int, default=3,
                     help="start poses per map: the map's first N, then poses drawn from "
                          "free space (default 3)")

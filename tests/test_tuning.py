@@ -22,7 +22,7 @@ from mjxbot import cli, controllers, files, gains
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
-        "--eval-robots", "6", "--eval-seconds", "20", "--scale", "cpu"]
+        "--eval-robots", "6", "--eval-seconds", "20", "--eval-time", "0", "--scale", "cpu"]
 
 
 # --- optimisers on a problem with a known answer --------------------------------------------
@@ -196,6 +196,8 @@ def test_tune_writes_a_complete_gains_file(tuned):
     assert fresh not in record["tuning"]["generation_seeds"]
     assert tuned.with_suffix(".png").stat().st_size > 10_000  # the learning curve
     assert (tuned.parent / "gains.checkpoint.json").exists()
+    assert record["verification"] == {"verified": False, "how": "not verified in MobileSim "
+                                      "(mjxbot tune ran without --verify)"}
 
 
 def test_gains_file_round_trips_and_drives_replay_and_eval(tuned, capsys):
@@ -294,6 +296,36 @@ def test_a_resumed_run_may_change_how_it_is_evaluated(tuned, tmp_path):
     record = json.loads((tmp_path / "gains.json").read_text())
     assert record["evaluation"]["seconds"] == 10
     assert record["gains"] == json.loads(tuned.read_text())["gains"]
+
+
+def test_the_final_comparison_adds_chunks_until_its_interval_is_narrow(tuned, tmp_path):
+    """Resumed with a time cap that allows more chunks: robots are added on fresh seeds
+    until the target or the cap stops it, and the gains file says which."""
+    copy = tmp_path / "gains.checkpoint.json"
+    shutil.copy(tuned.parent / "gains.checkpoint.json", copy)
+    data = json.loads(copy.read_text())
+    data["outputs"] = {"out": str(tmp_path / "gains.json"), "plot": str(tmp_path / "g.png")}
+    copy.write_text(json.dumps(data))
+    assert cli.main(["tune", "--resume", str(copy), "--eval-seconds", "10",
+                     "--eval-time", "10", "--eval-target", "0.3"]) == 0
+    evaluation = json.loads((tmp_path / "gains.json").read_text())["evaluation"]
+    sized, width = evaluation["sized_by"], evaluation["objective"]["half_width"]
+    if sized["stopped_by"] == "target":
+        assert width <= 0.3
+    else:
+        assert sized["stopped_by"] == "time" and evaluation["chunks"] >= 2 and width > 0.3
+    assert evaluation["robots_per_map"] == 6 * evaluation["chunks"]
+    assert len(set(evaluation["seeds"])) == evaluation["chunks"]
+    ratio = evaluation["objective"]["ratio"]
+    assert ratio["low"] <= ratio["ratio"] <= ratio["high"]
+    assert ratio["ratio"] == pytest.approx(evaluation["objective"]["tuned"]
+                                           / evaluation["objective"]["seed_gains"])
+    rmse = evaluation["maps"]["map2"]["ratios"]["rmse_mm"]
+    for kind in ("mean", "median", "moving_mean"):
+        assert rmse[kind]["low"] <= rmse[kind]["ratio"] <= rmse[kind]["high"]
+    assert evaluation["maps"]["map2"]["tuned"]["stuck_rate"]["n"] == 6 * evaluation["chunks"]
+    single = json.loads(tuned.read_text())["evaluation"]
+    assert single["chunks"] == 1 and single["sized_by"]["stopped_by"] in ("time", "target")
 
 
 def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
@@ -446,15 +478,61 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
     assert best.record["tuning"]["method"] == "sweep"
 
 
-def test_tune_table_ratios_are_of_the_values_shown():
-    from mjxbot import tables
+def test_tune_table_shows_each_ratio_with_its_interval():
+    from mjxbot import stats, tables
 
-    def stats(mean, low):
-        return {key: {"mean": mean, "min": low} for key, _ in tables.TUNE_COLUMNS}
+    rng = np.random.default_rng(0)
+    seed_rmse = rng.lognormal(3.5, 0.5, 40)
+    pair = {"rmse_mm": np.stack([seed_rmse, 0.25 * seed_rmse]),
+            "stuck": np.zeros((2, 40), bool), "failure": np.zeros((2, 40), int)}
+    summary = stats.pair_summary(pair)
+    entry = {label: {"robots": 40, "min_clearance_mm": {"min": 5.0}} | summary[label]
+             for label in ("seed_gains", "tuned")}
+    entry["ratios"] = summary["ratios"]
+    comparison = {"robots_per_map": 40, "chunks": 5, "seconds": 600.0,
+                  "objective": {"seed_gains": 300.0, "tuned": 75.0,
+                                "ratio": summary["ratios"]["rmse_mm"]["mean"],
+                                "half_width": 0.0},
+                  "sized_by": {"reason": "the target"}, "maps": {"map1": entry}}
+    text = tables.tune_table(comparison)
+    assert "ratio 0.25 [0.25, 0.25] (+-0 %)" in text
+    row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
+    assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
+    assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
 
-    comparison = {"robots_per_map": 8, "seconds": 600.0, "maps": {
-        "map1": {"seed_gains": stats(40.0, 2.0), "tuned": stats(10.0, 12.0)}}}
-    ratio_row = tables.tune_table(comparison).splitlines()[-1].split()
-    assert ratio_row[0] == "ratio"
-    assert ratio_row[1] == "0.25"  # rmse: mean against mean
-    assert ratio_row[-1] == "6.00"  # min clear: minimum against minimum
+
+def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains(
+        tmp_path, capsys):
+    out = tmp_path / "g.json"
+    code = cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
+                     "--aria", str(tmp_path / "no-aria")])
+    assert code == 0
+    lines = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("mjxbot tune:")]
+    assert len(lines) == 1 and "--verify skipped" in lines[0] and "--aria" in lines[0]
+    record = gains.load(out).record
+    assert record["verification"]["verified"] is False
+    assert "no ARIA there" in record["verification"]["how"]
+    assert record["evaluation"]["objective"]["ratio"]["ratio"] is not None
+
+
+def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
+    from mjxbot.errors import InputError
+    from mjxbot.mobilesim import tools
+
+    try:
+        tools.find()
+    except InputError as err:
+        pytest.skip(f"no MobileSim here ({err})")
+    out = tmp_path / "g.json"
+    assert cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
+                     "--verify-seconds", "30"]) == 0
+    verification = gains.load(out).record["verification"]
+    assert verification["verified"] is True and "MobileSim" in verification["how"]
+    entry = verification["maps"]["map2"]
+    assert entry["pairs"] == 3 and len(verification["starts"]["map2"]) == 3
+    assert entry["stuck"]["mobilesim"]["tuned"]["n"] == 3
+    rmse = entry["ratios"]["rmse_mm"]
+    assert rmse["mobilesim"]["ratio"] > 0 and rmse["mjxbot"]["ratio"] > 0
+    logs = sorted(p.name for p in (tmp_path / "g-mobilesim" / "seed").glob("*.log"))
+    assert logs == ["map2-s0-r0.log", "map2-s1-r0.log", "map2-s2-r0.log"]
