@@ -407,7 +407,7 @@ def test_unknown_fields_are_warned_about(tmp_path):
                                 "gains": dict(GOOD["gains"], q=1)}))
     with pytest.warns(UserWarning, match="colour.*gains.q"):
         loaded = gains.load(path)
-    assert loaded.gains.p == 0.1
+    assert loaded.gains["p"] == 0.1
 
 
 def test_cli_rejects_a_bad_gains_file_in_one_line(tmp_path):
@@ -439,7 +439,7 @@ def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
     printed = subprocess.run([str(tmp_path / "check")], capture_output=True, text=True,
                              check=True).stdout.split()
     expected = gains.load(tuned).gains
-    assert [float(v) for v in printed] == [float(v) for v in expected]
+    assert [float(v) for v in printed] == [expected[k] for k in ("p", "i", "d", "i_min", "i_max")]
 
 
 def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
@@ -474,7 +474,7 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
     ranked = json.loads(table.read_text())["ranked"]
     assert len(ranked) == 2 and ranked[0]["objective"] <= ranked[1]["objective"]
     best = gains.load(out)
-    assert best.gains.p == pytest.approx(0.1) and best.gains.d == ranked[0]["gains"]["d"]
+    assert best.gains["p"] == pytest.approx(0.1) and best.gains["d"] == ranked[0]["gains"]["d"]
     assert best.record["tuning"]["method"] == "sweep"
 
 
