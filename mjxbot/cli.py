@@ -51,8 +51,9 @@ EPILOG_MOBILESIM = """examples:
   mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
       --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
   mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
+  mjxbot mobilesim --simulator amrisim --mobilesim /opt/amrisim/AMRISim/AMRISim --maps map1
 
-Needs ARIA, MobileSim, Xvfb and g++ (see the README). Runs are real time and run in
+Needs ARIA, MobileSim (or AMRISim), Xvfb and g++ (see the README). Runs are real time and run in
 parallel: 600 s takes about 10 minutes however many runs there are. Ctrl-C stops them;
 finished logs stay, and --reuse-logs picks them up."""
 
@@ -269,8 +270,12 @@ def build_parser() -> Parser:
     ms.add_argument("--aria", metavar="DIR",
                     help="ARIA's folder (default: $ARIA, then /usr/local/Aria)")
     ms.add_argument("--mobilesim", metavar="PATH",
-                    help="MobileSim's executable (default: $MOBILESIM/MobileSim, PATH, "
-                         "then /usr/local/MobileSim/MobileSim)")
+                    help="the simulator's executable, MobileSim or AMRISim (default: "
+                         "$MOBILESIM/MobileSim, PATH, /usr/local/MobileSim/MobileSim, then "
+                         "the same for AMRISim with $AMRISIM)")
+    ms.add_argument("--simulator", choices=("auto", "mobilesim", "amrisim"), default="auto",
+                    help="which simulator --mobilesim is, and which to look for (default "
+                         "auto: told by the executable's name; MobileSim looked for first)")
     ms.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
                     help="where runs' maps, logs and the built controller go (default "
                          "mobilesim-logs)")

@@ -20,7 +20,8 @@ def run(args: argparse.Namespace) -> int:
     from mjxbot.mobilesim import compare, probe, session, tools
 
     loaded = load_maps(args.maps, args.seed)
-    toolchain = tools.find(args.aria, args.mobilesim)
+    toolchain = tools.find(args.aria, args.mobilesim,
+                           simulator=getattr(args, "simulator", None))
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
@@ -35,11 +36,12 @@ def run(args: argparse.Namespace) -> int:
     n_runs = len(plan.runs())
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
           f"{args.repeats} repeat(s)) of {args.seconds:g} s with "
-          f"{describe_gains(chosen.gains)}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"{describe_gains(chosen.gains)}; {toolchain.simulator_name} "
+          f"{toolchain.mobilesim}, ARIA "
           f"{toolchain.aria}; logs in {logs}", flush=True)
     bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
-               desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
-               mininterval=2.0)
+               desc=f"{toolchain.simulator_name} (real time)", file=sys.stderr,
+               dynamic_ncols=True, mininterval=2.0)
     try:
         runs, statuses, reused = session.run_mobilesim(
             plan, toolchain, logs, args.reuse_logs,
@@ -85,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                          "runtime_gains": args.runtime_gains,
                          "physics": dataclasses.asdict(cfg.physics)},
             "toolchain": {"aria": str(toolchain.aria),
-                          "mobilesim": str(toolchain.mobilesim)},
+                          "mobilesim": str(toolchain.mobilesim),
+                          "simulator": toolchain.simulator},
             "device": provenance.device_description(),
             "software": provenance.software_versions(),
             "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
@@ -107,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
     print(f"mobilesim probe: {args.probe} pose(s) per map drawn from free space; "
-          f"MobileSim {toolchain.mobilesim}; logs in {logs}", flush=True)
+          f"{toolchain.simulator_name} {toolchain.mobilesim}; logs in {logs}", flush=True)
     try:
         done = probe.run(toolchain, loaded, args.probe, args.seed, logs)
     except KeyboardInterrupt:

@@ -28,7 +28,8 @@ from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim.tools import Toolchain
 
-READY = re.compile(r"Ready for a client to connect on TCP port (\d+)")
+# MobileSim says the first, AMRISim the second once its robot's port is open.
+READY = re.compile(r"(?:Ready for a client to connect on|Listening on) TCP port (\d+)")
 FIRST_PORT = 8101
 PORT_STRIDE = 4  # MobileSim may take the next port if its own is briefly busy
 START_TIMEOUT_S = 60.0  # MobileSim's start (it retries a busy port for a few seconds)
@@ -199,7 +200,7 @@ def run_all(tools: Toolchain, specs: list[RunSpec],
     display = _free_display()
     # ARIA finds the robot's parameter file (peoplebot-sh.p) through $ARIA, as it does in
     # an installed ARIA; MobileSim finds its robot models through $MOBILESIM.
-    env = {**os.environ, "DISPLAY": f":{display}", "MOBILESIM": str(tools.mobilesim_dir),
+    env = {**os.environ, "DISPLAY": f":{display}", **tools.simulator_env(),
            "ARIA": str(tools.aria)}
     try:
         with _terminate_raises():
@@ -232,9 +233,8 @@ def _start_pairs(tools, specs, statuses, children, env):
     for spec, port in zip(specs, ports):
         spec.log.parent.mkdir(parents=True, exist_ok=True)
         output = spec.log.with_suffix(".mobilesim.txt")
-        proc = children.start([str(tools.mobilesim), "--nogui", "--no-network-discovery",
-                               "--no-crash-handler", "-r", "peoplebot-sh", "-m",
-                               str(spec.map_file.resolve()), "-p", str(port)], env, output)
+        proc = children.start(tools.simulator_args(spec.map_file.resolve(), port), env,
+                              output)
         sims.append((proc, output))
     pairs = []
     for spec, status, (sim, output) in zip(specs, statuses, sims):

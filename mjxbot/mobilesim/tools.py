@@ -1,11 +1,15 @@
-"""Finding ARIA, MobileSim, Xvfb and g++, and building the report's controller against ARIA.
+"""Finding ARIA, the simulator (MobileSim or AMRISim), Xvfb and g++, and building the
+report's controller against ARIA.
 
 ARIA is a folder with ``include/`` (``Aria.h`` directly, as the official package installs
-it, or under ``include/Aria/`` as AriaCoda builds it) and ``lib/libAria.so``. MobileSim is
-its executable; the folder holding it must also hold ``PioneerRobotModels.world.inc``.
-Both are looked for where given (``--aria``, ``--mobilesim``), then in the environment
-(``ARIA``, ``MOBILESIM``: the folders, as ARIA's and MobileSim's own builds name them), then
-where the official packages install them (``/usr/local/Aria``, ``/usr/local/MobileSim``).
+it, or under ``include/Aria/`` as AriaCoda builds it) and ``lib/libAria.so``. The simulator
+is an executable whose folder also holds ``PioneerRobotModels.world.inc``: MobileSim 0.9.8
+or AMRISim, its continuation (the same Stage core and ARIA protocol, other command-line
+flags: `Toolchain.simulator_args`). Both are looked for where given (``--aria``,
+``--mobilesim``), then in the environment (``ARIA``, ``MOBILESIM``, ``AMRISIM``: the
+folders, as their own builds name them), on PATH, then where the official packages install
+them (``/usr/local/Aria``, ``/usr/local/MobileSim``, ``/usr/local/AMRISim``). Which
+simulator an executable is, is told by its name (``--simulator`` chooses otherwise).
 """
 
 from __future__ import annotations
@@ -23,10 +27,15 @@ from mjxbot.errors import InputError
 
 OFFICIAL_ARIA = Path("/usr/local/Aria")
 OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
+OFFICIAL_AMRISIM = Path("/usr/local/AMRISim")
+SIMULATORS = ("mobilesim", "amrisim")
+# Per simulator: executable name, environment variable naming its folder, install folder.
+_SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
+              "amrisim": ("AMRISim", "AMRISIM", OFFICIAL_AMRISIM)}
 CONTROLLER_SOURCES = ("mobilesim_controller.cpp", "wanderAndAvoid.cpp")
 HEADERS = ("wanderAndAvoid.h", "mjxbot_sim.h", "linux_prelude.h")
-INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR, or install "
-                "the official packages")
+INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "
+                "scripts/build_amrisim.sh DIR ARIA_DIR), or install the official packages")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,14 +43,37 @@ class Toolchain:
     """Where everything a MobileSim run needs lives."""
 
     aria: Path  # ARIA's folder
-    mobilesim: Path  # the MobileSim executable
+    mobilesim: Path  # the simulator's executable (MobileSim or AMRISim)
     xvfb: Path
     gxx: Path
+    simulator: str = "mobilesim"  # which of SIMULATORS the executable is
 
     @property
     def mobilesim_dir(self) -> Path:
-        """The folder MobileSim reads its robot models from (its MOBILESIM variable)."""
+        """The folder the simulator reads its robot models from (its MOBILESIM or
+        AMRISIM variable)."""
         return self.mobilesim.parent
+
+    @property
+    def simulator_name(self) -> str:
+        return _SIM_NAMES[self.simulator][0]
+
+    def simulator_env(self) -> dict[str, str]:
+        """The environment variable that tells the simulator where its models are."""
+        return {_SIM_NAMES[self.simulator][1]: str(self.mobilesim_dir)}
+
+    def simulator_args(self, map_file: Path, port: int) -> list[str]:
+        """The headless command line of one simulated PeopleBot-SH on ``port``.
+
+        AMRISim takes the same flags as MobileSim apart from two: ``--noninteractive``
+        (no dialog may wait for a click), and a name for each ``-r`` robot (an unnamed
+        one stops on an assertion in its ``main.cc``)."""
+        common = ["--nogui", "--no-network-discovery", "--no-crash-handler"]
+        if self.simulator == "amrisim":
+            return [str(self.mobilesim), *common, "--noninteractive", "-r",
+                    "peoplebot-sh:robot", "-m", str(map_file), "-p", str(port)]
+        return [str(self.mobilesim), *common, "-r", "peoplebot-sh", "-m", str(map_file),
+                "-p", str(port)]
 
     def include_flags(self) -> list[str]:
         include = self.aria / "include"
@@ -77,33 +109,56 @@ def _mobilesim_ok(exe: Path) -> bool:
             and (exe.parent / "PioneerRobotModels.world.inc").is_file())
 
 
-def find_mobilesim(given: str | None, environ: Mapping[str, str]) -> Path:
-    """MobileSim's executable: ``given``, else in ``$MOBILESIM``, on PATH, /usr/local."""
+def detect_simulator(exe: Path) -> str:
+    """Which simulator an executable is, by its name (AMRISim's contains 'amrisim')."""
+    return "amrisim" if "amrisim" in Path(exe).name.lower() else "mobilesim"
+
+
+def find_mobilesim(given: str | None, environ: Mapping[str, str],
+                   simulator: str | None = None) -> Path:
+    """The simulator's executable: ``given``, else in ``$MOBILESIM`` / ``$AMRISIM``, on
+    PATH, in /usr/local. ``simulator`` (one of SIMULATORS) limits the search to one; by
+    default MobileSim is looked for first, then AMRISim."""
+    kinds = [simulator] if simulator else list(SIMULATORS)
     if given:
         exe = Path(given).expanduser()
         if exe.is_dir():
-            exe = exe / "MobileSim"
+            found = [exe / _SIM_NAMES[k][0] for k in kinds if (exe / _SIM_NAMES[k][0]).exists()]
+            exe = found[0] if found else exe / _SIM_NAMES[kinds[0]][0]
         if not _mobilesim_ok(exe):
-            raise InputError(f"--mobilesim {given}: not a MobileSim executable with "
-                             f"PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
+            raise InputError(f"--mobilesim {given}: not a MobileSim or AMRISim executable "
+                             f"with PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
         return exe.resolve()
-    candidates = [Path(environ["MOBILESIM"]) / "MobileSim"] if environ.get("MOBILESIM") else []
-    on_path = shutil.which("MobileSim")
-    if on_path:
-        candidates.append(Path(on_path).resolve())
-    candidates.append(OFFICIAL_MOBILESIM / "MobileSim")
+    candidates = []
+    for kind in kinds:
+        name, variable, official = _SIM_NAMES[kind]
+        if environ.get(variable):
+            candidates.append(Path(environ[variable]) / name)
+        on_path = shutil.which(name, path=environ.get("PATH"))
+        if on_path:
+            candidates.append(Path(on_path).resolve())
+        candidates.append(official / name)
     for exe in candidates:
         if _mobilesim_ok(exe):
             return exe.resolve()
     looked = ", ".join(str(c) for c in candidates)
-    raise InputError(f"MobileSim not found (looked for {looked}; give --mobilesim PATH or "
-                     f"set MOBILESIM); {INSTALL_HINT}")
+    which = ", nor ".join(_SIM_NAMES[k][0] for k in kinds)
+    first, *rest = which.split(", ", 1)
+    which = f"{first} not found" + (f", {rest[0]}" if rest else "")
+    raise InputError(f"{which} (looked for {looked}; give --mobilesim PATH or set "
+                     f"{' or '.join(_SIM_NAMES[k][1] for k in kinds)}); {INSTALL_HINT}")
 
 
 def find(aria: str | None = None, mobilesim: str | None = None,
-         environ: Mapping[str, str] | None = None) -> Toolchain:
-    """Everything a MobileSim run needs, or one `InputError` saying what to install."""
+         environ: Mapping[str, str] | None = None, simulator: str | None = None
+         ) -> Toolchain:
+    """Everything a simulator run needs, or one `InputError` saying what to install.
+    ``simulator``: 'mobilesim' or 'amrisim' (default: told by the executable's name)."""
     environ = os.environ if environ is None else environ
+    if simulator not in (None, "auto", *SIMULATORS):
+        raise InputError(f"--simulator {simulator}: expected one of auto, "
+                         f"{', '.join(SIMULATORS)}")
+    simulator = None if simulator == "auto" else simulator
     gxx = shutil.which("g++")
     if gxx is None:
         raise InputError("g++ not found: the report's controller is C++ (install g++, "
@@ -112,8 +167,9 @@ def find(aria: str | None = None, mobilesim: str | None = None,
     if xvfb is None:
         raise InputError("Xvfb not found: MobileSim needs a display even with --nogui "
                          "(install it, e.g. apt-get install xvfb)")
-    return Toolchain(aria=find_aria(aria, environ), mobilesim=find_mobilesim(mobilesim, environ),
-                     xvfb=Path(xvfb), gxx=Path(gxx))
+    exe = find_mobilesim(mobilesim, environ, simulator)
+    return Toolchain(aria=find_aria(aria, environ), mobilesim=exe, xvfb=Path(xvfb),
+                     gxx=Path(gxx), simulator=simulator or detect_simulator(exe))
 
 
 def _source_dir():
