@@ -167,8 +167,9 @@ def find(aria: str | None = None, mobilesim: str | None = None,
     if xvfb is None:
         raise InputError("Xvfb not found: MobileSim needs a display even with --nogui "
                          "(install it, e.g. apt-get install xvfb)")
+    aria_dir = find_aria(aria, environ)
     exe = find_mobilesim(mobilesim, environ, simulator)
-    return Toolchain(aria=find_aria(aria, environ), mobilesim=exe, xvfb=Path(xvfb),
+    return Toolchain(aria=aria_dir, mobilesim=exe, xvfb=Path(xvfb),
                      gxx=Path(gxx), simulator=simulator or detect_simulator(exe))
 
 
