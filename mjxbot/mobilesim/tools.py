@@ -142,10 +142,9 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str],
         if _mobilesim_ok(exe):
             return exe.resolve()
     looked = ", ".join(str(c) for c in candidates)
-    which = ", nor ".join(_SIM_NAMES[k][0] for k in kinds)
-    first, *rest = which.split(", ", 1)
-    which = f"{first} not found" + (f", {rest[0]}" if rest else "")
-    raise InputError(f"{which} (looked for {looked}; give --mobilesim PATH or set "
+    first, *others = (_SIM_NAMES[k][0] for k in kinds)
+    nor = "".join(f"nor {name}; " for name in others)
+    raise InputError(f"{first} not found ({nor}looked for {looked}; give --mobilesim PATH or set "
                      f"{' or '.join(_SIM_NAMES[k][1] for k in kinds)}); {INSTALL_HINT}")
 
 
