@@ -36,8 +36,9 @@ EPILOG_TUNE = """examples:
   mjxbot tune --resume gains.checkpoint.json   # continue an interrupted tune
 
 Press Ctrl-C to stop: finished generations are kept in the checkpoint."""
-EPILOG_EXPORT = """example:
-  mjxbot export --gains gains.json --format aria-header --out tuned_gains.h"""
+EPILOG_EXPORT = """examples:
+  mjxbot export --gains gains.json --format aria-header --out tuned_gains.h
+  mjxbot export --gains gains.json --format ros2-params --node wall_follower --out pid.yaml"""
 EPILOG_BENCH = """examples:
   mjxbot bench --json bench.json --plot bench.png          # sizes chosen by the device
   mjxbot bench --robots 1,64,4096,65536 --variants --json bench.json"""
@@ -45,7 +46,10 @@ EPILOG_MAPS = """examples:
   mjxbot maps                    # list the built-in maps
   mjxbot maps --check my_lab.map # validate a map file and describe it
   mjxbot maps --check my_lab.map --plot my_lab.png   # and draw what mjxbot made of it
-  mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim"""
+  mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim
+  mjxbot maps --check office.yaml --plot office.png   # a ROS map_server map
+  mjxbot maps --export office.yaml office.map   # a ROS map as an ARIA map for MobileSim
+  mjxbot maps --export map1 map1.yaml  # any map as a map_server pair (map1.yaml, map1.pgm)"""
 EPILOG_MOBILESIM = """examples:
   mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
   mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
@@ -87,6 +91,12 @@ positive_int = _number(int, 1, True, "a whole number")
 non_negative_int = _number(int, 0, True, "a whole number")
 positive_float = _number(float, 0.0, False, "a number")
 non_negative_float = _number(float, 0.0, True, "a number")
+
+
+def add_ros_map_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ros-unknown", choices=("wall", "free"), default=None,
+                   help="what the unknown cells of ROS map_server maps (.yaml) are "
+                        "(default wall)")
 
 
 def add_physics_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
@@ -132,7 +142,8 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     replay.add_argument("--map", required=True,
                         help="built-in map name (map1, map2, map3) or a .mjxmap / "
-                             "ARIA .map file")
+                             "ARIA .map / ROS map_server .yaml file")
+    add_ros_map_option(replay)
     replay.add_argument("--start", default="0",
                         help="index of the map's start pose (default 0), 'free' for a "
                              "pose drawn from free space, or 'x,y,heading' in mm,mm,deg")
@@ -150,6 +161,7 @@ def build_parser() -> Parser:
     ev.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps: built-in names or files (default: all "
                          "three built-in maps)")
+    add_ros_map_option(ev)
     ev.add_argument("--robots", type=positive_int, default=256,
                     help="robots per map (default 256)")
     ev.add_argument("--starts", choices=("free", "map"), default="free",
@@ -167,6 +179,7 @@ def build_parser() -> Parser:
     from tuning.settings import HELP, OPTIMIZERS
 
     tune.add_argument("--maps", help=HELP["maps"])
+    add_ros_map_option(tune)
     tune.add_argument("--robots", type=positive_int, help=HELP["robots"])
     tune.add_argument("--generations", type=positive_int, help=HELP["generations"])
     tune.add_argument("--seconds", type=positive_float, help=HELP["seconds"])
@@ -210,12 +223,21 @@ def build_parser() -> Parser:
     add_engine_option(tune)
 
     export = sub.add_parser(
-        "export", help="write a gains file in another form (an ARIA C++ header)",
-        description="Turn a gains file into a C++ header for the report's ARIA controller.",
+        "export", help="write a gains file in another form (ARIA C++ header, ROS 2 params)",
+        description="Turn a gains file into a C++ header for the report's ARIA controller, "
+                    "or a ROS 2 parameter file.",
         epilog=EPILOG_EXPORT, formatter_class=argparse.RawDescriptionHelpFormatter)
     export.add_argument("--gains", required=True, help="the gains file")
-    export.add_argument("--format", choices=("aria-header",), default="aria-header")
-    export.add_argument("--out", help="output file (default: the gains file's name, .h)")
+    export.add_argument("--format", choices=("aria-header", "ros2-params"),
+                        default="aria-header",
+                        help="aria-header (default): a C++ header; ros2-params: a ROS 2 "
+                             "parameter YAML '<node>: ros__parameters:' with every tuned "
+                             "parameter (control_toolbox's names: p, i, d, i_clamp_max, "
+                             "i_clamp_min)")
+    export.add_argument("--node", default="wall_follower",
+                        help="with ros2-params: the node's name (default wall_follower)")
+    export.add_argument("--out", help="output file (default: the gains file's name, .h or "
+                                      ".yaml)")
 
     bench = sub.add_parser(
         "bench", help="throughput against robots, variants, and the C MuJoCo baseline",
@@ -230,6 +252,7 @@ def build_parser() -> Parser:
                        help="who computes the contacts (default both, side by side)")
     bench.add_argument("--maps", default="map1,map2,map3",
                        help="maps the robots are spread over (default: the built-in three)")
+    add_ros_map_option(bench)
     bench.add_argument("--seconds", type=positive_float, default=10.0,
                        help="simulated seconds per timed run (default 10)")
     bench.add_argument("--repeats", type=positive_int, default=2,
@@ -254,6 +277,7 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ms.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps (default: the three built-in maps)")
+    add_ros_map_option(ms)
     ms.add_argument("--gains", default="seed",
                     help="'seed' (the report's) or a gains file (default: seed)")
     ms.add_argument("--starts", type=positive_int, default=3,
@@ -302,9 +326,12 @@ def build_parser() -> Parser:
     maps_cmd.add_argument("--plot", metavar="PATH.png",
                           help="with --check: draw what the simulation made of the map "
                                "(one figure per map, named after it when there are several)")
-    maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map"), nargs=2,
+    maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map|FILE.yaml"), nargs=2,
                           help="write MAP as an ARIA .map (its starts as RobotHome cairns, "
-                               "headings as MobileSim reads them)")
+                               "headings as MobileSim reads them; a ROS map's cells as "
+                               "LINES and DATA), or, to a .yaml, as a ROS map_server pair "
+                               "(YAML and PGM of its 20 mm grid)")
+    add_ros_map_option(maps_cmd)
     return parser
 
 
@@ -316,6 +343,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
+    if getattr(args, "ros_unknown", None):
+        from mjxbot import maps_ros
+
+        maps_ros.set_unknown(args.ros_unknown)
     try:
         import jax
 

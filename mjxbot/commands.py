@@ -22,6 +22,7 @@ from mjxbot import (
     maps,
     metrics,
     provenance,
+    raster,
     sim,
     tables,
     units,
@@ -257,10 +258,19 @@ def run_eval(args: argparse.Namespace) -> int:
 
 def run_maps(args: argparse.Namespace) -> int:
     if args.export:
+        from mjxbot import maps_ros
+
         spec, out = args.export
         (m,) = load_maps(spec)
-        files.write_atomic(out, maps.aria_map_text(m).encode())
-        print(f"wrote {out}: {m.name} as an ARIA map, {len(m.starts)} start(s) as RobotHome")
+        if maps_ros.is_ros_map(out):
+            yaml_path, pgm_path = maps_ros.write_ros_map(m, out)
+            print(f"wrote {yaml_path} and {pgm_path}: {m.name} as a ROS map_server map "
+                  f"(its {units.m_to_mm(raster.RES_M):.0f} mm grid)")
+        else:
+            aria = maps_ros.as_aria_map(m)
+            files.write_atomic(out, maps.aria_map_text(aria).encode())
+            print(f"wrote {out}: {m.name} as an ARIA map ({len(aria.walls_mm)} lines, "
+                  f"{len(aria.points_mm)} points), {len(m.starts)} start(s) as RobotHome")
         if not args.check:
             return EXIT_OK
     names = args.check or maps.builtin_names()
@@ -292,6 +302,14 @@ def run_maps(args: argparse.Namespace) -> int:
 
 def run_export(args: argparse.Namespace) -> int:
     chosen = gains.load(args.gains)
+    if args.format == "ros2-params":
+        from mjxbot import ros2_params
+
+        out = Path(args.out or Path(args.gains).with_suffix(".yaml"))
+        files.write_text_atomic(out, ros2_params.ros2_params_text(
+            chosen, args.node, Path(args.gains).name))
+        print(f"wrote {out}: ROS 2 parameters of node {args.node}")
+        return EXIT_OK
     out = Path(args.out or Path(args.gains).with_suffix(".h"))
     aria_header.write_aria_header(out, chosen, Path(args.gains).name)
     print(f"wrote {out}")

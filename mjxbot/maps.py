@@ -90,12 +90,17 @@ def builtin_names() -> list[str]:
 
 
 def load_map(spec: str | Path) -> Map:
-    """A built-in map by name, or a ``.mjxmap`` / ARIA ``.map`` file by path."""
+    """A built-in map by name, or a ``.mjxmap`` / ARIA ``.map`` / ROS ``.yaml`` file by
+    path (the last read by `mjxbot.maps_ros`)."""
     spec = str(spec)
     if spec in builtin_names():
         resource = _builtin_folder() / f"{spec}{SUFFIX}"
         return parse_mjxmap(resource.read_text(encoding="utf-8"), f"maps/{spec}{SUFFIX}")
     path = Path(spec)
+    if path.suffix.lower() in (".yaml", ".yml"):  # a ROS map_server map
+        from mjxbot import maps_ros
+
+        return maps_ros.load_ros_map(path)
     try:
         info = path.stat()
     except (FileNotFoundError, NotADirectoryError):
