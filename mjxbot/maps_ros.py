@@ -546,8 +546,9 @@ def aria_lines_and_points(m: Map, min_run: int = 3) -> tuple[np.ndarray, np.ndar
 
 def as_aria_map(m: Map) -> Map:
     """The map with its point cells merged into lines where Stage draws them exactly
-    (for an ARIA ``.map``; `mjxbot.maps.aria_map_text` writes it)."""
-    if len(m.walls_mm):
+    (for an ARIA ``.map``; `mjxbot.maps.aria_map_text` writes it). Only for maps read
+    from a ROS map: any other map is returned as it is."""
+    if len(m.walls_mm) or not is_ros_map(m.source):
         return m
     walls, points = aria_lines_and_points(m)
     return dataclasses.replace(m, walls_mm=walls, points_mm=points,

@@ -71,15 +71,16 @@ def _stat(s: dict, digits: int) -> str:
     return f"{s['mean']:.{digits}f} ± {s['sd']:.{digits}f}"
 
 
-def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
-    """A map's MobileSim-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
-    metric, '!!' where flagged."""
+def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int,
+                    simulator: str = "MobileSim") -> str:
+    """A map's simulator-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
+    metric, '!!' where flagged. ``simulator``: MobileSim or AMRISim."""
     over = ("every run, as all on one side got stuck" if rows and rows[0]["over"] == "all"
             else "those not stuck")
-    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
-            "'!!': differs by more than max(15 %, 1.5 sd of MobileSim's runs), "
+    head = (f"{name}: {simulator} {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
+            f"'!!': differs by more than max(15 %, 1.5 sd of {simulator}'s runs), "
             "or a stuck count unlikely at mjxbot's rate")
-    lines = [head, f"  {'metric':<24}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
+    lines = [head, f"  {'metric':<24}{simulator:>18}{'mjxbot':>18}{'mjxbot/sim':>11}"]
     for row in rows:
         a, b = row["mobilesim"], row["mjxbot"]
         if row["metric"] == "stuck" and a["mean"] is not None and b["mean"] is not None:

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     for name, entry in per_map.items():
         if entry["rows"]:
             print(tables.mobilesim_table(name, entry["rows"], entry["runs"],
-                                         entry["robots"]))
+                                         entry["robots"], toolchain.simulator_name))
     flagged = [(name, row["label"]) for name, entry in per_map.items()
                for row in entry["rows"] if row["flagged"]]
     print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(

@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import aria_header, config, evaluate, files, gains, maps, sim, units, world
+from mjxbot import aria_header, config, evaluate, files, gains, maps, maps_ros, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, runlog, runner, tools
@@ -116,7 +116,7 @@ def run_mobilesim(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: boo
         m = plan.maps[run.map_index]
         map_file = logs / f"{m.name}-s{run.start_index}.map"
         starts = np.array([run.start])
-        files.write_atomic(map_file, maps.aria_map_text(m, starts).encode())
+        files.write_atomic(map_file, maps.aria_map_text(maps_ros.as_aria_map(m), starts).encode())
         notes = _spec_notes(plan, run)
         log = logs / f"{run.name(m)}.log"
         spec = runner.RunSpec(
