@@ -118,5 +118,6 @@ def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
                          "stopped\n")
         return EXIT_INTERRUPTED
     for m, log in done:
-        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log))
+        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log,
+                             toolchain.simulator_name))
     return EXIT_OK

@@ -93,8 +93,8 @@ def agreement(m: maps.Map, probe: tuple[np.ndarray, np.ndarray]) -> dict:
             "max_mm": float(np.abs(difference).max())}
 
 
-def describe(name: str, result: dict, log: Path) -> str:
+def describe(name: str, result: dict, log: Path, simulator: str = "MobileSim") -> str:
     return (f"{name}: {result['rays']} rays at {result['poses']} poses ({result['echoes']} "
             f"echoes): {100 * result['within_1_mm']:.1f} % within 1 mm, "
             f"{100 * result['within_2_mm']:.1f} % within 2 mm, largest difference "
-            f"{result['max_mm']:.0f} mm (MobileSim's readings: {log})")
+            f"{result['max_mm']:.0f} mm ({simulator}'s readings: {log})")
