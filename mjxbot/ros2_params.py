@@ -1,12 +1,11 @@
 """The ROS 2 parameter format: a gains file as a ``<node>: ros__parameters:`` YAML.
 
-Every parameter the gains file's ``gains`` object holds is written, whatever the
-controller (numbers as doubles, nested objects as nested parameter namespaces), under
+Every parameter of the gains file's controller is written, whatever the controller
+(as doubles: a ROS 2 parameter keeps the type it was declared with), under
 ``control_toolbox``'s ``PidROS`` names where they exist: ``p``, ``i``, ``d``, and the
 integrator clamp as ``i_clamp_max`` / ``i_clamp_min`` (mjxbot's ``i_max`` / ``i_min``);
-other names are kept as they are. The controller variant goes beside them as
-``controller``. Units are the seed's (degrees of heading change per 100 ms cycle per mm),
-said in the file's header comment.
+other names are kept as they are. The controller's name goes beside them as
+``controller``; each parameter's unit is said in the file's header comment.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ import math
 import re
 from typing import Any
 
-from mjxbot import gains
+from mjxbot import controllers, gains
 from mjxbot.errors import InputError
 
 # mjxbot's name -> control_toolbox's (PidROS parameters).
@@ -25,28 +24,30 @@ CONTROL_TOOLBOX_NAMES = {"p": "p", "i": "i", "d": "d", "i_max": "i_clamp_max",
 NODE_PATTERN = re.compile(r"/\*\*|/?(?:[A-Za-z_][A-Za-z0-9_]*/)*[A-Za-z_][A-Za-z0-9_]*")
 
 
-def _parameter(value: Any, where: str) -> Any:
-    if isinstance(value, dict):
-        return {CONTROL_TOOLBOX_NAMES.get(k, k): _parameter(v, f"{where}.{k}")
-                for k, v in value.items()}
-    if isinstance(value, bool | str):
-        return value
-    if isinstance(value, int | float):
-        if not math.isfinite(value):
-            raise InputError(f"{where} is not finite ({value}): ROS 2 parameters must be")
-        return float(value) + 0.0  # no "-0.0"; a ROS 2 double: its type is fixed once declared
-    raise InputError(f"{where} is {type(value).__name__}, not a number: cannot be a ROS 2 "
-                     "parameter")
+def ros_name(name: str) -> str:
+    """A parameter's name in the ROS 2 file."""
+    return CONTROL_TOOLBOX_NAMES.get(name, name)
 
 
 def parameters(chosen: gains.GainsFile) -> dict[str, Any]:
-    """The tuned parameters of a gains file, under control_toolbox's names."""
-    values = chosen.record.get("gains") if chosen.record else None
-    if not isinstance(values, dict):
-        values = {k: float(v) for k, v in chosen.gains._asdict().items()}
-    params = _parameter(values, "gains")
-    params["controller"] = chosen.variant
+    """Every parameter of a gains file's controller, under control_toolbox's names."""
+    params: dict[str, Any] = {}
+    for name, value in chosen.gains.items():
+        value = float(value)
+        if not math.isfinite(value):
+            raise InputError(f"gains.{name} is not finite ({value}): a ROS 2 parameter "
+                             "must be")
+        params[ros_name(name)] = value + 0.0  # no "-0.0"
+    params["controller"] = chosen.controller
     return params
+
+
+def _units(controller: str) -> list[str]:
+    try:
+        declared = controllers.get(controller).parameters
+    except InputError:
+        return []
+    return [f"#   {ros_name(p.name)}: {p.unit}" for p in declared if p.unit]
 
 
 def ros2_params_text(chosen: gains.GainsFile, node: str, source: str) -> str:
@@ -58,10 +59,10 @@ def ros2_params_text(chosen: gains.GainsFile, node: str, source: str) -> str:
                          "and '_', not starting with a digit; a namespace with '/')")
     record = chosen.record or {}
     header = [
-        f"# ROS 2 parameters of the {chosen.variant} wall-follower's PID, from {source}.",
-        "# Names as control_toolbox's PidROS takes them (i_clamp_max/i_clamp_min: the",
-        "# integrator clamp). Units: degrees of heading change per 100 ms cycle per mm of",
-        "# error (i: per mm of summed error; d: per mm of change; clamps in mm).",
+        f"# ROS 2 parameters of mjxbot's {chosen.controller} controller, from {source}.",
+        "# Names as control_toolbox's PidROS takes them where it has them (i_clamp_max,",
+        "# i_clamp_min: the integrator clamp). Units (per 100 ms control cycle):",
+        *_units(chosen.controller),
         f"# tuned with: {record.get('command', 'unknown')}",
         f"# created: {record.get('created', 'unknown')}",
     ]

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mjxbot import cli, controller, evaluate, gains, maps, maps_ros, raster, sim, units, world
+from mjxbot import cli, controllers, evaluate, gains, maps, maps_ros, raster, sim, world
 from mjxbot.errors import InputError
 
 FREE, OCC, UNKNOWN = 254, 0, 205
@@ -289,7 +289,7 @@ def test_any_map_exports_as_a_map_server_pair_and_reads_back(tmp_path):
 def test_a_ros_map_runs_in_a_batch(room):
     m = maps.load_map(room)
     batch = evaluate.Evaluator([m], sim.SimConfig(), 2, "mujoco")
-    out = batch.run(evaluate.gain_sets_of([controller.SEED_GAINS]), 3.0, 1)
+    out = batch.run(evaluate.gain_sets_of([controllers.SEED_GAINS]), 3.0, 1)
     assert np.all(out["failure"] == 0)
     # The robots started in the room's free space and stayed inside the image.
     x, y = out["pose"][0, 0][..., 0], out["pose"][0, 0][..., 1]
@@ -340,32 +340,36 @@ def test_ros2_params_carry_every_tuned_parameter(tmp_path):
     record = json.loads(source.read_text())
     record["gains"]["i"] = 0.001
     record["gains"]["i_min"], record["gains"]["i_max"] = -500.0, 750.0
-    record["gains"]["feedforward"] = 0.5  # a parameter a new controller might add
     path = tmp_path / "g.json"
     path.write_text(json.dumps(record))
     out = tmp_path / "g.yaml"
     assert cli.main(["export", "--gains", str(path), "--format", "ros2-params",
                      "--node", "wall_follower", "--out", str(out)]) == 0
-    doc = yaml.safe_load(out.read_text())
+    text = out.read_text()
+    doc = yaml.safe_load(text)
     params = doc["wall_follower"]["ros__parameters"]
     assert params["p"] == record["gains"]["p"] and params["i"] == 0.001
     assert params["d"] == record["gains"]["d"]
     assert params["i_clamp_min"] == -500.0 and params["i_clamp_max"] == 750.0
-    assert params["feedforward"] == 0.5 and params["controller"] == "seed"
+    assert params["controller"] == "seed" and "i_max" not in params
     assert all(isinstance(v, float) for k, v in params.items() if k != "controller")
-    with pytest.raises(InputError, match="not a ROS 2 node name"):
-        from mjxbot import ros2_params
+    assert "#   p: " in text  # units, per parameter
+    from mjxbot import ros2_params
 
+    with pytest.raises(InputError, match="not a ROS 2 node name"):
         ros2_params.ros2_params_text(gains.load(path), "9bad name", "g.json")
 
 
-def test_ros2_params_without_a_file_of_values_use_the_gains(tmp_path):
+def test_ros2_params_follow_the_controller_whatever_its_parameters():
+    """Another controller's own parameters come along under their names."""
     from mjxbot import ros2_params
 
-    chosen = gains.GainsFile(controller.SEED_GAINS, "seed", {})
-    doc = yaml.safe_load(io.StringIO(ros2_params.ros2_params_text(chosen, "/robot1/pid",
-                                                                  "seed")))
-    params = doc["/robot1/pid"]["ros__parameters"]
-    assert params["p"] == pytest.approx(float(controller.SEED_GAINS.p))
-    assert params["i_clamp_max"] == 0.0 and str(params["i_clamp_min"]) == "0.0"
-    assert units.m_to_mm(1.0) == 1000.0
+    for name in controllers.names():
+        chosen = gains.resolve("defaults", name)
+        doc = yaml.safe_load(io.StringIO(ros2_params.ros2_params_text(
+            chosen, "/robot1/pid", "defaults")))
+        params = doc["/robot1/pid"]["ros__parameters"]
+        assert params.pop("controller") == name
+        assert set(params) == {ros2_params.ros_name(k) for k in chosen.gains}
+        for k, v in chosen.gains.items():
+            assert params[ros2_params.ros_name(k)] == pytest.approx(v)

@@ -9,8 +9,8 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from mjxbot import config, files, gains, provenance, sim, tables
-from mjxbot.commands import describe_gains, load_maps, physics_config
+from mjxbot import config, files, provenance, sim, tables
+from mjxbot.commands import describe_gains, load_maps, physics_config, resolve_gains
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
@@ -25,13 +25,14 @@ def run(args: argparse.Namespace) -> int:
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
-    chosen = gains.resolve(args.gains)
-    if chosen.variant != "seed":
-        raise InputError(f"--gains {args.gains} is for the '{chosen.variant}' controller; "
+    chosen, controller = resolve_gains(args)
+    if controller != "seed":
+        raise InputError(f"--gains {args.gains} is for the '{controller}' controller; "
                          "MobileSim runs the report's (seed) controller")
+    label = args.gains or "seed"
     plan = session.Plan(
         maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
-        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=args.gains,
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen, gains_label=label,
         runtime_gains=args.runtime_gains)
     n_runs = len(plan.runs())
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
@@ -80,8 +81,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             "command": provenance.command_line(), "created": provenance.now(),
-            "settings": {"maps": [m.name for m in loaded], "gains": args.gains,
-                         "gain_values": chosen.gains._asdict(), "starts": args.starts,
+            "settings": {"maps": [m.name for m in loaded], "gains": label,
+                         "gain_values": dict(chosen.gains), "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
                          "runtime_gains": args.runtime_gains,
