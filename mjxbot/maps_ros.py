@@ -295,9 +295,8 @@ def read_png(data: bytes, source: str) -> Image:
     if img.mode == "P":
         img = img.convert("RGBA" if "transparency" in img.info else "RGB")
     if img.mode in ("I;16", "I;16B", "I;16L", "I"):
-        raw = np.asarray(img, dtype=np.int64)
-        top = 65535.0 if img.mode != "I" or raw.max(initial=0) > 255 else 255.0
-        value = raw / top
+        raw = np.asarray(img, dtype=np.int64)  # a PNG's only wide mode: 16-bit grey
+        value = raw / 65535.0
     elif img.mode in ("L", "LA", "1"):
         arr = np.asarray(img.convert("LA") if img.mode == "1" else img)
         raw = arr if arr.ndim == 2 else arr[..., 0]
