@@ -410,8 +410,9 @@ def surface_cells(blocked: np.ndarray, origin_xy: tuple[float, float], res: floa
 
 def _start(blocked: np.ndarray, origin_xy: tuple[float, float], res: float,
            source: str) -> tuple[float, float]:
-    """The centre (m) of the source cell nearest the image's centre around which the
-    robot can turn, clear of every blocked cell by a 20 mm cell more than it needs."""
+    """The place (m) nearest the image's centre where the robot can turn, clear of every
+    blocked cell by a 20 mm cell more than it needs: the centre of a block of source
+    cells (one cell, or a few a side on fine maps) with that clearance all round."""
     from mjxbot import world
 
     radius = world.turning_radius_m() + 2 * FINE_M
