@@ -39,10 +39,9 @@ def metric_columns(per_run: dict) -> dict[str, np.ndarray]:
     out = {name: np.asarray(per_run[name], np.float64) for name, _ in COMPARED
            if not name.startswith("time_")}
     times = np.asarray(per_run["time_in_state_s"], np.float64)
-    times = times.reshape(-1, times.shape[-1])
+    times = times.reshape(-1, len(controllers.STATE_NAMES))
     for k, name in enumerate(controllers.STATE_NAMES):
-        # A state the logs do not count (the seed's have no RECOVER) was never entered.
-        out[f"time_{name}_s"] = times[:, k] if k < times.shape[1] else np.zeros(len(times))
+        out[f"time_{name}_s"] = times[:, k]
     return out
 
 
