@@ -8,8 +8,8 @@ controller's name or a controller file) and ``gains``: every parameter of that c
 by name, a finite number within the range it declares (for the seed's PID: ``p``, ``i``,
 ``d``, ``i_min``, ``i_max`` in degrees of heading change per cycle per mm of error).
 Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, units, how
-the gains were tuned, their evaluation, software, device, date, command). Files are
-written atomically.
+the gains were tuned, their evaluation, whether and how they were verified in
+MobileSim, software, device, date, command). Files are written atomically.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ SCHEMA = "mjxbot-gains"
 SCHEMA_VERSION = 2
 READS_VERSIONS = (1, 2)
 FIELDS = ("schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
-          "control_period_ms", "fsm", "tuning", "evaluation", "software", "device",
+          "control_period_ms", "fsm", "tuning", "evaluation", "verification", "software",
+          "device",
           "created", "command", "resumed_with")
 
 
@@ -105,8 +106,9 @@ def load(path: str | Path) -> GainsFile:
 
 def record(values: dict[str, float], controller: str, control_period_ms: int,
            tuning: dict | None, evaluation: dict | None, provenance: dict[str, Any],
-           command: str, resumed_with: list[str]) -> dict:
-    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``."""
+           command: str, resumed_with: list[str], verification: dict | None = None) -> dict:
+    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``;
+    ``verification`` says whether and how the gains were checked in MobileSim."""
     ctl = controllers.get(controller)
     fsm = ctl.fsm
     content = {
@@ -115,7 +117,8 @@ def record(values: dict[str, float], controller: str, control_period_ms: int,
         "units": {p.name: p.unit for p in ctl.parameters},
         "setpoint_mm": fsm.follow_wall_distance_mm, "control_period_ms": control_period_ms,
         "fsm": fsm._asdict(), "tuning": tuning, "evaluation": evaluation,
-        "software": provenance["software"], "device": provenance["device"],
+        "verification": verification, "software": provenance["software"],
+        "device": provenance["device"],
         "created": provenance["created"], "command": command, "resumed_with": resumed_with,
     }
     assert tuple(content) == FIELDS
