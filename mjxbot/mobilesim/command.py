@@ -22,7 +22,8 @@ def run(args: argparse.Namespace) -> int:
     from mjxbot.mobilesim import compare, probe, session, tools
 
     loaded = load_maps(args.maps, args.seed)
-    toolchain = tools.find(args.aria, args.mobilesim)
+    toolchain = tools.find(args.aria, args.mobilesim,
+                           simulator=getattr(args, "simulator", None))
     logs = Path(args.logs)
     if args.probe:
         return _probe(toolchain, loaded, args, logs, probe)
@@ -51,11 +52,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
           f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
           f"the {controller} controller, {describe_gains(chosen.gains, controller)}"
-          f"{against}; MobileSim {toolchain.mobilesim}, ARIA "
+          f"{against}; {toolchain.simulator_name} {toolchain.mobilesim}, ARIA "
           f"{toolchain.aria}; logs in {logs}", flush=True)
     bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
-               desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
-               mininterval=2.0)
+               desc=f"{toolchain.simulator_name} (real time)", file=sys.stderr,
+               dynamic_ncols=True, mininterval=2.0)
     try:
         done = session.run_plans(plans, toolchain, folders, args.reuse_logs,
                                  lambda done, total: bar.update(round(done) - bar.n))
@@ -103,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     for name, entry in per_map.items():
         if entry["rows"]:
             print(tables.mobilesim_table(name, entry["rows"], entry["runs"],
-                                         entry["robots"]))
+                                         entry["robots"], toolchain.simulator_name))
     flagged = [(name, row["label"]) for name, entry in per_map.items()
                for row in entry["rows"] if row["flagged"]]
     print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
@@ -121,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
                          "runtime_gains": args.runtime_gains,
                          "physics": dataclasses.asdict(cfg.physics)},
             "toolchain": {"aria": str(toolchain.aria),
-                          "mobilesim": str(toolchain.mobilesim)},
+                          "mobilesim": str(toolchain.mobilesim),
+                          "simulator": toolchain.simulator},
             "device": provenance.device_description(),
             "software": provenance.software_versions(),
             "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
@@ -146,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
     print(f"mobilesim probe: {args.probe} pose(s) per map drawn from free space; "
-          f"MobileSim {toolchain.mobilesim}; logs in {logs}", flush=True)
+          f"{toolchain.simulator_name} {toolchain.mobilesim}; logs in {logs}", flush=True)
     try:
         done = probe.run(toolchain, loaded, args.probe, args.seed, logs)
     except KeyboardInterrupt:
@@ -154,5 +156,6 @@ def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
                          "stopped\n")
         return EXIT_INTERRUPTED
     for m, log in done:
-        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log))
+        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log,
+                             toolchain.simulator_name))
     return EXIT_OK

@@ -26,6 +26,7 @@ from mjxbot import (
     files,
     gains,
     maps,
+    maps_ros,
     sim,
     units,
     world,
@@ -126,7 +127,7 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
         m = plan.maps[run.map_index]
         map_file = logs / f"{m.name}-s{run.start_index}.map"
         starts = np.array([run.start])
-        files.write_atomic(map_file, maps.aria_map_text(m, starts).encode())
+        files.write_atomic(map_file, maps.aria_map_text(maps_ros.as_aria_map(m), starts).encode())
         notes = _spec_notes(plan, run)
         log = logs / f"{run.name(m)}.log"
         spec = runner.RunSpec(
