@@ -184,3 +184,23 @@ def test_a_robust_gains_file_missing_a_parameter_names_it(tmp_path):
     path.write_text(json.dumps(record))
     with pytest.raises(InputError, match=r"gains\.backoff_ms is missing"):
         gains.load(path)
+
+
+# --- in the simulator -------------------------------------------------------------------------
+
+def test_robust_frees_robots_that_the_seed_leaves_wedged_on_pillars():
+    """A room with single-cell pillars that the sonar rays slip past: robots driving into
+    one stall. The seed keeps driving into it; the robust controller backs off."""
+    from mjxbot import evaluate, maps, sim
+
+    room = maps.load_map(str(ROOT / "tests" / "data" / "pillars.mjxmap"))
+    out = {}
+    for name in ("seed", "robust"):
+        evaluator = evaluate.Evaluator([room], sim.SimConfig(controller=name), 16)
+        out[name] = evaluator.run(
+            evaluate.gain_sets_of([controllers.get(name).defaults()]), 40.0, 3)
+        assert not out[name]["failure"].any()
+    assert out["seed"]["stuck"].sum() >= 2  # the same 16 starts and draws for both
+    assert out["robust"]["stuck"].sum() == 0
+    assert out["robust"]["time_in_state_s"][..., RECOVER].sum() > 0  # by recovering
+    assert out["robust"]["stalled_fraction"].mean() < out["seed"]["stalled_fraction"].mean() / 4
