@@ -46,7 +46,8 @@ HELP = {
     "objective": "wall-follow error to minimise: one of rmse_mm, true_rmse_mm, "
                  "settled_rmse_mm, seed_rmse_mm or a sum of them (default "
                  "rmse_mm+settled_rmse_mm+seed_rmse_mm)",
-    "relative_error": "count each map's error in percent of the seed gains' on it (the "
+    "relative_error": "count each map's error in percent of the reference's on it (the "
+                      "controller's defaults; the seed gains for the seed controller; the "
                       "default), or in mm pooled over maps ('mm')",
     "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
                     "cannot exploit one map's cells (default 1: the map as it is)",
