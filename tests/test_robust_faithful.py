@@ -46,20 +46,25 @@ OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "backoff_speed_mm_s": 150.0, "recover_turn_deg": 45.0}
 
 
-@pytest.fixture(scope="module")
-def harness(tmp_path_factory) -> Path:
+def compile_harness(tmp_path_factory, name: str) -> Path:
+    """``tests/seed_cpp/NAME.cpp`` (a twin's harness) compiled against the ARIA stand-in."""
     gxx = shutil.which("g++")
     if gxx is None:
-        pytest.skip("g++ is not on PATH: robustFollow.cpp cannot be compiled to compare "
-                    "the JAX controller with it (install g++)")
-    exe = tmp_path_factory.mktemp("robust_cpp") / "robust_harness"
+        pytest.skip("g++ is not on PATH: the C++ twin cannot be compiled to compare the "
+                    "JAX controller with it (install g++)")
+    exe = tmp_path_factory.mktemp(name) / name
     proc = subprocess.run(
         [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", "-I", str(CPP_DIR), "-I",
-         str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / "robust_harness.cpp")],
+         str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / f"{name}.cpp")],
         capture_output=True, text=True, check=False)
-    assert proc.returncode == 0, f"compiling the robust harness failed:\n{proc.stderr}"
+    assert proc.returncode == 0, f"compiling {name} failed:\n{proc.stderr}"
     assert "warning" not in proc.stderr, proc.stderr
     return exe
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory) -> Path:
+    return compile_harness(tmp_path_factory, "robust_harness")
 
 
 def with_stalls(seqs: dict, seed: int) -> dict:
@@ -75,7 +80,8 @@ def with_stalls(seqs: dict, seed: int) -> dict:
     return {**seqs, "stalled": stalled}
 
 
-def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None) -> tuple[dict, dict]:
+def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None,
+            outputs: tuple[str, ...] = OUTPUTS) -> tuple[dict, dict]:
     table = np.concatenate([seq["sonar"], seq["x"][:, None], seq["y"][:, None]], axis=1)
     lines = [" ".join(map(str, row[:NUM_SONAR + 2])) + f" {th:.3f} {t} {int(s)}"
              for row, th, t, s in zip(table.tolist(), seq["th"], seq["time"], seq["stalled"])]
@@ -88,8 +94,8 @@ def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None) -> tuple[
     assert out[0].startswith("P ")
     declared = {k: float(v) for k, v in (item.split("=") for item in out[0][2:].split())}
     rows = np.array(" ".join(r[2:] for r in out[1:]).split(), np.float64)
-    rows = rows.reshape(len(seq["x"]), len(OUTPUTS))
-    return {name: rows[:, k] for k, name in enumerate(OUTPUTS)}, declared
+    rows = rows.reshape(len(seq["x"]), len(outputs))
+    return {name: rows[:, k] for k, name in enumerate(outputs)}, declared
 
 
 @jax.jit

@@ -1,5 +1,6 @@
 // The report's controller (wanderAndAvoid.cpp and .h, compiled unchanged), or with
-// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), connected to a robot or
+// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), or with -DMJXBOT_FIXED
+// the fixed one (fixedFollow.cpp and .h), connected to a robot or
 // MobileSim, with the standard ARIA main() the report leaves out and a task that logs
 // every cycle for `mjxbot mobilesim`.
 //
@@ -25,9 +26,12 @@
 #include <Aria.h>
 
 #include "mjxbot_sim.h"
-#ifdef MJXBOT_ROBUST
+#if defined(MJXBOT_ROBUST)
 #include "robustFollow.h"
 typedef RobustFSM Controller;
+#elif defined(MJXBOT_FIXED)
+#include "fixedFollow.h"
+typedef FixedFSM Controller;
 #else
 #include "wanderAndAvoid.h"
 #ifdef MJXBOT_GAINS_HEADER
@@ -42,7 +46,7 @@ namespace {
 
 const int LOGGED_SONARS = 24;  // the transducers MobileSim simulates
 
-#ifdef MJXBOT_ROBUST
+#if defined(MJXBOT_ROBUST) || defined(MJXBOT_FIXED)
 bool setParameter(Controller *fsm, const char *name, double value) {
     return fsm->setParameter(name, value);
 }
@@ -206,7 +210,7 @@ int main(int argc, char **argv) {
         srand(srandSeed);
     }
     Controller fsm;  // its constructor: its parameters and the first wander distance
-#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST)
+#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST) && !defined(MJXBOT_FIXED)
     mjxbotApplyTunedGains();
 #endif
     for (size_t k = 0; k < params.size(); k++) {

@@ -256,8 +256,9 @@ const double MJXBOT_I_MAX = {i_max!r};
 
 FIXED_NOTE = """\
 //   NOTE: these gains are for the "fixed" PID: separate left/right dState/iState, no
-//   derivative kick on the first cycle of a wall, a working clamped integrator. The
-//   seed's updatePID() needs those three changes for them to behave as tuned.
+//   derivative kick on the first cycle of a wall, a working clamped integrator, as in
+//   mjxbot/aria_cpp/fixedFollow.cpp (compile it with -DMJXBOT_GAINS_HEADER='"this
+//   file"'); the seed's updatePID() needs those three changes for them to behave as tuned.
 """
 
 
@@ -274,7 +275,8 @@ class SeedController(Controller):
         self.description = ("the report's FSM and PID, quirks kept" if variant == "seed" else
                             "the report's FSM with the PID repaired (per-side state, no "
                             "derivative kick, working integrator)")
-        self.cpp_source = "wanderAndAvoid.cpp" if variant == "seed" else None
+        self.cpp_source = "wanderAndAvoid.cpp" if variant == "seed" else "fixedFollow.cpp"
+        self.cpp_define = None if variant == "seed" else "MJXBOT_FIXED"
 
     def derive(self, values):
         return {**values, "i_min": -values["i_max"]}

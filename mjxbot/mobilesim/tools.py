@@ -33,7 +33,8 @@ SIMULATORS = ("mobilesim", "amrisim")
 _SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
               "amrisim": ("AMRISim", "AMRISIM", OFFICIAL_AMRISIM)}
 CONTROLLER_MAIN = "mobilesim_controller.cpp"
-HEADERS = ("wanderAndAvoid.h", "robustFollow.h", "mjxbot_sim.h", "linux_prelude.h")
+HEADERS = ("wanderAndAvoid.h", "robustFollow.h", "fixedFollow.h", "mjxbot_sim.h",
+           "linux_prelude.h")
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "
                 "scripts/build_amrisim.sh DIR ARIA_DIR), or install the official packages")
 
