@@ -25,6 +25,35 @@ double clampTo(double value, double low, double high) {
     return value < low ? low : (value > high ? high : value);
 }
 
+// Where the PeopleBot-SH's side (+-90 deg) and oblique (+-50 deg) sonars sit (mm, deg,
+// robot frame; ARIA's peoplebot-sh.p), for the left side; the right side is its mirror.
+const int SIDE_SONAR[2] = {0, 7};
+const int OBLIQUE_SONAR[2] = {1, 6};
+const double SIDE_AT[3] = {69, 136, 90};
+const double OBLIQUE_AT[3] = {114, 119, 50};
+const double ANGLE_RANGE_MM = 2000;  // beyond this a hit is too uncertain for the angle
+const double DEG = 3.14159265358979323846 / 180.0;
+
+}  // namespace
+
+// The sine of the angle between the heading and the wall on `side` (positive where the
+// wall falls away ahead) from the side and oblique sonars' hits; false where they do not
+// both see one straight wall within 60 deg of the heading.
+bool RobustFSM::wallSlope(int side, double *slope) const {
+    double r0 = myRobot->getSonarRange(SIDE_SONAR[side]);
+    double r1 = myRobot->getSonarRange(OBLIQUE_SONAR[side]);
+    double x0 = SIDE_AT[0] + r0 * cos(SIDE_AT[2] * DEG);
+    double y0 = SIDE_AT[1] + r0 * sin(SIDE_AT[2] * DEG);
+    double x1 = OBLIQUE_AT[0] + r1 * cos(OBLIQUE_AT[2] * DEG);
+    double y1 = OBLIQUE_AT[1] + r1 * sin(OBLIQUE_AT[2] * DEG);
+    double dx = x1 - x0, dy = y1 - y0;
+    *slope = dy / sqrt(dx * dx + dy * dy + 1e-9);
+    return r0 < ANGLE_RANGE_MM && r1 < ANGLE_RANGE_MM && dx > 0 &&
+           fabs(dy) < tan(60 * DEG) * dx;
+}
+
+namespace {
+
 }  // namespace
 
 RobustFSM::RobustFSM() : ArAction("RobustFSM") {
@@ -35,6 +64,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     smoothing = 0.5;
     captureMm = 150.0;
     maxTurnDeg = 30.0;
+    angleWeight = 0.0;
     stallCycles = 5.0;
     backoffMs = 1500.0;
     backoffSpeedMmS = 200.0;
@@ -47,6 +77,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     smoothing = MJXBOT_SMOOTHING;
     captureMm = MJXBOT_CAPTURE_MM;
     maxTurnDeg = MJXBOT_MAX_TURN_DEG;
+    angleWeight = MJXBOT_ANGLE_WEIGHT;
     stallCycles = MJXBOT_STALL_CYCLES;
     backoffMs = MJXBOT_BACKOFF_MS;
     backoffSpeedMmS = MJXBOT_BACKOFF_SPEED_MM_S;
@@ -76,7 +107,8 @@ bool RobustFSM::setParameter(const char *name, double value) {
     } entries[] = {
         {"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_max", &iMax},
         {"smoothing", &smoothing}, {"capture_mm", &captureMm},
-        {"max_turn_deg", &maxTurnDeg}, {"stall_cycles", &stallCycles},
+        {"max_turn_deg", &maxTurnDeg}, {"angle_weight", &angleWeight},
+        {"stall_cycles", &stallCycles},
         {"backoff_ms", &backoffMs}, {"backoff_speed_mm_s", &backoffSpeedMmS},
         {"recover_turn_deg", &recoverTurnDeg},
     };
@@ -91,10 +123,10 @@ bool RobustFSM::setParameter(const char *name, double value) {
 
 void RobustFSM::printParameters(FILE *out) const {
     fprintf(out, "p=%.17g i=%.17g d=%.17g i_max=%.17g smoothing=%.17g capture_mm=%.17g "
-                 "max_turn_deg=%.17g stall_cycles=%.17g backoff_ms=%.17g "
+                 "max_turn_deg=%.17g angle_weight=%.17g stall_cycles=%.17g backoff_ms=%.17g "
                  "backoff_speed_mm_s=%.17g recover_turn_deg=%.17g",
-            pGain, iGain, dGain, iMax, smoothing, captureMm, maxTurnDeg, stallCycles,
-            backoffMs, backoffSpeedMmS, recoverTurnDeg);
+            pGain, iGain, dGain, iMax, smoothing, captureMm, maxTurnDeg, angleWeight,
+            stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
 }
 
 // The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
@@ -103,6 +135,12 @@ double RobustFSM::followPid(int side, double reading) {
     double old = filtered[side];
     double now = primed[side] ? old + smoothing * (reading - old) : reading;
     double rate = primed[side] ? now - old : 0.0;
+    double slope;
+    if (wallSlope(side, &slope)) {
+        // The wall's angle gives the rate the reading changes at, at full speed, no lag.
+        double along = FULL_SPEED * 0.1 * slope;
+        rate = angleWeight * along + (1.0 - angleWeight) * rate;
+    }
     double error = FOLLOW_WALL_DISTANCE - reading;
     double integral = clampTo((primed[side] ? iState[side] : 0.0) + error, -iMax, iMax);
     double output = pGain * clampTo(error, -captureMm, captureMm) + iGain * integral -

@@ -34,6 +34,7 @@ public:
     double smoothing;  // smoothing: weight of the new reading in the derivative's filter
     double captureMm;  // capture_mm: the P term sees the error clamped to +-captureMm
     double maxTurnDeg;  // max_turn_deg: the heading change while following is clamped
+    double angleWeight;  // angle_weight: share of the derivative from the wall's angle
     double stallCycles;  // stall_cycles: stalled cycles in a row that start a recovery
     double backoffMs;  // backoff_ms: how long a recovery lasts
     double backoffSpeedMmS;  // backoff_speed_mm_s: reverse speed while recovering
@@ -62,6 +63,7 @@ public:
 
 private:
     double followPid(int side, double reading);
+    bool wallSlope(int side, double *slope) const;
     void restartWander();
 };
 

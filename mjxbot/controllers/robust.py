@@ -31,8 +31,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from mjxbot import crand
+from mjxbot import crand, units
 from mjxbot.controllers import seed
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
@@ -50,8 +51,11 @@ from mjxbot.controllers.base import (
     read_sectors,
     where_tree,
 )
+from mjxbot.peoplebot import CONTROL_PERIOD_MS, SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
+ANGLE_RANGE_MM = 2000.0  # beyond this a sonar's hit is too uncertain for the wall's angle
+TAN_60 = float(np.tan(np.deg2rad(60.0)))
 PARAMETERS = (
     Parameter("p", 0.2, (0.0, 10.0), (0.02, 2.0), unit=f"{PER_MM} of error"),
     Parameter("i", 0.0, (0.0, 10.0), (1e-6, 0.01), unit=f"{PER_MM} of accumulated error"),
@@ -65,6 +69,8 @@ PARAMETERS = (
               unit="mm: the largest distance error the P term sees"),
     Parameter("max_turn_deg", 30.0, (1.0, 180.0), (5.0, 90.0),
               unit="deg: the largest heading change a cycle while following"),
+    Parameter("angle_weight", 0.0, (0.0, 1.0), (0.0, 1.0), "linear",
+              unit="share of the derivative taken from the wall's angle (two sonars)"),
     Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
               unit="stalled cycles in a row that start a recovery"),
     Parameter("backoff_ms", 1500.0, (0.0, 10000.0), (500.0, 4000.0), "linear",
@@ -100,6 +106,25 @@ class RobustState(NamedTuple):
     rand: crand.State
 
 
+def wall_slope(sonar_mm, side: int):
+    """The sine of the angle between the robot's heading and the wall on ``side`` (0 left,
+    1 right), positive where the wall falls away ahead, from the hits of the side sonar
+    (+-90 deg) and the oblique one (+-50 deg); and whether both see one straight wall:
+    both under `ANGLE_RANGE_MM` and the wall within 60 deg of the heading."""
+    side_sonar, oblique = ((0, 1), (7, 6))[side]
+    mirror = 1.0 if side == 0 else -1.0  # the right side, mirrored onto the left
+    hits = []
+    for k in (side_sonar, oblique):
+        x, y, th = (float(v) for v in SONAR_TABLE[k])
+        th = np.deg2rad(th * mirror)
+        r = sonar_mm[k]
+        hits.append((x + r * float(np.cos(th)), y * mirror + r * float(np.sin(th))))
+    dx, dy = hits[1][0] - hits[0][0], hits[1][1] - hits[0][1]
+    valid = ((sonar_mm[side_sonar] < ANGLE_RANGE_MM) & (sonar_mm[oblique] < ANGLE_RANGE_MM)
+             & (dx > 0.0) & (jnp.abs(dy) < TAN_60 * dx))
+    return dy / jnp.sqrt(dx * dx + dy * dy + 1e-9), valid
+
+
 def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side: int):
     """FOLLOW_WALL_LEFT (side 0) or FOLLOW_WALL_RIGHT (side 1)."""
     dtype = state.delta_heading_deg.dtype
@@ -110,6 +135,11 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     old = pid.filtered[side]
     filtered = jnp.where(primed, old + params["smoothing"] * (reading - old), reading)
     rate = jnp.where(primed, filtered - old, 0.0)
+    slope, valid = wall_slope(obs.sonar_mm, side)
+    # The wall's angle gives the rate the reading changes at, at full speed, with no lag.
+    along = fsm.full_speed_mm_s * units.ms_to_s(CONTROL_PERIOD_MS) * slope
+    rate = jnp.where(valid, params["angle_weight"] * along
+                     + (1.0 - params["angle_weight"]) * rate, rate)
     error = setpoint - reading
     capture = params["capture_mm"]
     clamped = jnp.clip(error, -capture, capture)
