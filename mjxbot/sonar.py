@@ -15,6 +15,8 @@ the map's size or its number of walls.
 
 from __future__ import annotations
 
+import functools
+import math
 from typing import NamedTuple
 
 import jax
@@ -45,10 +47,191 @@ def transducer_poses(x, y, th):
     return positions, th + units.deg_to_rad(table[:, 2])
 
 
+class _Rays(NamedTuple):
+    """What each ray of a march keeps fixed (one entry per ray)."""
+
+    ox: jnp.ndarray  # origin (m)
+    oy: jnp.ndarray
+    dx: jnp.ndarray  # direction
+    dy: jnp.ndarray
+    inv_dx: jnp.ndarray
+    inv_dy: jnp.ndarray
+    step_x: jnp.ndarray  # int32: +-1, the cell step along x
+    step_y: jnp.ndarray
+    offset: jnp.ndarray  # int32: its map's grid (`Grid`)
+    nx: jnp.ndarray
+    ny: jnp.ndarray
+    i0: jnp.ndarray
+    j0: jnp.ndarray
+
+
+class _March(NamedTuple):
+    """Where each ray of a march is."""
+
+    t: jnp.ndarray  # distance along the ray (m)
+    ix: jnp.ndarray  # int32: the cell it is in (grid indices)
+    iy: jnp.ndarray
+    hit: jnp.ndarray  # bool: it entered an occupied cell
+    done: jnp.ndarray  # bool: it hit, left the grid or went past the range
+    n: jnp.ndarray  # int32: steps taken
+
+
+def _rays(offset, shape, origin, origins, headings) -> _Rays:
+    dx, dy = jnp.cos(headings), jnp.sin(headings)
+    return _Rays(
+        ox=origins[..., 0], oy=origins[..., 1], dx=dx, dy=dy,
+        inv_dx=jnp.where(jnp.abs(dx) > 1e-12, 1.0 / dx, jnp.inf),
+        inv_dy=jnp.where(jnp.abs(dy) > 1e-12, 1.0 / dy, jnp.inf),
+        step_x=jnp.where(dx > 0, 1, -1).astype(jnp.int32),
+        step_y=jnp.where(dy > 0, 1, -1).astype(jnp.int32),
+        offset=offset, nx=shape[..., 0], ny=shape[..., 1], i0=origin[..., 0],
+        j0=origin[..., 1])
+
+
+def _cell_at(ray: _Rays, t):
+    res = jnp.float32(RES_M)
+    return (jnp.floor((ray.ox + t * ray.dx) / res).astype(jnp.int32) - ray.i0,
+            jnp.floor((ray.oy + t * ray.dy) / res).astype(jnp.int32) - ray.j0)
+
+
+def _start(ray: _Rays) -> _March:
+    t = jnp.zeros_like(ray.ox)
+    ix, iy = _cell_at(ray, t)
+    false = jnp.zeros(t.shape, bool)
+    return _March(t, ix, iy, false, false, jnp.zeros(t.shape, jnp.int32))
+
+
+def _live(m: _March):
+    return ~m.done & (m.n < MAX_ITERATIONS)
+
+
+def _step(field, max_range: float, ray: _Rays, m: _March) -> _March:
+    """One step of every live ray: into the next cell near an obstacle, else a jump of
+    (d - 1) cells' length by the distance field ``d``."""
+    res = jnp.float32(RES_M)
+    live = _live(m)
+    t, ix, iy = m.t, m.ix, m.iy
+    inside = (ix >= 0) & (ix < ray.nx) & (iy >= 0) & (iy < ray.ny)
+    index = ray.offset + jnp.clip(ix, 0, ray.nx - 1) * ray.ny + jnp.clip(iy, 0, ray.ny - 1)
+    d = field[index].astype(jnp.int32)
+    occupied = inside & (d == 0)
+    hit = m.hit | (live & occupied)
+    done = m.done | (live & (occupied | ~inside | (t >= max_range)))
+    jump_t = t + (d - 1).astype(jnp.float32) * res
+    jx, jy = _cell_at(ray, jump_t)
+    bx = ((ix + ray.i0 + (ray.step_x > 0)).astype(jnp.float32)) * res
+    by = ((iy + ray.j0 + (ray.step_y > 0)).astype(jnp.float32)) * res
+    tx, ty = (bx - ray.ox) * ray.inv_dx, (by - ray.oy) * ray.inv_dy
+    along_x = tx <= ty
+    walk_t = jnp.maximum(jnp.minimum(tx, ty), t)
+    wx = jnp.where(along_x, ix + ray.step_x, ix)
+    wy = jnp.where(along_x, iy, iy + ray.step_y)
+    jump = d >= 2
+    move = live & ~done
+    return _March(jnp.where(move, jnp.where(jump, jump_t, walk_t), t),
+                  jnp.where(move, jnp.where(jump, jx, wx), ix),
+                  jnp.where(move, jnp.where(jump, jy, wy), iy),
+                  hit, done, m.n + live.astype(jnp.int32))
+
+
+def _result(m: _March, max_range: float):
+    return jnp.where(m.hit & (m.t < max_range), m.t, jnp.inf)
+
+
+# The march over a batch of rays (`cast`): every ray takes FIRST_STEPS steps side by side
+# (a ray takes a median of 6-7); then, in each of STAGES (a share of the rays, steps),
+# the rays not yet done, gathered from the whole batch, take that many more steps in a
+# buffer of that share of the batch's size; the last few (a share of TAIL_SHARE, at
+# least TAIL_MIN rays at a time) are marched until done. Every ray takes the same steps
+# as it would alone, so the ranges are those of `cast_loop`, bit for bit; the cost
+# follows the typical ray, not the batch's longest.
+FIRST_STEPS = 8
+STAGES = ((1 / 2, 8), (1 / 8, 16))
+TAIL_SHARE = 1 / 64
+TAIL_MIN = 32
+TAIL_UNROLL = 4
+
+
+def _in_buffer(ray: _Rays, m: _March, size: int, run) -> _March:
+    """``run`` on the first ``size`` live rays, gathered into a buffer; the rest wait."""
+    n = m.t.shape[0]
+    pick = jnp.nonzero(_live(m), size=size, fill_value=n)[0]
+    take = jnp.minimum(pick, n - 1)
+    sub = jax.tree.map(lambda a: a[take], m)
+    sub = run(jax.tree.map(lambda a: a[take], ray), sub._replace(done=sub.done | (pick >= n)))
+    return jax.tree.map(lambda a, b: a.at[pick].set(b, mode="drop"), m, sub)
+
+
+def _march(field, max_range: float, ray: _Rays, first_steps: int = FIRST_STEPS,
+           stages=STAGES, tail_share: float = TAIL_SHARE, tail_min: int = TAIL_MIN,
+           unroll: int = TAIL_UNROLL):
+    step = functools.partial(_step, field, max_range)
+    n = ray.ox.shape[0]
+
+    def steps(count):
+        return lambda r, s: jax.lax.fori_loop(0, count, lambda _, s: step(r, s), s)
+
+    m = steps(first_steps)(ray, _start(ray))
+
+    for share, count in stages:
+        size = max(1, math.ceil(n * share))
+        m = steps(count)(ray, m) if size >= n else _in_buffer(ray, m, size, steps(count))
+
+    def until_done(r, s):
+        def body(s):
+            for _ in range(unroll):
+                s = step(r, s)
+            return s
+        return jax.lax.while_loop(lambda s: jnp.any(_live(s)), body, s)
+
+    size = min(n, max(tail_min, math.ceil(n * tail_share)))
+    m = jax.lax.while_loop(lambda s: jnp.any(_live(s)),
+                           lambda s: _in_buffer(ray, s, size, until_done), m)
+    return _result(m, max_range)
+
+
+@functools.lru_cache(maxsize=None)
+def _caster(max_range: float):
+    """`cast` for rays (R,) with their own grids: batched (vmapped) calls march the rays
+    of the whole batch together (`_march`)."""
+
+    def flat(field, offset, shape, origin, origins, headings):
+        return _march(field, max_range, _rays(offset, shape, origin, origins, headings))
+
+    @jax.custom_batching.custom_vmap
+    def cast_rays(field, offset, shape, origin, origins, headings):
+        return flat(field, offset, shape, origin, origins, headings)
+
+    @cast_rays.def_vmap
+    def _batched(axis_size, in_batched, field, *per_ray):
+        if in_batched[0]:  # one field per batch element: each marched on its own
+            axes = [0 if b else None for b in in_batched]
+            return jax.vmap(flat, in_axes=axes)(field, *per_ray), True
+        rays = per_ray[-1].shape[-1]
+        flattened = []
+        for a, batched in zip(per_ray, in_batched[1:]):
+            if not batched:
+                a = jnp.broadcast_to(a, (axis_size, *a.shape))
+            flattened.append(a.reshape(axis_size * rays, *a.shape[2:]))
+        return cast_rays(field, *flattened).reshape(axis_size, rays), True
+
+    return cast_rays
+
+
 def cast(field, grid: Grid, origins, headings, max_range: float):
     """Distance (m) along each ray (R,) to the first occupied cell; inf when none is
     entered within ``max_range`` or the ray leaves the grid. ``field`` is the flat uint8
-    distance field of all maps."""
+    distance field of all maps. Under `jax.vmap`, the rays of the whole batch are marched
+    together (`_march`); the ranges are `cast_loop`'s."""
+    rays = headings.shape[0]
+    per_ray = [jnp.broadcast_to(jnp.asarray(a, jnp.int32), (rays, *jnp.shape(a)))
+               for a in grid]
+    return _caster(float(max_range))(field, *per_ray, origins, headings)
+
+
+def cast_loop(field, grid: Grid, origins, headings, max_range: float):
+    """`cast` as one loop of every ray side by side until the longest is done (vmapped:
+    the batch's longest): the reference the march is tested and timed against."""
     res = jnp.float32(RES_M)
     dx, dy = jnp.cos(headings), jnp.sin(headings)
     ox, oy = origins[:, 0], origins[:, 1]
