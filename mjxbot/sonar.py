@@ -190,7 +190,7 @@ def _march(field, max_range: float, ray: _Rays, first_steps: int = FIRST_STEPS,
     return _result(m, max_range)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _caster(max_range: float):
     """`cast` for rays (R,) with their own grids: batched (vmapped) calls march the rays
     of the whole batch together (`_march`)."""
