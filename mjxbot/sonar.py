@@ -10,7 +10,11 @@ listed by ARIA but not simulated by MobileSim, read 5000 mm.
 The ray walks the grid cell by cell near obstacles and jumps through free space by the
 distance field: from a cell whose Chebyshev distance to the nearest occupied cell is ``d``
 it can move ``(d - 1)`` cells' length without entering one, so the cost does not grow with
-the map's size or its number of walls.
+the map's size or its number of walls. A ray takes a median of 7 steps, but one that grazes
+a wall walks cell by cell, 50-250 steps: batched, the rays are therefore marched together
+for a few steps and the unfinished ones, gathered from the whole batch, go on in ever
+smaller buffers (`cast`), so the batch pays for its typical ray, not its longest; every
+ray takes the steps it takes alone (`cast_loop`, the plain loop), and reads the same.
 """
 
 from __future__ import annotations
@@ -139,12 +143,15 @@ def _result(m: _March, max_range: float):
 
 
 # The march over a batch of rays (`cast`): every ray takes FIRST_STEPS steps side by side
-# (a ray takes a median of 6-7); then, in each of STAGES (a share of the rays, steps),
-# the rays not yet done, gathered from the whole batch, take that many more steps in a
-# buffer of that share of the batch's size; the last few (a share of TAIL_SHARE, at
-# least TAIL_MIN rays at a time) are marched until done. Every ray takes the same steps
-# as it would alone, so the ranges are those of `cast_loop`, bit for bit; the cost
-# follows the typical ray, not the batch's longest.
+# (a ray takes a median of 7; about 30 % are left after 8); then, in each of STAGES (a
+# share of the batch, a number of steps), the rays not yet done, gathered from the whole
+# batch, take that many more steps in a buffer of that share of the batch's size (those
+# that do not fit wait); the rest (TAIL_SHARE of the batch, at least TAIL_MIN rays at a
+# time) are marched until done, TAIL_UNROLL steps per loop turn, as small buffers cost
+# the loop's overhead more than their steps. A done ray's step changes nothing, so every
+# ray takes the steps it takes alone: the ranges are `cast_loop`'s, bit for bit. The
+# steps run in loops, not unrolled in Python: 8 unrolled steps took 4x the time of 8
+# looped ones on a CPU (XLA's fusion of the chain). docs/BENCHMARKS.md has the figures.
 FIRST_STEPS = 8
 STAGES = ((1 / 2, 8), (1 / 8, 16))
 TAIL_SHARE = 1 / 64
