@@ -13,7 +13,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from mjxbot.config import PhysicsConfig
+from mjxbot.config import CONTROLLER_NAMES, PhysicsConfig
 from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError, SettingError
 
 PHYSICS = PhysicsConfig()
@@ -36,8 +36,9 @@ EPILOG_TUNE = """examples:
   mjxbot tune --resume gains.checkpoint.json   # continue an interrupted tune
 
 Press Ctrl-C to stop: finished generations are kept in the checkpoint."""
-EPILOG_EXPORT = """example:
-  mjxbot export --gains gains.json --format aria-header --out tuned_gains.h"""
+EPILOG_EXPORT = """examples:
+  mjxbot export --gains gains.json --format aria-header --out tuned_gains.h
+  mjxbot export --gains gains.json --format ros2-params --node wall_follower --out pid.yaml"""
 EPILOG_BENCH = """examples:
   mjxbot bench --json bench.json --plot bench.png          # sizes chosen by the device
   mjxbot bench --robots 1,64,4096,65536 --variants --json bench.json"""
@@ -45,14 +46,18 @@ EPILOG_MAPS = """examples:
   mjxbot maps                    # list the built-in maps
   mjxbot maps --check my_lab.map # validate a map file and describe it
   mjxbot maps --check my_lab.map --plot my_lab.png   # and draw what mjxbot made of it
-  mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim"""
+  mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim
+  mjxbot maps --check office.yaml --plot office.png   # a ROS map_server map
+  mjxbot maps --export office.yaml office.map   # a ROS map as an ARIA map for MobileSim
+  mjxbot maps --export map1 map1.yaml  # any map as a map_server pair (map1.yaml, map1.pgm)"""
 EPILOG_MOBILESIM = """examples:
   mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
   mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
       --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
   mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
+  mjxbot mobilesim --simulator amrisim --mobilesim /opt/amrisim/AMRISim/AMRISim --maps map1
 
-Needs ARIA, MobileSim, Xvfb and g++ (see the README). Runs are real time and run in
+Needs ARIA, MobileSim (or AMRISim), Xvfb and g++ (see the README). Runs are real time and run in
 parallel: 600 s takes about 10 minutes however many runs there are. Ctrl-C stops them;
 finished logs stay, and --reuse-logs picks them up."""
 
@@ -88,6 +93,12 @@ positive_float = _number(float, 0.0, False, "a number")
 non_negative_float = _number(float, 0.0, True, "a number")
 
 
+def add_ros_map_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ros-unknown", choices=("wall", "free"), default=None,
+                   help="what the unknown cells of ROS map_server maps (.yaml) are "
+                        "(default wall)")
+
+
 def add_physics_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
     physics = p.add_argument_group("physics (advanced)")
     physics.add_argument("--contact-slots", type=positive_int,
@@ -102,12 +113,18 @@ def add_engine_option(p: argparse.ArgumentParser) -> None:
                         "auto: mujoco on a CPU, mjx on a GPU or TPU)")
 
 
+def add_controller_option(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--controller", metavar="NAME|FILE.py", default=None,
+                   help=f"{', '.join(CONTROLLER_NAMES)} or a Python file defining "
+                        f"CONTROLLER (docs/CONTROLLERS.md); default: {default}")
+
+
 def add_sim_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--gains", default="seed",
-                   help="'seed' (P=0.02 I=0 D=2, the report's) or a gains file "
-                        "(default: seed)")
-    p.add_argument("--controller", choices=("seed", "fixed"), default=None,
-                   help="controller variant (default: the gains file's, else seed)")
+    p.add_argument("--gains", default=None,
+                   help="'seed' (P=0.02 I=0 D=2, the report's), 'defaults' (the "
+                        "controller's own) or a gains file (default: seed for the seed "
+                        "controllers, else defaults)")
+    add_controller_option(p, "the gains file's, else seed")
     p.add_argument("--seconds", type=positive_float, default=600.0,
                    help="simulated time per robot (default: 600, as in the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
@@ -131,7 +148,8 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     replay.add_argument("--map", required=True,
                         help="built-in map name (map1, map2, map3) or a .mjxmap / "
-                             "ARIA .map file")
+                             "ARIA .map / ROS map_server .yaml file")
+    add_ros_map_option(replay)
     replay.add_argument("--start", default="0",
                         help="index of the map's start pose (default 0), 'free' for a "
                              "pose drawn from free space, or 'x,y,heading' in mm,mm,deg")
@@ -149,6 +167,7 @@ def build_parser() -> Parser:
     ev.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps: built-in names or files (default: all "
                          "three built-in maps)")
+    add_ros_map_option(ev)
     ev.add_argument("--robots", type=positive_int, default=256,
                     help="robots per map (default 256)")
     ev.add_argument("--starts", choices=("free", "map"), default="free",
@@ -166,13 +185,14 @@ def build_parser() -> Parser:
     from tuning.settings import HELP, OPTIMIZERS
 
     tune.add_argument("--maps", help=HELP["maps"])
+    add_ros_map_option(tune)
     tune.add_argument("--robots", type=positive_int, help=HELP["robots"])
     tune.add_argument("--generations", type=positive_int, help=HELP["generations"])
     tune.add_argument("--seconds", type=positive_float, help=HELP["seconds"])
     tune.add_argument("--optimizer", choices=OPTIMIZERS, help=HELP["optimizer"])
     tune.add_argument("--population", type=positive_int, help=HELP["population"])
     tune.add_argument("--seed", type=non_negative_int, help=HELP["seed"])
-    tune.add_argument("--controller", choices=("seed", "fixed"), help=HELP["controller"])
+    add_controller_option(tune, "seed")
     tune.add_argument("--objective", metavar="METRIC[+METRIC]", help=HELP["objective"])
     tune.add_argument("--error-scale", choices=("relative", "mm"),
                       help=HELP["relative_error"])
@@ -181,12 +201,31 @@ def build_parser() -> Parser:
                       help="where the search starts: 'seed' (default) or a gains file")
     tune.add_argument("--eval-robots", type=positive_int, help=HELP["eval_robots"])
     tune.add_argument("--eval-seconds", type=positive_float, help=HELP["eval_seconds"])
+    tune.add_argument("--eval-target", type=positive_float, metavar="FRACTION",
+                      help=HELP["eval_target"])
+    tune.add_argument("--eval-time", type=non_negative_float,
+                      metavar="SECONDS", help=HELP["eval_time"])
     tune.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                       help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' "
                            "uses tens of thousands of robots; auto picks by the JAX device")
     tune.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
     tune.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    tune.add_argument("--verify", action="store_true",
+                      help="after the search, run the tuned and the seed gains in MobileSim "
+                           "(--verify-starts per map, all at once) and write MobileSim's "
+                           "ratios beside mjxbot's into the gains file")
+    tune.add_argument("--verify-seconds", type=positive_float, default=600.0,
+                      help="robot time per MobileSim run of --verify (default 600)")
+    tune.add_argument("--verify-starts", type=positive_int, default=3,
+                      help="starts per map of --verify (default 3)")
+    tune.add_argument("--verify-logs", metavar="DIR",
+                      help="where --verify's MobileSim logs go (default: beside --out)")
+    tune.add_argument("--aria", metavar="DIR",
+                      help="ARIA's folder for --verify (default: $ARIA, then /usr/local/Aria)")
+    tune.add_argument("--mobilesim", metavar="PATH",
+                      help="MobileSim's executable for --verify (default: "
+                           "$MOBILESIM/MobileSim, PATH, then /usr/local/MobileSim)")
     tune.add_argument("--resume", metavar="CHECKPOINT",
                       help="continue the run saved in this checkpoint")
     weights = tune.add_argument_group("objective weights (see the README)")
@@ -209,12 +248,21 @@ def build_parser() -> Parser:
     add_engine_option(tune)
 
     export = sub.add_parser(
-        "export", help="write a gains file in another form (an ARIA C++ header)",
-        description="Turn a gains file into a C++ header for the report's ARIA controller.",
+        "export", help="write a gains file in another form (ARIA C++ header, ROS 2 params)",
+        description="Turn a gains file into a C++ header for the report's ARIA controller, "
+                    "or a ROS 2 parameter file.",
         epilog=EPILOG_EXPORT, formatter_class=argparse.RawDescriptionHelpFormatter)
     export.add_argument("--gains", required=True, help="the gains file")
-    export.add_argument("--format", choices=("aria-header",), default="aria-header")
-    export.add_argument("--out", help="output file (default: the gains file's name, .h)")
+    export.add_argument("--format", choices=("aria-header", "ros2-params"),
+                        default="aria-header",
+                        help="aria-header (default): a C++ header; ros2-params: a ROS 2 "
+                             "parameter YAML '<node>: ros__parameters:' with every tuned "
+                             "parameter (control_toolbox's names: p, i, d, i_clamp_max, "
+                             "i_clamp_min)")
+    export.add_argument("--node", default="wall_follower",
+                        help="with ros2-params: the node's name (default wall_follower)")
+    export.add_argument("--out", help="output file (default: the gains file's name, .h or "
+                                      ".yaml)")
 
     bench = sub.add_parser(
         "bench", help="throughput against robots, variants, and the C MuJoCo baseline",
@@ -229,6 +277,7 @@ def build_parser() -> Parser:
                        help="who computes the contacts (default both, side by side)")
     bench.add_argument("--maps", default="map1,map2,map3",
                        help="maps the robots are spread over (default: the built-in three)")
+    add_ros_map_option(bench)
     bench.add_argument("--seconds", type=positive_float, default=10.0,
                        help="simulated seconds per timed run (default 10)")
     bench.add_argument("--repeats", type=positive_int, default=2,
@@ -253,8 +302,15 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ms.add_argument("--maps", default="map1,map2,map3",
                     help="comma-separated maps (default: the three built-in maps)")
-    ms.add_argument("--gains", default="seed",
-                    help="'seed' (the report's) or a gains file (default: seed)")
+    add_ros_map_option(ms)
+    ms.add_argument("--gains", default=None,
+                    help="'seed' (the report's), 'defaults' or a gains file (default: seed "
+                         "for the seed controller, else defaults)")
+    add_controller_option(ms, "the gains file's, else seed")
+    ms.add_argument("--baseline", metavar="GAINS",
+                    help="also run these gains ('seed' or a gains file) from the same "
+                         "starts and repeats, all at once, and give the ratios of --gains "
+                         "over them, paired run by run, with 95 %% intervals")
     ms.add_argument("--starts", type=positive_int, default=3,
                     help="start poses per map: the map's first N, then poses drawn from "
                          "free space (default 3)")
@@ -269,8 +325,12 @@ def build_parser() -> Parser:
     ms.add_argument("--aria", metavar="DIR",
                     help="ARIA's folder (default: $ARIA, then /usr/local/Aria)")
     ms.add_argument("--mobilesim", metavar="PATH",
-                    help="MobileSim's executable (default: $MOBILESIM/MobileSim, PATH, "
-                         "then /usr/local/MobileSim/MobileSim)")
+                    help="the simulator's executable, MobileSim or AMRISim (default: "
+                         "$MOBILESIM/MobileSim, PATH, /usr/local/MobileSim/MobileSim, then "
+                         "the same for AMRISim with $AMRISIM)")
+    ms.add_argument("--simulator", choices=("auto", "mobilesim", "amrisim"), default="auto",
+                    help="which simulator --mobilesim is, and which to look for (default "
+                         "auto: told by the executable's name; MobileSim looked for first)")
     ms.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
                     help="where runs' maps, logs and the built controller go (default "
                          "mobilesim-logs)")
@@ -297,9 +357,12 @@ def build_parser() -> Parser:
     maps_cmd.add_argument("--plot", metavar="PATH.png",
                           help="with --check: draw what the simulation made of the map "
                                "(one figure per map, named after it when there are several)")
-    maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map"), nargs=2,
+    maps_cmd.add_argument("--export", metavar=("MAP", "FILE.map|FILE.yaml"), nargs=2,
                           help="write MAP as an ARIA .map (its starts as RobotHome cairns, "
-                               "headings as MobileSim reads them)")
+                               "headings as MobileSim reads them; a ROS map's cells as "
+                               "LINES and DATA), or, to a .yaml, as a ROS map_server pair "
+                               "(YAML and PGM of its 20 mm grid)")
+    add_ros_map_option(maps_cmd)
     return parser
 
 
@@ -311,6 +374,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
+    if getattr(args, "ros_unknown", None):
+        from mjxbot import maps_ros
+
+        maps_ros.set_unknown(args.ros_unknown)
     try:
         import jax
 

@@ -3,6 +3,8 @@ comparison and mobilesim's MobileSim-vs-mjxbot comparison."""
 
 from __future__ import annotations
 
+from mjxbot import stats
+
 EVAL_COLUMNS = (("rmse_mm", "rmse mm"), ("settled_rmse_mm", "settled mm"),
                 ("seed_rmse_mm", "report-st mm"), ("true_rmse_mm", "true rmse mm"),
                 ("follow_fraction", "follow frac"), ("collisions", "stalls"),
@@ -34,35 +36,102 @@ def eval_table(summaries: dict) -> str:
     return "\n".join(rows)
 
 
-TUNE_COLUMNS = (("rmse_mm", "rmse"), ("settled_rmse_mm", "settled"),
-                ("seed_rmse_mm", "report-st"), ("true_rmse_mm", "true rmse"),
-                ("follow_fraction", "follow"), ("collisions", "stalls"), ("stuck", "stuck"),
-                ("min_clearance_mm", "min clear"))
+def eval_intervals_table(summaries: dict) -> str:
+    """Per map and metric: the mean with its 95 % interval (bootstrap over robots), the
+    median and the mean over the robots that never got stuck; the stuck rate with its
+    Wilson interval (`mjxbot.stats.single_summary`)."""
+    lines = [f"{'map':<10}{'metric':<22}{'mean [95 %]':>26}{'median':>10}"
+             f"{'never-stuck':>13}"]
+    for name, s in summaries.items():
+        for key, interval in s["intervals"].items():
+            digits = 3 if key.endswith("fraction") else 1
+            shown = "n/a" if interval["mean"] is None else (
+                f"{interval['mean']:.{digits}f} [{interval['low']:.{digits}f}, "
+                f"{interval['high']:.{digits}f}]")
+            r = s["robust"][key]
+            lines.append(f"{name:<10}{RATIO_LABELS.get(key, key):<22}{shown:>26}"
+                         f"{_fixed(r['median'], digits):>10}"
+                         f"{_fixed(r['moving_mean'], digits):>13}")
+        lines.append(f"{name:<10}{'stuck':<22}{stats.fmt_rate(s['stuck_rate']):>26}")
+    return "\n".join(lines)
+
+
+def _fixed(v: float | None, digits: int) -> str:
+    return "n/a" if v is None else f"{v:.{digits}f}"
+
+
+RATIO_LABELS = {"rmse_mm": "rmse mm", "settled_rmse_mm": "settled rmse mm",
+                "seed_rmse_mm": "report-style rmse mm", "true_rmse_mm": "true rmse mm",
+                "follow_fraction": "follow fraction", "collisions": "stalls",
+                "stalled_fraction": "stalled fraction"}
+
+
+def _value(v: float | None, digits: int = 3) -> str:
+    return "n/a" if v is None else f"{v:.{digits}g}"
+
+
+def ratio_block(title: str, entry: dict, labels: tuple[str, str],
+                names: tuple[str, str]) -> list[str]:
+    """One map's ratios of gain set ``labels[1]`` over ``labels[0]`` (an entry of
+    `mjxbot.stats.pair_summary`, maybe with `metrics.summarize`'s added): per metric
+    both means, the ratio of the means, of the medians and of the never-stuck means, each
+    with its 95 % interval; then both stuck rates with their Wilson intervals."""
+    a, b = (entry[label] for label in labels)
+    lines = [f"{title:<24}{names[0] + ' mean':>12}{names[1] + ' mean':>12}"
+             f"{'ratio of means [95 %]':>25}{'of medians [95 %]':>25}"
+             f"{'never-stuck [95 %]':>25}"]
+    for key, ratios in entry["ratios"].items():
+        lines.append(f"  {RATIO_LABELS.get(key, key):<22}"
+                     f"{_value(a['robust'][key]['mean']):>12}"
+                     f"{_value(b['robust'][key]['mean']):>12}"
+                     f"{stats.fmt_interval(ratios['mean']):>25}"
+                     f"{stats.fmt_interval(ratios['median']):>25}"
+                     f"{stats.fmt_interval(ratios['moving_mean']):>25}")
+    lines.append(f"  {'stuck':<22}{names[0]} {stats.fmt_rate(a['stuck_rate'])}; "
+                 f"{names[1]} {stats.fmt_rate(b['stuck_rate'])}")
+    if a.get("min_clearance_mm", {}).get("min") is not None:
+        lo_a, lo_b = a["min_clearance_mm"]["min"], b["min_clearance_mm"]["min"]
+        lines.append(f"  {'min clearance mm':<22}{_value(lo_a):>12}{_value(lo_b):>12}"
+                     "   (the minimum over robots)")
+    return lines
 
 
 def tune_table(comparison: dict) -> str:
-    """Seed gains against tuned gains, per map: means over robots and the ratio."""
-    head = f"{'map':<16}{'gains':<8}" + "".join(f"{t:>11}" for _, t in TUNE_COLUMNS)
-    rows = [f"{comparison['robots_per_map']} robots per map, {comparison['seconds']:g} s "
-            f"episodes, fresh seeds; means over robots (min clear: the minimum)", head]
-
-    def shown(stat: dict, key: str) -> float | None:
-        return stat["min"] if key == "min_clearance_mm" else stat["mean"]
-
-    for name, pair in comparison["maps"].items():
-        for label in ("seed_gains", "tuned"):
-            row = f"{name:<16}{label.split('_')[0]:<8}"
-            for key, _ in TUNE_COLUMNS:
-                value = shown(pair[label][key], key)
-                row += f"{'n/a' if value is None else f'{value:.3g}':>11}"
-            rows.append(row)
-        ratio = f"{'':<16}{'ratio':<8}"
-        for key, _ in TUNE_COLUMNS:  # the ratio of the values shown above it
-            seed_v, tuned_v = (shown(pair[label][key], key) for label in ("seed_gains", "tuned"))
-            ok = seed_v not in (None, 0) and tuned_v is not None
-            ratio += f"{f'{tuned_v / seed_v:.2f}' if ok else '-':>11}"
-        rows.append(ratio)
+    """Seed gains against tuned gains: the objective's ratio with its interval and how
+    the comparison was sized, then per map every metric's ratios (`ratio_block`)."""
+    objective = comparison["objective"]
+    width = objective.get("half_width")
+    sized = comparison.get("sized_by", {})
+    rows = [f"final comparison: {comparison['robots_per_map']} robots per map "
+            f"({comparison.get('chunks', 1)} chunk(s)), {comparison['seconds']:g} s "
+            f"episodes, fresh seeds, the same for both gain sets; 95 % intervals: paired "
+            "bootstrap over robots",
+            f"objective (lower is better): seed gains {objective['seed_gains']:.1f}, tuned "
+            f"{objective['tuned']:.1f}; ratio {stats.fmt_interval(objective.get('ratio'))}"
+            + (f" (+-{100 * width:.0f} %)" if width is not None else "")]
+    if sized:
+        rows.append(f"stopped by {sized['reason']}")
+    for name, entry in comparison["maps"].items():
+        rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
+                            ("seed_gains", "tuned"), ("seed", "tuned"))
     return "\n".join(rows)
+
+
+def paired_ratio_table(ratios: dict, chosen: str, baseline: str) -> str:
+    """`mobilesim.session.paired_ratios`: per map, the chosen gains over the baseline's
+    in MobileSim (paired runs, t intervals) and in mjxbot (paired robots, bootstrap)."""
+    lines = [f"ratios of {chosen} over {baseline}, paired over the same starts and "
+             "repeats; 95 % intervals (MobileSim: Student's t over the run pairs; mjxbot: "
+             "bootstrap over its robots)"]
+    for name, entry in ratios.items():
+        if "mobilesim" in entry:
+            lines += ratio_block(f"{name} MobileSim ({entry['runs']} pairs)",
+                                 entry["mobilesim"], ("baseline", "chosen"),
+                                 ("base", "chosen"))
+        if "mjxbot" in entry:
+            lines += ratio_block(f"{name} mjxbot ({entry['robots']} robots)",
+                                 entry["mjxbot"], ("baseline", "chosen"), ("base", "chosen"))
+    return "\n".join(lines)
 
 
 def _stat(s: dict, digits: int) -> str:
@@ -71,15 +140,16 @@ def _stat(s: dict, digits: int) -> str:
     return f"{s['mean']:.{digits}f} ± {s['sd']:.{digits}f}"
 
 
-def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int) -> str:
-    """A map's MobileSim-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
-    metric, '!!' where flagged."""
+def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int,
+                    simulator: str = "MobileSim") -> str:
+    """A map's simulator-vs-mjxbot comparison (`mobilesim.compare.compare`): one line per
+    metric, '!!' where flagged. ``simulator``: MobileSim or AMRISim."""
     over = ("every run, as all on one side got stuck" if rows and rows[0]["over"] == "all"
             else "those not stuck")
-    head = (f"{name}: MobileSim {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
-            "'!!': differs by more than max(15 %, 1.5 sd of MobileSim's runs), "
+    head = (f"{name}: {simulator} {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
+            f"'!!': differs by more than max(15 %, 1.5 sd of {simulator}'s runs), "
             "or a stuck count unlikely at mjxbot's rate")
-    lines = [head, f"  {'metric':<24}{'MobileSim':>18}{'mjxbot':>18}{'mjxbot/MS':>11}"]
+    lines = [head, f"  {'metric':<24}{simulator:>18}{'mjxbot':>18}{'mjxbot/sim':>11}"]
     for row in rows:
         a, b = row["mobilesim"], row["mjxbot"]
         if row["metric"] == "stuck" and a["mean"] is not None and b["mean"] is not None:

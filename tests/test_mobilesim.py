@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
-from mjxbot import controller, maps, tables
+from mjxbot import controllers, maps, tables
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import compare, probe, runlog, tools
 
@@ -38,7 +38,7 @@ SHORT_LOG = DATA / "map1-seed-30s.log"
 def test_a_real_log_parses_with_its_header_and_every_cycle():
     log = runlog.load(SHORT_LOG)
     assert log.complete and log.cycles == 300
-    assert log.gains == tuple(float(v) for v in controller.SEED_GAINS)
+    assert log.gains == controllers.SEED_GAINS
     assert log.header["map"] == "map1" and log.header["start"].startswith("5000 2000")
     np.testing.assert_array_equal(log.columns["cycle"], np.arange(300))
     pose = log.true_pose()
@@ -52,9 +52,9 @@ def test_metrics_of_a_real_log_are_the_ones_its_cycles_give():
     log = runlog.load(SHORT_LOG)
     scores = runlog.score(log, maps.load_map("map1"))
     c = log.columns
-    mode = np.concatenate([[controller.WANDER], c["state"][:-1]])
-    side = np.where(mode == controller.FOLLOW_WALL_LEFT, c["left"],
-                    np.where(mode == controller.FOLLOW_WALL_RIGHT, c["right"], np.inf))
+    mode = np.concatenate([[controllers.WANDER], c["state"][:-1]])
+    side = np.where(mode == controllers.FOLLOW_WALL_LEFT, c["left"],
+                    np.where(mode == controllers.FOLLOW_WALL_RIGHT, c["right"], np.inf))
     followed = side < 1000
     assert followed.sum() > 50
     error = side[followed] - 500.0
@@ -204,7 +204,7 @@ def _per_run(n: int, rmse: float, stuck: np.ndarray) -> dict:
            if not name.startswith("time_")}
     out["rmse_mm"] = np.where(stuck, 900.0, rng.normal(rmse, 2.0, n))
     out["stuck"] = stuck.astype(float)
-    out["time_in_state_s"] = np.ones((n, 5))
+    out["time_in_state_s"] = np.ones((n, len(controllers.STATE_NAMES)))
     return out
 
 
@@ -231,3 +231,41 @@ def test_comparison_where_every_run_got_stuck_is_over_all_runs():
     assert rows["rmse_mm"]["mobilesim"]["mean"] == pytest.approx(900.0)
     assert rows["stuck"]["flagged"]  # 6 of 6 at a 50 % rate: unlikely
     assert "means over every run" in tables.mobilesim_table("m", list(rows.values()), 6, 48)
+
+
+def test_paired_ratios_of_chosen_over_baseline_runs_and_robots():
+    from mjxbot.mobilesim import session
+
+    plan = session.Plan(maps=[maps.load_map("map1")], starts=[np.zeros((3, 3))], repeats=2,
+                        seconds=10.0, chosen=None, gains_label="x")
+    runs = plan.runs()
+    rng = np.random.default_rng(0)
+
+    def run_scores(scale):
+        return [{"rmse_mm": np.float64(scale * (60.0 + 5.0 * run.start_index)
+                                       + rng.normal(0, 0.5)),
+                 "follow_fraction": np.float64(0.8), "stuck": np.bool_(False),
+                 "failure": np.int32(0)} for run in runs]
+
+    baseline, chosen = run_scores(1.0), run_scores(0.5)
+    chosen[1] = None  # a failed run drops its pair
+    robots = {"rmse_mm": np.stack([rng.normal(60, 10, (1, 64)), rng.normal(30, 5, (1, 64))]),
+              "stuck": np.zeros((2, 1, 64), bool), "failure": np.zeros((2, 1, 64), int)}
+    out = session.paired_ratios(plan, runs, baseline, chosen, robots)["map1"]
+    assert out["runs"] == 5 and out["robots"] == 64
+    ms = out["mobilesim"]["ratios"]["rmse_mm"]["mean"]
+    assert ms["n"] == 5 and ms["low"] < 0.5 < ms["high"] and ms["high"] - ms["low"] < 0.05
+    assert out["mobilesim"]["chosen"]["stuck_rate"]["n"] == 5
+    mj = out["mjxbot"]["ratios"]["rmse_mm"]["mean"]
+    assert mj["low"] < mj["ratio"] < mj["high"]
+    text = tables.paired_ratio_table({"map1": out}, "g.json", "seed")
+    assert "map1 MobileSim (5 pairs)" in text and "map1 mjxbot (64 robots)" in text
+
+
+def test_eval_prints_each_mean_with_its_interval(capsys):
+    from mjxbot import cli
+
+    assert cli.main(["eval", "--maps", "map2", "--robots", "4", "--seconds", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "mean [95 %]" in out and "never-stuck" in out
+    assert "stuck" in out and " of 4 (" in out

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controller, gains, provenance, tables
+from mjxbot import config, controllers, gains, provenance, stats, tables
 from mjxbot.commands import describe_gains, load_maps
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 from tuning import settings as tune_settings
+from tuning import verify
 from tuning.tune import Interrupted, Tuner, read_checkpoint
 
 # Command-line destinations of the settings (the rest are named as the settings are).
@@ -21,7 +22,8 @@ WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_p
            "coverage_floor", "oscillation_mm_per_deg_s")
 PHYSICS = ("contact_slots",)
 PLAIN = ("robots", "generations", "seconds", "optimizer", "population", "seed",
-         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds")
+         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
+         "eval_target", "eval_time")
 
 
 def given(args: argparse.Namespace) -> dict:
@@ -32,7 +34,7 @@ def given(args: argparse.Namespace) -> dict:
     if args.maps is not None:
         values["maps"] = tuple(s.strip() for s in args.maps.split(",") if s.strip())
     if args.start_gains is not None:
-        values["start"] = gains.resolve(args.start_gains).gains
+        values["start"] = gains.resolve(args.start_gains, args.controller).gains
     if args.error_scale is not None:
         values["relative_error"] = args.error_scale == "relative"
     return values
@@ -70,7 +72,9 @@ def run(args: argparse.Namespace) -> int:
         tuner = Tuner(settings, loaded, checkpoint, command, outputs, args.engine)
     out, plot = Path(tuner.outputs["out"]), Path(tuner.outputs["plot"])
     n_sets = tuner.optimizer.population + 2
-    print(f"tune: {settings.optimizer} over {tuner.optimizer.searched} of the "
+    searched = ("a P x D grid" if settings.optimizer == "grid"
+                else tuner.space.describe())
+    print(f"tune: {settings.optimizer} over {searched} of the "
           f"{settings.controller} controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
           f"{settings.robots} robots x {settings.seconds:g} s per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
@@ -107,27 +111,43 @@ def run(args: argparse.Namespace) -> int:
     names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
     title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
              f"{settings.robots} robots/map, {settings.seconds:g} s, seed {settings.seed}")
-    unit = ("sum over metrics of % of the seed gains' error"
+    reference = ("seed gains" if settings.controller in ("seed", "fixed")
+                 else f"{settings.controller} defaults")
+    unit = (f"sum over metrics of % of the {reference}' error"
             if settings.relative_error else "mm")
-    plots.learning_curve(plot, result.history, title, unit)
+    plots.learning_curve(plot, result.history, title, unit, reference)
     print(f"wrote {plot}")
     if result.landscape:
         landscape = plot.with_name(plot.stem + "-landscape.png")
         plots.heatmap(landscape, np.array(result.landscape["p"]),
                       np.array(result.landscape["d"]),
                       np.array(result.landscape["objective"]),
-                      {"seed gains": (controller.SEED_GAINS.p, controller.SEED_GAINS.d),
-                       "tuned": (result.tuned.p, result.tuned.d)},
-                      f"objective over P x D (I, clamp as the start), generation 0; {title}",
+                      {"reference": (tuner.reference["p"], tuner.reference["d"]),
+                       "tuned": (result.tuned["p"], result.tuned["d"])},
+                      f"objective over P x D (the rest as the start), generation 0; {title}",
                       unit)
         print(f"wrote {landscape}")
-    print(f"tuned: {describe_gains(result.tuned)}; comparing with the seed gains on fresh "
-          f"seeds, {settings.eval_robots} robots/map x {settings.eval_seconds:g} s ...",
+    print(f"tuned: {describe_gains(result.tuned, settings.controller)}; comparing with "
+          f"the seed controller and gains on fresh seeds, {settings.eval_seconds:g} s "
+          f"episodes, chunks of {settings.eval_robots} robots/map until the objective "
+          f"ratio's 95 % interval is within +-{100 * settings.eval_target:g} % or "
+          f"{settings.eval_time:g} s have passed ...",
           flush=True)
     bar = tqdm(total=config.cycles(settings.eval_seconds, "eval_seconds"), unit="cycle",
                desc="final comparison", file=sys.stderr, dynamic_ncols=True)
+
+    def chunk_done(status: dict) -> None:
+        width = status["half_width"]
+        bar.write(f"  {status['robots_per_map']} robots/map: objective ratio "
+                  f"{stats.fmt_interval(status['objective_ratio'])}"
+                  + (f" (+-{100 * width:.0f} %)" if width is not None else ""),
+                  file=sys.stderr)
+        if not status["stopped_by"]:
+            bar.reset()
+
     try:
-        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n))
+        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n),
+                                   chunk_done)
     except KeyboardInterrupt:
         bar.close()
         sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
@@ -136,8 +156,55 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     bar.close()
     print(tables.tune_table(comparison))
-    gains.write(out, tuner.gains_file(result, comparison))
+    content = tuner.gains_file(result, comparison)
+    content["verification"] = verify.NOT_ASKED
+    gains.write(out, content)
     print(f"wrote {out}")
+    if args.verify:
+        content["verification"] = _verify(args, content, out, loaded, comparison, settings)
+        gains.write(out, content)
+        print(f"wrote {out} (verification: "
+              f"{'verified' if content['verification']['verified'] else 'not verified'})")
     for line in comparison["failures"]:
         sys.stderr.write(f"mjxbot tune: {line}\n")
     return EXIT_FAILURE if comparison["failures"] else EXIT_OK
+
+
+def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
+            comparison: dict, settings: tune_settings.TuneSettings) -> dict:
+    """`verify.verify` with a progress bar; a missing toolchain is one line and a record
+    saying so. Ctrl-C stops MobileSim and records the verification as interrupted."""
+    from tqdm import tqdm
+
+    logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
+    chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content)
+    if controllers.get(chosen.controller).cpp_source is None:
+        record = verify.unavailable(f"the {chosen.controller} controller has no C++ twin "
+                                    "to run in MobileSim")
+        sys.stderr.write(f"mjxbot tune: {record['how']}\n")
+        return record
+    runs = 2 * len(loaded) * args.verify_starts
+    print(f"verify: {runs} MobileSim runs of {args.verify_seconds:g} s at once (the tuned "
+          f"and the seed gains, {args.verify_starts} start(s) per map; real time); logs "
+          f"in {logs}", flush=True)
+    bar = tqdm(total=round(runs * args.verify_seconds), unit="robot-s",
+               desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
+               mininterval=2.0)
+    try:
+        record = verify.verify(chosen, str(out), loaded, comparison, args.verify_seconds,
+                               args.verify_starts, settings.seed, logs, args.aria,
+                               args.mobilesim,
+                               lambda done, total: bar.update(round(done) - bar.n))
+    except InputError as err:
+        bar.close()
+        record = verify.unavailable(str(err))
+        sys.stderr.write(f"mjxbot tune: --verify skipped: {err}\n")
+        return record
+    except KeyboardInterrupt:
+        bar.close()
+        sys.stderr.write(f"mjxbot tune: --verify interrupted; every MobileSim process it "
+                         f"started is stopped; {out} holds the unverified result\n")
+        return verify.unavailable("interrupted")
+    bar.close()
+    print("\n".join(verify.describe(record)))
+    return record

@@ -1,9 +1,12 @@
 """The tuning loop: one batched rollout per generation, a checkpoint after each, and the
 final comparison of the tuned gains with the seed's on fresh seeds and long episodes.
 
-Every generation evaluates the optimiser's candidates, its current estimate and the seed
-gains on the same fresh seeds (start poses, rand() seeds, sonar noise), so candidates are
-compared fairly and the seed gains give the coverage reference. Seeds depend only on the
+Every generation evaluates the optimiser's candidates, its current estimate and the
+reference (the controller's default parameters: for the seed controller, the seed gains)
+on the same fresh seeds (start poses, rand() seeds, sonar noise), so candidates are
+compared fairly and the reference gives the error scale and the coverage reference. The
+final comparison sets the tuned parameters beside the report's controller with the seed
+gains, on the same seeds. Seeds depend only on the
 run's seed and the generation number, so a resumed run continues exactly as an
 uninterrupted one would. With ``grid_offsets`` > 1 every map is tuned on as it is and
 shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's cells.
@@ -19,9 +22,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot import evaluate, files, gains, metrics, provenance, sim, world
-from mjxbot.controller import SEED_GAINS, Gains
-from mjxbot.errors import InputError
+from mjxbot import controllers, evaluate, files, gains, metrics, provenance, sim, stats, world
+from mjxbot.controllers import SEED_GAINS
+from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 from mjxbot.raster import RES_M
 from tuning import objective as scoring
@@ -44,9 +47,10 @@ def generation_seed(seed: int, generation: int) -> int:
     return int(np.random.SeedSequence([seed, 1, generation]).generate_state(1)[0] >> 1)
 
 
-def evaluation_seed(seed: int) -> int:
-    """Seeds of the final comparison, from a stream the generations never use."""
-    return int(np.random.SeedSequence([seed, 2]).generate_state(1)[0] >> 1)
+def evaluation_seed(seed: int, chunk: int = 0) -> int:
+    """Seeds of the final comparison's chunks, from a stream the generations never use."""
+    entropy = [seed, 2] if chunk == 0 else [seed, 2, chunk]
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0] >> 1)
 
 
 def _rng(seed: int, generation: int) -> np.random.Generator:
@@ -83,7 +87,8 @@ def read_checkpoint(path: Path) -> dict:
     try:
         settings = TuneSettings.from_json(data["settings"])
         int(data["completed"])
-        optimizers.make(settings.optimizer, settings.population).load(data["state"])
+        make_optimizer(settings, space.Space(controllers.get(settings.controller))).load(
+            data["state"])
         list(data["history"])
         dict(data["outputs"])
     except (KeyError, TypeError, ValueError) as err:
@@ -91,10 +96,21 @@ def read_checkpoint(path: Path) -> dict:
     return data
 
 
+def make_optimizer(settings: TuneSettings, searched: space.Space):
+    """The settings' optimiser over the controller's searched parameters."""
+    axes = (0, 0)
+    if settings.optimizer == "grid":
+        if not {"p", "d"} <= set(searched.names):
+            raise SettingError("optimizer", f"the grid searches P x D, which the "
+                                            f"{settings.controller} controller does not tune")
+        axes = (searched.index("p"), searched.index("d"))
+    return optimizers.make(settings.optimizer, settings.population, searched.dim, axes)
+
+
 class TuneResult(NamedTuple):
     """What a finished run found."""
 
-    tuned: Gains
+    tuned: dict[str, float]
     history: list[dict]
     landscape: dict | None  # the objective over P x D, if the optimiser shows one
 
@@ -112,12 +128,15 @@ class Tuner:
         settings.validate()
         self.settings, self.maps, self.checkpoint = settings, maps, Path(checkpoint)
         self.tune_maps = grid_variants(maps, settings.grid_offsets, settings.seed)
-        self.optimizer = optimizers.make(settings.optimizer, settings.population)
-        self.cfg = sim.SimConfig(physics=settings.physics, variant=settings.controller,
+        self.controller = controllers.get(settings.controller)
+        self.space = space.Space(self.controller)
+        self.optimizer = make_optimizer(settings, self.space)
+        self.reference = self.controller.defaults()
+        self.cfg = sim.SimConfig(physics=settings.physics, controller=settings.controller,
                                  start_mode="free")
         self.engine = engine
         self.evaluator = evaluate.Evaluator(self.tune_maps, self.cfg, settings.robots, engine)
-        self.state = self.optimizer.init(space.encode(settings.start))
+        self.state = self.optimizer.init(self.space.encode(settings.start_values))
         self.history: list[dict] = []
         self.landscape: dict | None = None
         self.outputs = dict(outputs)
@@ -151,9 +170,10 @@ class Tuner:
         asked = self.state
         population = self.optimizer.ask(_rng(self.settings.seed, index), asked)
         estimate = self.optimizer.estimate(asked)
-        candidates = space.decode(np.concatenate([population, estimate[None]]))
-        gain_sets = Gains(*(np.append(np.asarray(v), s)
-                            for v, s in zip(candidates, SEED_GAINS)))
+        candidates = self.space.decode(np.concatenate([population, estimate[None]]),
+                                       self.settings.start_values)
+        gain_sets = {name: np.append(v, self.reference[name])
+                     for name, v in candidates.items()}
         seed = generation_seed(self.settings.seed, index)
         per_robot = self.evaluator.run(gain_sets, self.settings.seconds, seed)
         reference_follow = float(np.mean(per_robot["follow_fraction"][-1]))
@@ -163,8 +183,8 @@ class Tuner:
         if self.landscape is None:
             shown = self.optimizer.landscape(asked, population, fitness)
             if shown is not None:
-                self.landscape = {"p": space.physical(shown["p"], 0).tolist(),
-                                  "d": space.physical(shown["d"], 2).tolist(),
+                self.landscape = {"p": self.space.physical(shown["p"], "p").tolist(),
+                                  "d": self.space.physical(shown["d"], "d").tolist(),
                                   "objective": shown["objective"].tolist()}
         self.state = self.optimizer.tell(population, fitness, asked)
         best = int(np.argmin(fitness))
@@ -186,7 +206,7 @@ class Tuner:
             "reference_follow_fraction": reference_follow,
             "collisions": int(scores["collisions"][: len(population)].sum()),
             "stuck_robots": int(scores["stuck_robots"][: len(population)].sum()),
-            "estimate_gains": _gains_dict(space.as_list(candidates)[-1]),
+            "estimate_gains": space.as_list(candidates)[-1],
             "robot_cycles_per_s": robot_cycles / self.evaluator.run_s,
             "compile_s": self.evaluator.compile_s,
             "wall_s": time.perf_counter() - began,
@@ -207,35 +227,105 @@ class Tuner:
             raise Interrupted(self.checkpoint, saved) from None
         return TuneResult(self.tuned_gains(), self.history, self.landscape)
 
-    def tuned_gains(self) -> Gains:
-        return space.as_list(space.decode(self.optimizer.estimate(self.state)[None]))[0]
+    def tuned_gains(self) -> dict[str, float]:
+        return space.as_list(self.space.decode(self.optimizer.estimate(self.state)[None],
+                                               self.settings.start_values))[0]
 
     # --- the final comparison ----------------------------------------------------------
 
-    def compare(self, tuned: Gains,
-                progress: Callable[[int, int, float], None] | None = None) -> dict:
-        """Seed gains and tuned gains on fresh seeds, ``eval_seconds`` per robot, on the
-        maps as they are."""
+    def compare(self, tuned: dict[str, float],
+                progress: Callable[[int, int, float], None] | None = None,
+                chunk_done: Callable[[dict], None] | None = None) -> dict:
+        """The report's controller with the seed gains and the tuned parameters on fresh
+        seeds (the same for both), ``eval_seconds`` per robot, on the maps as they are,
+        sized by the interval.
+
+        Robots are added in chunks of ``eval_robots`` per map (each chunk on its own fresh
+        seeds, the same for both gain sets) until the 95 % interval of the objective's
+        ratio (tuned over seed gains) is within ``eval_target`` of the ratio, or until
+        another chunk would end past ``eval_time`` of wall time (the first chunk always
+        runs). ``chunk_done(status)`` is called after each chunk.
+        """
         s = self.settings
         evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
-        seed = evaluation_seed(s.seed)
+        baseline = None if s.controller == "seed" else evaluate.Evaluator(
+            self.maps, self.cfg._replace(controller="seed"), s.eval_robots, self.engine)
         used = {record["seed"] for record in self.history}
-        assert seed not in used, "evaluation seeds must be fresh"
-        per_robot = evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
-                                  s.eval_seconds, seed, progress)
+        chunks: list[dict] = []
+        seeds: list[int] = []
+        began = time.perf_counter()
+        run_s = compile_s = 0.0
+        while True:
+            seed = evaluation_seed(s.seed, len(chunks))
+            assert seed not in used, "evaluation seeds must be fresh"
+            chunk_began = time.perf_counter()
+            if baseline is None:
+                chunks.append(evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
+                                            s.eval_seconds, seed, progress))
+            else:
+                runs = [baseline.run(evaluate.gain_sets_of([SEED_GAINS]), s.eval_seconds,
+                                     seed),
+                        evaluator.run(evaluate.gain_sets_of([tuned]), s.eval_seconds, seed,
+                                      progress)]
+                chunks.append({k: np.concatenate([r[k] for r in runs]) for k in runs[0]})
+                run_s += baseline.run_s
+                compile_s += baseline.compile_s
+            seeds.append(seed)
+            chunk_s = time.perf_counter() - chunk_began
+            run_s += evaluator.run_s
+            compile_s += evaluator.compile_s
+            per_robot = {k: np.concatenate([c[k] for c in chunks], axis=2)
+                         for k in chunks[0]}
+            interval = scoring.ratio_interval(per_robot, s.objective, s.weights,
+                                              s.relative_error)
+            width = stats.half_width(interval)
+            elapsed = time.perf_counter() - began
+            stopped = None
+            if width is not None and width <= s.eval_target:
+                stopped = "target"
+            elif elapsed + chunk_s > s.eval_time:
+                stopped = "time"
+            status = {"chunks": len(chunks), "robots_per_map": len(chunks) * s.eval_robots,
+                      "objective_ratio": interval, "half_width": width,
+                      "elapsed_s": elapsed, "stopped_by": stopped}
+            if chunk_done is not None:
+                chunk_done(status)
+            if stopped:
+                break
         scores = scoring.score(per_robot, 0, s.objective, s.weights, s.relative_error)
         per_map = {}
         for m_index, m in enumerate(self.maps):
+            pair = {k: v[:, m_index] for k, v in per_robot.items()}
             per_map[m.name] = {
-                label: metrics.summarize({k: v[g, m_index] for k, v in per_robot.items()})
+                label: metrics.summarize({k: v[g] for k, v in pair.items()})
                 for g, label in enumerate(("seed_gains", "tuned"))}
+            summary = stats.pair_summary(pair)
+            for label in ("seed_gains", "tuned"):
+                per_map[m.name][label] |= summary[label]
+            per_map[m.name]["ratios"] = summary["ratios"]
         failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
                                           ["the seed gains", "the tuned gains"])
-        return {"seed": seed, "robots_per_map": s.eval_robots, "seconds": s.eval_seconds,
+        reason = (f"the objective ratio's 95 % interval is within +-{100 * s.eval_target:g} %"
+                  if stopped == "target" else
+                  f"the time cap of {s.eval_time:g} s (the interval is "
+                  + (f"+-{100 * width:.0f} %" if width is not None else "undefined")
+                  + f", the target +-{100 * s.eval_target:g} %)")
+        return {"seed": seeds[0], "seeds": seeds, "robots_per_map": len(chunks) * s.eval_robots,
+                "chunk_robots_per_map": s.eval_robots, "chunks": len(chunks),
+                "seconds": s.eval_seconds,
+                "baseline": "the seed controller with the seed gains",
                 "objective": {"seed_gains": float(scores["objective"][0]),
-                              "tuned": float(scores["objective"][1])},
+                              "tuned": float(scores["objective"][1]),
+                              "ratio": interval, "half_width": width},
+                "sized_by": {"stopped_by": stopped, "reason": reason,
+                             "target_half_width": s.eval_target, "time_cap_s": s.eval_time,
+                             "elapsed_s": time.perf_counter() - began},
+                "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
+                                           "(resampled within each map, jointly for both "
+                                           "gain sets)",
+                               "stuck_rate": "95 % Wilson score interval"},
                 "maps": per_map, "failures": failures,
-                "run_s": evaluator.run_s, "compile_s": evaluator.compile_s}
+                "run_s": run_s, "compile_s": compile_s}
 
     def gains_file(self, result: TuneResult, comparison: dict) -> dict:
         """The gains file's content for the tuned gains (see `mjxbot.gains.record`)."""
@@ -247,14 +337,10 @@ class Tuner:
             "engine": self.evaluator.engine_name,
             "generation_seeds": [r["seed"] for r in result.history],
             "optimizer_settings": {k: v for k, v in vars(self.optimizer).items()},
-            "search_bounds": {"low": dict(zip(space.NAMES, space.DEFAULT_BOUNDS.low)),
-                              "high": dict(zip(space.NAMES, space.DEFAULT_BOUNDS.high))},
+            "search_bounds": self.space.bounds(),
+            "reference": self.reference,
             "history": result.history,
         }
         return gains.record(
-            result.tuned, s.controller, self.cfg.fsm, round(sim.PERIOD_S * 1000), tuning,
-            comparison, provenance.stamp(), self.commands[0], self.commands[1:])
-
-
-def _gains_dict(g: Gains) -> dict:
-    return {k: float(v) for k, v in g._asdict().items()}
+            result.tuned, s.controller, round(sim.PERIOD_S * 1000), tuning, comparison,
+            provenance.stamp(), self.commands[0], self.commands[1:])

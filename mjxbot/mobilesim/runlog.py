@@ -1,7 +1,7 @@
 """The controller's per-cycle log from a MobileSim run, parsed and scored.
 
 The log (written by ``aria_cpp/mobilesim_controller.cpp``) is text: ``#`` lines first
-(``mjxbot-mobilesim-log 1``, ``gains: P I D I_MIN I_MAX``, ``key: value`` notes written by
+(``mjxbot-mobilesim-log 1``, ``gains: name=value ...``, ``key: value`` notes written by
 `mjxbot.mobilesim.runner`, ``columns: ...``), one whitespace-separated line per cycle, and
 ``# end: N cycles`` once the run finished. A log without the end line is a run that was
 cut short; its cycles still count.
@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import controller, metrics, sim, units, world
+from mjxbot import controllers, metrics, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
@@ -40,7 +40,7 @@ class RunLog(NamedTuple):
 
     source: str
     header: dict[str, str]
-    gains: tuple[float, float, float, float, float]
+    gains: dict[str, float]  # the controller's parameters, by name
     columns: dict[str, np.ndarray]
     complete: bool  # the run reached its last cycle
 
@@ -96,12 +96,7 @@ def parse(text: str, source: str) -> RunLog:
                     raise InputError("unexpected columns (written by another version of "
                                      "the controller?)", source, number)
             elif key == "gains":
-                try:
-                    gains = tuple(float(v) for v in value.split())
-                except ValueError:
-                    gains = ()
-                if len(gains) != 5 or not np.all(np.isfinite(gains)):
-                    raise InputError("gains: expected five finite numbers", source, number)
+                gains = _parameters(value, source, number)
             elif key == "end":
                 complete = True
             else:
@@ -136,6 +131,27 @@ def parse(text: str, source: str) -> RunLog:
     return RunLog(source, header, gains, data, complete)
 
 
+SEED_NAMES = ("p", "i", "d", "i_min", "i_max")
+
+
+def _parameters(text: str, source: str, number: int) -> dict[str, float]:
+    """``name=value ...``, or the first format's five seed gains ``P I D I_MIN I_MAX``."""
+    items = text.split()
+    try:
+        if items and all("=" not in item for item in items):
+            if len(items) != len(SEED_NAMES):
+                raise ValueError
+            values = dict(zip(SEED_NAMES, map(float, items)))
+        else:
+            values = {k: float(v) for k, v in (item.split("=", 1) for item in items)}
+    except ValueError:
+        raise InputError("gains: expected name=value pairs (or the seed's five numbers)",
+                         source, number) from None
+    if not values or not np.all(np.isfinite(list(values.values()))):
+        raise InputError("gains: expected finite numbers", source, number)
+    return values
+
+
 def load(path: str | Path) -> RunLog:
     path = Path(path)
     try:
@@ -158,14 +174,14 @@ def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
     pose = log.true_pose()
     state = c["state"].astype(np.int32)
     # The log holds each cycle's state after fire(); a cycle starts in the one before.
-    mode = np.concatenate([[controller.WANDER], state[:-1]]).astype(np.int32)
+    mode = np.concatenate([[controllers.WANDER], state[:-1]]).astype(np.int32)
     stalled = (c["stall_left"] > 0) | (c["stall_right"] > 0)
     qpos = np.stack([units.mm_to_m(pose[:, 0]), units.mm_to_m(pose[:, 1]),
                      units.deg_to_rad(pose[:, 2])], axis=1).astype(np.float32)
     f32 = np.float32
     record = metrics.CycleRecord(
         mode=mode,
-        readings=controller.Readings(c["left"].astype(f32), c["right"].astype(f32),
+        readings=controllers.Readings(c["left"].astype(f32), c["right"].astype(f32),
                                      c["front"].astype(f32)),
         true_left_mm=None, true_right_mm=None, clearance_mm=None,
         turn_rate_deg_s=c["rot_vel"].astype(f32),
@@ -192,5 +208,5 @@ def score(log: RunLog, m: Map) -> dict:
     record, qpos, stalled = records(log)
     w = jax.tree.map(jnp.asarray, world.build([m]))
     out = _score(w, record, qpos, stalled,
-                 setpoint_mm=controller.FsmParams().follow_wall_distance_mm)
+                 setpoint_mm=controllers.FsmParams().follow_wall_distance_mm)
     return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
