@@ -127,7 +127,8 @@ def test_capture_is_limited_and_has_no_derivative_kick():
     readings = np.array([990, 980, 970, 960, 950, 940], np.float32)
     sonar = sonar_with(n=n)
     sonar[:, [0, 1, 2]] = readings[:, None]  # a wall on the left, 1 m away and nearing
-    mode, _, turn = map(np.asarray, run(params(), sonar, np.zeros(n, bool),
+    # The filtered reading's derivative alone (angle_weight 0: no wall angle from sonars).
+    mode, _, turn = map(np.asarray, run(params(angle_weight=0.0), sonar, np.zeros(n, bool),
                                         100 * np.arange(n)))
     assert mode[0] == FOLLOW_WALL_LEFT
     # First cycle of the wall: P on the clamped error only, no derivative of a jump

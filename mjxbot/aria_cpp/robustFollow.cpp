@@ -64,7 +64,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     smoothing = 0.5;
     captureMm = 150.0;
     maxTurnDeg = 30.0;
-    angleWeight = 0.0;
+    angleWeight = 0.5;
     stallCycles = 5.0;
     backoffMs = 1500.0;
     backoffSpeedMmS = 200.0;

@@ -69,7 +69,7 @@ PARAMETERS = (
               unit="mm: the largest distance error the P term sees"),
     Parameter("max_turn_deg", 30.0, (1.0, 180.0), (5.0, 90.0),
               unit="deg: the largest heading change a cycle while following"),
-    Parameter("angle_weight", 0.0, (0.0, 1.0), (0.0, 1.0), "linear",
+    Parameter("angle_weight", 0.5, (0.0, 1.0), (0.0, 1.0), "linear",
               unit="share of the derivative taken from the wall's angle (two sonars)"),
     Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
               unit="stalled cycles in a row that start a recovery"),
