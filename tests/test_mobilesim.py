@@ -102,12 +102,54 @@ def test_missing_tools_are_named_in_one_line(tmp_path):
         tools.find_aria(None, {"ARIA": str(tmp_path)})
     with pytest.raises(InputError, match=r"MobileSim not found .*set MOBILESIM"):
         tools.find_mobilesim(None, {"MOBILESIM": str(tmp_path), "PATH": ""})
+    # a wrong --aria is named whatever else this machine lacks (Xvfb, g++, MobileSim)
     done = subprocess.run([sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1",
                            "--seconds", "1", "--aria", str(tmp_path / "none")],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--aria" in lines[0] and "Traceback" not in done.stderr
+
+
+def _fake_tools(folder: Path) -> dict[str, str]:
+    """An environment where ARIA, MobileSim, g++ and Xvfb look installed (empty stand-ins)."""
+    aria, bin_dir = folder / "aria", folder / "bin"
+    for path in (aria / "include" / "Aria.h", aria / "lib" / "libAria.so",
+                 folder / "ms" / "PioneerRobotModels.world.inc"):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    bin_dir.mkdir()
+    for exe in (folder / "ms" / "MobileSim", bin_dir / "g++", bin_dir / "Xvfb"):
+        exe.write_text("#!/bin/sh\n")
+        exe.chmod(0o755)
+    return {"ARIA": str(aria), "MOBILESIM": str(folder / "ms"), "PATH": str(bin_dir)}
+
+
+@pytest.mark.parametrize("missing", ["ARIA", "MobileSim", "g++", "Xvfb"])
+def test_each_missing_tool_is_the_one_named(tmp_path, missing):
+    environ = _fake_tools(tmp_path)
+    found = tools.find(environ=environ)
+    assert found.gxx.name == "g++" and found.mobilesim_dir == tmp_path / "ms"
+    if missing in ("ARIA", "MobileSim"):
+        del environ[missing.upper()]
+    else:
+        (tmp_path / "bin" / missing).unlink()
+    with pytest.raises(InputError) as info:
+        tools.find(environ=environ)
+    message = str(info.value)
+    assert message.startswith(f"{missing} not found") and "\n" not in message
+    assert tools.hidden({tools.HIDE: "1"}) and not tools.hidden(environ)
+
+
+def test_hidden_tools_are_looked_for_nowhere(tmp_path):
+    environ = {**_fake_tools(tmp_path), tools.HIDE: "1"}
+    with pytest.raises(InputError, match=r"ARIA not found \(looked in nowhere"):
+        tools.find(environ=environ)
+    assert tools.which("g++", environ) is None
+    given = tools.find_aria(environ["ARIA"], environ)  # what is given is still taken
+    assert given == Path(environ["ARIA"]).resolve()
+    with pytest.raises(InputError, match="MobileSim not found"):
+        tools.find_mobilesim(None, environ)
 
 
 def _toolchain_or_skip() -> tools.Toolchain:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import shutil
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -25,6 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from toolcheck import program_or_skip
 
 from mjxbot import aria, controller, crand
 from mjxbot.controller import (
@@ -77,10 +77,8 @@ OUTPUTS = ("state", "speed", "delta_heading", "d_state", "i_state", "obstacle_le
 @pytest.fixture(scope="module")
 def harness(tmp_path_factory) -> Path:
     """The seed's C++ compiled against the ARIA stand-in, with the harness's main."""
-    gxx = shutil.which("g++")
-    if gxx is None:
-        pytest.fail("g++ is not on PATH: the seed's C++ cannot be compiled, so the JAX "
-                    "controller cannot be checked against it (install g++)")
+    gxx = program_or_skip("g++", "the seed's C++ cannot be compiled, so the JAX controller "
+                          "cannot be checked against it")
     exe = tmp_path_factory.mktemp("seed_cpp") / "harness"
     proc = subprocess.run(
         [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(CPP_DIR), "-I", str(SEED_DIR), "-o",

@@ -13,10 +13,12 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
+from toolcheck import program_or_skip
 
 from mjxbot import cli, controller, files, gains
 from tuning import objective, optimizers, space
@@ -373,7 +375,12 @@ def test_cli_rejects_a_bad_gains_file_in_one_line(tmp_path):
 
 # --- export ---------------------------------------------------------------------------------------
 
-def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
+@pytest.fixture
+def gxx() -> Path:
+    return program_or_skip("g++", "the exported header cannot be compiled")
+
+
+def test_aria_header_compiles_and_carries_the_gains(gxx, tuned, tmp_path):
     header = tmp_path / "tuned_gains.h"
     assert cli.main(["export", "--gains", str(tuned), "--format", "aria-header",
                      "--out", str(header)]) == 0
@@ -384,9 +391,7 @@ def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
         'int main() { mjxbotApplyTunedGains();\n'
         '  std::printf("%.17g %.17g %.17g %.17g %.17g\\n", pGain, iGain, dGain, iMin, iMax);'
         ' }\n')
-    compiler = shutil.which("g++")
-    assert compiler, "g++ is needed to check the exported header"
-    subprocess.run([compiler, "-Wall", "-Werror", "-o", str(tmp_path / "check"),
+    subprocess.run([gxx, "-Wall", "-Werror", "-o", str(tmp_path / "check"),
                     str(program)], check=True)
     printed = subprocess.run([str(tmp_path / "check")], capture_output=True, text=True,
                              check=True).stdout.split()

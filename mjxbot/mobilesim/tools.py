@@ -6,6 +6,11 @@ its executable; the folder holding it must also hold ``PioneerRobotModels.world.
 Both are looked for where given (``--aria``, ``--mobilesim``), then in the environment
 (``ARIA``, ``MOBILESIM``: the folders, as ARIA's and MobileSim's own builds name them), then
 where the official packages install them (``/usr/local/Aria``, ``/usr/local/MobileSim``).
+Xvfb and g++ are looked for on ``PATH``.
+
+With ``MJXBOT_HIDE_TOOLS=1`` in the environment nothing is found but what is given: the
+environment, ``PATH`` and /usr/local are not looked in, as on a machine without any of them
+(``.ci/run`` runs the MobileSim tests so, to prove that they pass or skip there).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ OFFICIAL_ARIA = Path("/usr/local/Aria")
 OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
 CONTROLLER_SOURCES = ("mobilesim_controller.cpp", "wanderAndAvoid.cpp")
 HEADERS = ("wanderAndAvoid.h", "mjxbot_sim.h", "linux_prelude.h")
+HIDE = "MJXBOT_HIDE_TOOLS"
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR, or install "
                 "the official packages")
 
@@ -48,6 +54,21 @@ class Toolchain:
         return [f"-I{include}", f"-I{include / 'Aria'}"]
 
 
+def hidden(environ: Mapping[str, str] | None = None) -> bool:
+    """Whether the environment asks for every tool to be looked for as if absent."""
+    environ = os.environ if environ is None else environ
+    return environ.get(HIDE) == "1"
+
+
+def which(name: str, environ: Mapping[str, str] | None = None) -> Path | None:
+    """The program ``name`` on the environment's ``PATH`` (none while tools are hidden)."""
+    environ = os.environ if environ is None else environ
+    if hidden(environ):
+        return None
+    found = shutil.which(name, path=environ.get("PATH", os.defpath))
+    return Path(found) if found else None
+
+
 def _aria_ok(folder: Path) -> bool:
     include = folder / "include"
     has_header = (include / "Aria.h").is_file() or (include / "Aria" / "Aria.h").is_file()
@@ -62,12 +83,12 @@ def find_aria(given: str | None, environ: Mapping[str, str]) -> Path:
             raise InputError(f"--aria {given}: no ARIA there (expected include/Aria.h or "
                              f"include/Aria/Aria.h and lib/libAria.so); {INSTALL_HINT}")
         return folder.resolve()
-    candidates = [Path(environ["ARIA"])] if environ.get("ARIA") else []
-    candidates.append(OFFICIAL_ARIA)
+    candidates = [] if hidden(environ) else [
+        *([Path(environ["ARIA"])] if environ.get("ARIA") else []), OFFICIAL_ARIA]
     for folder in candidates:
         if _aria_ok(folder):
             return folder.resolve()
-    looked = ", ".join(str(c) for c in candidates)
+    looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
     raise InputError(f"ARIA not found (looked in {looked}; give --aria DIR or set ARIA); "
                      f"{INSTALL_HINT}")
 
@@ -87,33 +108,40 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str]) -> Path:
             raise InputError(f"--mobilesim {given}: not a MobileSim executable with "
                              f"PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
         return exe.resolve()
-    candidates = [Path(environ["MOBILESIM"]) / "MobileSim"] if environ.get("MOBILESIM") else []
-    on_path = shutil.which("MobileSim")
-    if on_path:
-        candidates.append(Path(on_path).resolve())
-    candidates.append(OFFICIAL_MOBILESIM / "MobileSim")
+    candidates = []
+    if not hidden(environ):
+        if environ.get("MOBILESIM"):
+            candidates.append(Path(environ["MOBILESIM"]) / "MobileSim")
+        on_path = which("MobileSim", environ)
+        if on_path:
+            candidates.append(on_path.resolve())
+        candidates.append(OFFICIAL_MOBILESIM / "MobileSim")
     for exe in candidates:
         if _mobilesim_ok(exe):
             return exe.resolve()
-    looked = ", ".join(str(c) for c in candidates)
+    looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
     raise InputError(f"MobileSim not found (looked for {looked}; give --mobilesim PATH or "
                      f"set MOBILESIM); {INSTALL_HINT}")
 
 
 def find(aria: str | None = None, mobilesim: str | None = None,
          environ: Mapping[str, str] | None = None) -> Toolchain:
-    """Everything a MobileSim run needs, or one `InputError` saying what to install."""
+    """Everything a MobileSim run needs, or one `InputError` naming the first missing.
+
+    ARIA, then MobileSim (each where given, else where looked for), then g++ and Xvfb: a
+    wrong ``--aria`` or ``--mobilesim`` is named whatever else is missing."""
     environ = os.environ if environ is None else environ
-    gxx = shutil.which("g++")
+    aria_dir = find_aria(aria, environ)
+    mobilesim_exe = find_mobilesim(mobilesim, environ)
+    gxx = which("g++", environ)
     if gxx is None:
         raise InputError("g++ not found: the report's controller is C++ (install g++, "
                          "e.g. apt-get install g++)")
-    xvfb = shutil.which("Xvfb")
+    xvfb = which("Xvfb", environ)
     if xvfb is None:
         raise InputError("Xvfb not found: MobileSim needs a display even with --nogui "
                          "(install it, e.g. apt-get install xvfb)")
-    return Toolchain(aria=find_aria(aria, environ), mobilesim=find_mobilesim(mobilesim, environ),
-                     xvfb=Path(xvfb), gxx=Path(gxx))
+    return Toolchain(aria=aria_dir, mobilesim=mobilesim_exe, xvfb=xvfb, gxx=gxx)
 
 
 def _source_dir():
