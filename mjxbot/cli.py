@@ -303,6 +303,24 @@ def build_parser() -> Parser:
     return parser
 
 
+# The flag of each setting a `SettingError` can name, for every command ("weights.NAME" and
+# "physics.NAME" are parts of the tuning settings).
+SETTING_FLAGS = {
+    "maps": "--maps", "robots": "--robots", "generations": "--generations",
+    "seconds": "--seconds", "optimizer": "--optimizer", "population": "--population",
+    "seed": "--seed", "controller": "--controller", "objective": "--objective",
+    "relative_error": "--error-scale", "grid_offsets": "--grid-offsets",
+    "eval_robots": "--eval-robots", "eval_seconds": "--eval-seconds",
+    "start": "--start-gains",
+    "weights.collision_mm": "--collision-mm", "weights.stuck_mm": "--stuck-mm",
+    "weights.clearance_mm_per_mm": "--clearance-mm-per-mm",
+    "weights.coverage_mm_per_percent": "--coverage-mm-per-percent",
+    "weights.coverage_floor": "--coverage-floor",
+    "weights.oscillation_mm_per_deg_s": "--oscillation-mm-per-deg-s",
+    "physics.contact_slots": "--contact-slots",
+}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
@@ -323,10 +341,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         module, function = COMMANDS[args.command].split(":")
         return getattr(importlib.import_module(module), function)(args)
     except SettingError as err:
-        value = getattr(args, err.field.rsplit(".", 1)[-1], None)
+        flag = SETTING_FLAGS[err.field]
+        value = getattr(args, flag[2:].replace("-", "_"), None)
         shown = (f" {value:g}" if isinstance(value, float)
                  else "" if value is None or value == "" else f" {value}")
-        sys.stderr.write(f"mjxbot {args.command}: error: {err.flag}{shown}: {err}\n")
+        sys.stderr.write(f"mjxbot {args.command}: error: {flag}{shown}: {err}\n")
         return EXIT_USAGE
     except InputError as err:
         sys.stderr.write(f"mjxbot {args.command}: error: {err}\n")

@@ -29,12 +29,8 @@ class InputError(Exception):
 
 class SettingError(InputError):
     """A setting's value is wrong; ``field`` names the setting (e.g. ``eval_seconds``), so
-    the command line can name its flag."""
+    the command line can name its flag (``cli.SETTING_FLAGS``)."""
 
     def __init__(self, field: str, message: str):
         super().__init__(message)
         self.field = field
-
-    @property
-    def flag(self) -> str:
-        return "--" + self.field.rsplit(".", 1)[-1].replace("_", "-")

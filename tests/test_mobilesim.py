@@ -27,9 +27,9 @@ import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
-from mjxbot import controller, maps, tables
+from mjxbot import controller, evaluate, gains, maps, sim, tables
 from mjxbot.errors import InputError
-from mjxbot.mobilesim import compare, probe, runlog, tools
+from mjxbot.mobilesim import compare, probe, runlog, session, tools
 
 DATA = Path(__file__).parent / "data" / "mobilesim"
 SHORT_LOG = DATA / "map1-seed-30s.log"
@@ -150,6 +150,26 @@ def test_hidden_tools_are_looked_for_nowhere(tmp_path):
     assert given == Path(environ["ARIA"]).resolve()
     with pytest.raises(InputError, match="MobileSim not found"):
         tools.find_mobilesim(None, environ)
+
+
+class _Built(Exception):
+    """Raised by `_RecordingEvaluator.run` with the engine the prediction was built with."""
+
+
+class _RecordingEvaluator(evaluate.Evaluator):
+    def run(self, *args, **kwargs):
+        raise _Built(self.engine_name)
+
+
+@pytest.mark.parametrize("engine", ["mjx", "mujoco"])
+def test_the_prediction_runs_on_the_engine_asked_for(monkeypatch, engine):
+    m = maps.load_map("map1")
+    plan = session.Plan(maps=[m], starts=[np.array(m.starts[:1], np.float64)], repeats=1,
+                        seconds=1.0, chosen=gains.resolve("seed"), gains_label="seed")
+    monkeypatch.setattr(session.evaluate, "Evaluator", _RecordingEvaluator)
+    with pytest.raises(_Built) as built:
+        session.predict(plan, sim.SimConfig(start_mode="map"), 1, 0, engine=engine)
+    assert str(built.value) == engine
 
 
 def _toolchain_or_skip() -> tools.Toolchain:

@@ -5,9 +5,11 @@ generation, and the final comparison 2 gain sets x 6 robots: both batches have 1
 robots, so the whole file compiles the rollout once.
 """
 
+import dataclasses
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -257,6 +259,31 @@ def test_resume_refuses_changed_settings(tuned, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "--robots 7: 7 differs from the checkpoint's 2" in err
+
+
+@pytest.mark.parametrize("flag, value", [("--error-scale", "mm"), ("--start-gains", "GAINS")])
+def test_resume_names_the_real_flag_of_a_changed_setting(tuned, capsys, flag, value):
+    checkpoint = tuned.parent / "gains.checkpoint.json"
+    value = str(tuned) if value == "GAINS" else value  # the tuned gains: not the start
+    assert cli.main(["tune", "--resume", str(checkpoint), flag, value]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mjxbot tune: error: {flag} {value}: ") and err.count("\n") == 1
+
+
+def test_every_setting_has_the_flag_the_tune_command_takes(capsys):
+    """The table errors are named by covers every setting, and names flags that exist."""
+    with pytest.raises(SystemExit):
+        cli.main(["tune", "--help"])
+    flags = set(re.findall(r"(--[a-z0-9-]+)", capsys.readouterr().out))
+    args = cli.build_parser().parse_args(["tune"])
+    from tuning import command, settings
+
+    keys = set(command.given(args)) | {"maps", "start", "relative_error"}
+    fields = {f.name for f in dataclasses.fields(settings.TuneSettings)} - {
+        "weights", "physics"}
+    assert fields <= keys
+    for key in keys:
+        assert cli.SETTING_FLAGS[key] in flags, key
 
 
 def test_settings_are_checked_before_the_first_generation(tmp_path, capsys):

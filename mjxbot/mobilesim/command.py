@@ -9,7 +9,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from mjxbot import config, files, gains, provenance, sim, tables
+from mjxbot import config, engines, files, gains, provenance, sim, tables
 from mjxbot.commands import describe_gains, load_maps, physics_config
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
@@ -59,12 +59,14 @@ def run(args: argparse.Namespace) -> int:
     scores = session.score_runs(plan, runs, statuses)
     cfg = sim.SimConfig(physics=physics_config(args), start_mode="map")
     robots = max(len(s) for s in plan.starts) * args.robots
+    engine = engines.resolve(args.engine)
     print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
-          f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
+          f"{args.seconds:g} s, {engine} engine on {provenance.device_description()}",
+          flush=True)
     bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
                file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
     predicted = session.predict(plan, cfg, args.robots, args.seed,
-                                lambda done, *_: bar.update(done - bar.n))
+                                lambda done, *_: bar.update(done - bar.n), engine)
     bar.close()
     per_map = session.report(plan, runs, scores, predicted)
     for name, entry in per_map.items():
@@ -82,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
                          "gain_values": chosen.gains._asdict(), "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
-                         "runtime_gains": args.runtime_gains,
+                         "runtime_gains": args.runtime_gains, "engine": engine,
                          "physics": dataclasses.asdict(cfg.physics)},
             "toolchain": {"aria": str(toolchain.aria),
                           "mobilesim": str(toolchain.mobilesim)},

@@ -156,9 +156,10 @@ def score_runs(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
 
 
 def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
-            progress=None) -> dict:
-    """The MJX batch on the plan's maps, gains and starts: ``robots_per_start`` robots at
-    each start (their random draws differ). Per-robot metrics, axes (map, robot)."""
+            progress=None, engine: str = "auto") -> dict:
+    """The batch on the plan's maps, gains and starts, run by ``engine``:
+    ``robots_per_start`` robots at each start (their random draws differ). Per-robot
+    metrics, axes (map, robot)."""
     n_starts = max(len(s) for s in plan.starts)
     robots = n_starts * robots_per_start
     poses = np.zeros((len(plan.maps), robots, 3), np.float32)
@@ -168,7 +169,7 @@ def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
                              units.deg_to_rad(pick[:, 2])], axis=1)
     # Robot j at a start seeds rand() as repeat j does in MobileSim: srand(j + 1).
     srands = np.arange(robots) // n_starts + 1
-    evaluator = evaluate.Evaluator(plan.maps, cfg, robots)
+    evaluator = evaluate.Evaluator(plan.maps, cfg, robots, engine)
     out = evaluator.run(evaluate.gain_sets_of([plan.chosen.gains]), plan.seconds, seed,
                         progress, starts=poses, srands=srands)
     return {k: v[0] for k, v in out.items()}
