@@ -388,12 +388,18 @@ def build(maps: list[Map]) -> World:
     def shifted(table, offset):
         return np.where(table >= 0, table + offset, -1).astype(np.int32)
 
+    def laid_end_to_end(parts):
+        # An empty world (no line or point in any map) keeps one row that no index lists,
+        # so that the lookups of its (padding) entries have a row to read.
+        whole = np.concatenate(parts)
+        return whole if len(whole) else np.zeros((1, *whole.shape[1:]), whole.dtype)
+
     return World(
         scenarios=jax.tree.map(lambda *xs: np.stack(xs), *scenarios),
         field=np.concatenate([g.field.ravel() for g in geometries]),
-        solids=Solids(np.concatenate([g.solids.lo for g in geometries]),
-                      np.concatenate([g.solids.hi for g in geometries])),
-        surfaces=Surfaces(*(np.concatenate([getattr(g.surfaces, name) for g in geometries])
+        solids=Solids(*(laid_end_to_end([getattr(g.solids, name) for g in geometries])
+                        for name in Solids._fields)),
+        surfaces=Surfaces(*(laid_end_to_end([getattr(g.surfaces, name) for g in geometries])
                             for name in Surfaces._fields)),
         solid_index=np.concatenate([_pad_columns(shifted(g.index.solids, o[2]), ks)
                                     for g, o in zip(geometries, offsets)]),
