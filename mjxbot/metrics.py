@@ -22,8 +22,11 @@ contiguous follow cycles on one side.
 - ``stuck``: the robot did not move (by more than `STILL_MM` or `STILL_DEG`) for
   `STUCK_CYCLES` (10 s) or more at some point; ``stuck_time_s``: time spent past that;
 - time in each state, contact time, heading-rate RMS (oscillation);
-- ``failed`` / ``failure``: a robot whose physics broke (NaN, left the map, inside a wall,
-  flung) stops accumulating at that cycle; it is reported, not averaged.
+- ``left_map``: the robot's centre went more than `LEFT_MAP_MARGIN_M` beyond the map's
+  bounding box (through an opening); ``left_map_time_s``: when. As in MobileSim, whose
+  Stage world holds nothing beyond the map, the robot drives on and is counted, not failed;
+- ``failed`` / ``failure``: a robot whose physics broke (NaN, inside a wall, flung) stops
+  accumulating at that cycle; it is reported, not averaged.
 """
 
 from __future__ import annotations
@@ -42,10 +45,11 @@ STUCK_CYCLES = 100  # 10 s without motion
 STILL_MM = 20.0  # motion smaller than this (and than STILL_DEG) is no motion
 STILL_DEG = 5.0
 RELEASE_MM = 50.0
-FAILURES = ("", "NaN in the physics state", "left the map", "inside a wall",
+FAILURES = ("", "NaN in the physics state", "inside a wall",
             "flung faster than the robot can drive")
-# Thresholds of the failure checks (SI).
+# Beyond the map's bounds by this much, a robot has left the map (counted, no failure).
 LEFT_MAP_MARGIN_M = 1.0
+# Thresholds of the failure checks (SI).
 # Stage turns a robot in place even into a wall (only translation is checked), which can
 # sink a corner of the octagon up to 119 mm (its 332 mm reach less its 212.5 mm side);
 # deeper than this is no motion MobileSim makes: a bug.
@@ -81,6 +85,7 @@ class Accumulator(NamedTuple):
     still_pose: jnp.ndarray  # (3,) where the current motionless stretch began (mm, deg)
     still_cycles: jnp.ndarray  # int32: cycles since then
     stuck_cycles: jnp.ndarray  # int32: cycles beyond STUCK_CYCLES of such stretches
+    left_map_cycle: jnp.ndarray  # int32: the cycle it first was outside the map, -1 never
 
 
 def init() -> Accumulator:
@@ -93,7 +98,8 @@ def init() -> Accumulator:
         min_clearance_mm=jnp.float32(jnp.inf), turn_rate_sq=f0, overflow_cycles=i0,
         failure=i0, failure_cycle=jnp.int32(-1), start_clearance_mm=jnp.float32(jnp.nan),
         released=jnp.bool_(False), stalled_cycles=i0,
-        still_pose=jnp.full(3, jnp.nan, jnp.float32), still_cycles=i0, stuck_cycles=i0)
+        still_pose=jnp.full(3, jnp.nan, jnp.float32), still_cycles=i0, stuck_cycles=i0,
+        left_map_cycle=jnp.int32(-1))
 
 
 class CycleRecord(NamedTuple):
@@ -109,6 +115,7 @@ class CycleRecord(NamedTuple):
     failure: jnp.ndarray  # int32, 0 = healthy
     stalled: jnp.ndarray  # bool: the robot could not move as commanded
     pose: jnp.ndarray  # (3,) true pose: x mm, y mm, heading deg
+    outside: jnp.ndarray  # bool: beyond the map's bounds by more than LEFT_MAP_MARGIN_M
 
 
 def _close_episode(acc: Accumulator, setpoint, closing):
@@ -180,6 +187,8 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
         overflow_cycles=acc.overflow_cycles + (live & rec.overflow),
         failure=jnp.where(new_failure, rec.failure, acc.failure),
         failure_cycle=jnp.where(new_failure, acc.cycles, acc.failure_cycle),
+        left_map_cycle=jnp.where(live & rec.outside & (acc.left_map_cycle < 0), acc.cycles,
+                                 acc.left_map_cycle),
     )
 
 
@@ -214,6 +223,9 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
         "follow_cycles": acc.follow_n,
         "episodes": acc.seed_n,
         "overflow_cycles": acc.overflow_cycles,
+        "left_map": acc.left_map_cycle >= 0,
+        "left_map_time_s": jnp.where(acc.left_map_cycle >= 0,
+                                     acc.left_map_cycle * period_s, jnp.nan),
         "failure": acc.failure,
         "failure_time_s": jnp.where(healthy, jnp.nan, acc.failure_cycle * period_s),
         "simulated_s": acc.cycles * period_s,
@@ -257,6 +269,7 @@ def summarize(per_robot: dict) -> dict:
         name: float(states[:, i].mean()) if len(states) else None
         for i, name in enumerate(controller.STATE_NAMES)}
     out["overflow_cycles"] = int(np.asarray(per_robot["overflow_cycles"]).sum())
+    out["left_map_robots"] = int(np.count_nonzero(np.asarray(per_robot["left_map"])))
     return out
 
 

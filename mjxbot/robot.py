@@ -129,16 +129,6 @@ def slots_for(lo, hi, gaps, n_slots: int):
     return SlotGeometry(pos, size), overlapping > jnp.sum(used & (padded[nearest] < 0.0))
 
 
-def write_slots(model: mujoco.MjModel, slots: np.ndarray, geometry_: SlotGeometry) -> None:
-    """Puts slot geometry into a C MuJoCo model (with the bounds its broad phase uses)."""
-    size = np.asarray(geometry_.size, np.float64)
-    model.geom_pos[slots] = np.asarray(geometry_.pos, np.float64)
-    model.geom_size[slots] = size
-    model.geom_rbound[slots] = np.linalg.norm(size, axis=1)
-    model.geom_aabb[slots, :3] = 0.0
-    model.geom_aabb[slots, 3:] = size
-
-
 def slot_fields(base_pos, base_size, slots, geometry_: SlotGeometry):
     """The model's geom_pos and geom_size with the slots replaced (JAX)."""
     return base_pos.at[slots].set(geometry_.pos), base_size.at[slots].set(geometry_.size)

@@ -213,17 +213,19 @@ def ground_truth(near: Surroundings, pose):
     return left, right, clearance_mm(solids, pose, separations(solids, pose))
 
 
-def _failure(pose, vel, clearance_mm, bounds):
-    x, y = pose[0], pose[1]
-    m = metrics.LEFT_MAP_MARGIN_M
+def outside_map(pose, bounds):
+    """Whether the robot's centre is beyond the map's bounds (by the margin): a metric, as
+    MobileSim lets a robot drive on past its map into an empty world."""
+    x, y, m = pose[0], pose[1], metrics.LEFT_MAP_MARGIN_M
+    return (x < bounds[0] - m) | (y < bounds[1] - m) | (x > bounds[2] + m) | (y > bounds[3] + m)
+
+
+def _failure(pose, vel, clearance_mm):
     finite = jnp.all(jnp.isfinite(pose)) & jnp.all(jnp.isfinite(vel))
-    outside = ((x < bounds[0] - m) | (y < bounds[1] - m) | (x > bounds[2] + m)
-               | (y > bounds[3] + m))
     inside_wall = clearance_mm < -units.m_to_mm(metrics.INSIDE_WALL_M)
     flung = (jnp.abs(vel[0]) > metrics.FLUNG_SPEED_M_S) | (jnp.abs(vel[1])
                                                              > metrics.FLUNG_TURN_RAD_S)
-    return jnp.select([~finite, outside, inside_wall, flung], [1, 2, 3, 4],
-                      0).astype(jnp.int32)
+    return jnp.select([~finite, inside_wall, flung], [1, 2, 3], 0).astype(jnp.int32)
 
 
 def _odometry(odom, vel, key, enabled: bool):
@@ -285,9 +287,9 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
         mode=carry.fsm.mode, readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
         turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed | crowded,
-        failure=_failure(pose, vel, clearance, scn.bounds), stalled=blocked,
+        failure=_failure(pose, vel, clearance), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
-                        units.rad_to_deg(pose[2])]))
+                        units.rad_to_deg(pose[2])]), outside=outside_map(pose, scn.bounds))
     acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, cfg.fsm.follow_wall_distance_mm)
 

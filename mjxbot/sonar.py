@@ -7,6 +7,10 @@ least 100 mm, exactly 5000 mm when nothing is hit within 5 m, uniform noise of 0
 peak to peak, and ARIA's rounding to whole mm (``floor(mm + 0.49)``). Transducers 24-31,
 listed by ARIA but not simulated by MobileSim, read 5000 mm.
 
+A ray from outside the map's grid (a robot that left the map) starts where it enters the
+grid, as Stage's empty cells around a map return nothing; one from outside Stage's own
+grid (`raster.world_half_size`: Stage finds no cell there) gets no echo at all.
+
 The ray walks the grid cell by cell near obstacles and jumps through free space by the
 distance field: from a cell whose Chebyshev distance to the nearest occupied cell is ``d``
 it can move ``(d - 1)`` cells' length without entering one, so the cost does not grow with
@@ -19,6 +23,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mjxbot import peoplebot as pb
 from mjxbot import units
@@ -33,6 +38,7 @@ class Grid(NamedTuple):
     offset: jnp.ndarray  # int32: index of cell (0, 0)
     shape: jnp.ndarray  # (2,) int32: cells along x and y
     origin: jnp.ndarray  # (2,) int32: Stage cell index of cell (0, 0)
+    world_half_m: jnp.ndarray = np.float32(np.inf)  # half the side of Stage's whole grid
 
 
 def transducer_poses(x, y, th):
@@ -47,8 +53,8 @@ def transducer_poses(x, y, th):
 
 def cast(field, grid: Grid, origins, headings, max_range: float):
     """Distance (m) along each ray (R,) to the first occupied cell; inf when none is
-    entered within ``max_range`` or the ray leaves the grid. ``field`` is the flat uint8
-    distance field of all maps."""
+    entered within ``max_range``, the ray leaves the grid or starts outside Stage's.
+    ``field`` is the flat uint8 distance field of all maps."""
     res = jnp.float32(RES_M)
     dx, dy = jnp.cos(headings), jnp.sin(headings)
     ox, oy = origins[:, 0], origins[:, 1]
@@ -96,10 +102,25 @@ def cast(field, grid: Grid, origins, headings, max_range: float):
         return (jnp.where(done, t, t_next), jnp.where(done, ix, ix_next),
                 jnp.where(done, iy, iy_next), hit, done, n + 1)
 
-    ix, iy = cell_at(jnp.zeros_like(ox))
+    # Where the ray is within the grid's box: 0 from inside; from outside, where it enters.
+    def slab(o, inv, lo, hi):
+        t0, t1 = (lo - o) * inv, (hi - o) * inv
+        within = (o >= lo) & (o < hi)
+        flat = jnp.isinf(inv)
+        return (jnp.where(flat, jnp.where(within, -jnp.inf, jnp.inf), jnp.minimum(t0, t1)),
+                jnp.where(flat, jnp.where(within, jnp.inf, -jnp.inf), jnp.maximum(t0, t1)))
+
+    near_x, far_x = slab(ox, inv_dx, i0 * res, (i0 + nx) * res)
+    near_y, far_y = slab(oy, inv_dy, j0 * res, (j0 + ny) * res)
+    t0 = jnp.maximum(jnp.maximum(near_x, near_y), 0.0)
+    enters = (t0 < jnp.minimum(far_x, far_y)) & (t0 < max_range)
+    in_stage = (jnp.abs(ox) < grid.world_half_m) & (jnp.abs(oy) < grid.world_half_m)
+    t0 = jnp.where(enters, t0, 0.0)
+    ix, iy = cell_at(t0)
+    ix, iy = jnp.clip(ix, 0, nx - 1), jnp.clip(iy, 0, ny - 1)
     false = jnp.zeros(ox.shape, bool)
     t, _, _, hit, _, _ = jax.lax.while_loop(
-        cond, body, (jnp.zeros_like(ox), ix, iy, false, false, jnp.int32(0)))
+        cond, body, (t0, ix, iy, false, ~(enters & in_stage), jnp.int32(0)))
     return jnp.where(hit & (t < max_range), t, jnp.inf)
 
 

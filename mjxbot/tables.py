@@ -22,14 +22,15 @@ def _digits(metric: str) -> int:
 def eval_table(summaries: dict) -> str:
     """One row per map: mean +- std over robots of each metric (`metrics.summarize`)."""
     head = f"{'map':<10}{'robots':>7}" + "".join(f"{t:>15}" for _, t in EVAL_COLUMNS)
-    head += f"{'min clear mm':>14}{'failed':>8}"
+    head += f"{'min clear mm':>14}{'left map':>9}{'failed':>8}"
     rows = [head]
     for name, s in summaries.items():
         row = f"{name:<10}{s['robots']:>7}"
         for key, _ in EVAL_COLUMNS:
             row += f"{_mean_std(s[key], _digits(key)):>15}"
         low = s["min_clearance_mm"]["min"]
-        row += f"{'n/a' if low is None else f'{low:.0f}':>14}{s['failed_robots']:>8}"
+        row += (f"{'n/a' if low is None else f'{low:.0f}':>14}"
+                f"{s['left_map_robots']:>9}{s['failed_robots']:>8}")
         rows.append(row)
     return "\n".join(rows)
 

@@ -358,7 +358,7 @@ def _scenario(m: Map, g: MapGeometry, offsets: tuple[int, int, int, int]) -> Sce
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
     return Scenario(
         grid=sonar.Grid(np.int32(field_offset), np.array(g.field.shape, np.int32),
-                        np.array(g.grid.origin, np.int32)),
+                        np.array(g.grid.origin, np.int32), np.float32(g.grid.half)),
         index_origin=g.index.origin, index_shape=np.array(g.index.shape, np.int32),
         index_offset=np.int32(index_offset), solid_offset=np.int32(solid_offset),
         surface_offset=np.int32(surface_offset),

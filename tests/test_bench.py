@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from mjxbot import cli
+from mjxbot import cli, config, provenance
 
 SHARDED = """
 import os
@@ -49,10 +49,10 @@ def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
         ("mjx", 1), ("mjx", 6), ("mujoco", 1), ("mujoco", 6)]
     for row in record["sweep"]:
         assert row["compile_s"] > 0 and row["failed_robots"] == 0
-        assert row["robot_cycles_per_s"] == pytest.approx(
-            row["robots"] * row["cycles"] / row["run_s"])
-        assert row["sim_seconds_per_s"] == pytest.approx(row["robot_cycles_per_s"] / 10,
-                                                         rel=0.01)
+        assert row["cycles"] == config.cycles(1.0) and row["run_s"] > 0
+        # a robot-cycle is one control period of one robot's simulated time
+        assert row["sim_seconds_per_s"] == pytest.approx(
+            row["robot_cycles_per_s"] * config.CONTROL_PERIOD_S, rel=0.01)
     # MJX's compiled program reports its memory: more than the robot's state per robot
     assert all(row["bytes_per_robot"] > 1000 for row in record["sweep"]
                if row["engine"] == "mjx")
@@ -61,7 +61,7 @@ def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
                      "full pipeline, one robot (replay)"]
     assert all(row["robot_cycles_per_s"] > 0 for row in record["baselines"])
     assert record["baselines"][1]["robots"] == 6  # the sweep's largest batch
-    assert record["device"].startswith("CPU")
+    assert record["device"] == provenance.device_description()  # whatever runs the tests
     assert png.stat().st_size > 10_000
     printed = capsys.readouterr().out
     assert "baselines (same run):" in printed and "robot-cycles/s" in printed

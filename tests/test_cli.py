@@ -105,7 +105,10 @@ def test_other_bad_inputs_give_one_line(tmp_path):
 
 
 def test_every_subcommand_has_help_with_an_example():
-    for command in ("replay", "eval", "tune", "export", "bench", "maps"):
+    top = mjxbot("--help").stdout
+    listed = re.findall(r"^    ([a-z]+)\b", top.split("COMMAND\n", 2)[-1], re.M)
+    assert {"replay", "eval", "tune", "export", "bench", "maps", "mobilesim"} <= set(listed)
+    for command in listed:
         result = mjxbot(command, "--help")
         assert result.returncode == 0
         assert re.search(r"^examples?:\n  mjxbot " + command, result.stdout, re.M), command

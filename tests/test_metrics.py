@@ -11,7 +11,7 @@ SETPOINT = 500.0
 
 
 def record(mode, left=5000.0, right=5000.0, failure=0, clearance=300.0, stalled=False,
-           pose=(0.0, 0.0, 0.0)):
+           pose=(0.0, 0.0, 0.0), outside=False):
     return metrics.CycleRecord(
         mode=jnp.int32(mode),
         readings=controller.Readings(jnp.float32(left), jnp.float32(right),
@@ -19,7 +19,7 @@ def record(mode, left=5000.0, right=5000.0, failure=0, clearance=300.0, stalled=
         true_left_mm=jnp.float32(left - 10), true_right_mm=jnp.float32(right + 10),
         clearance_mm=jnp.float32(clearance), turn_rate_deg_s=jnp.float32(3.0),
         overflow=jnp.bool_(False), failure=jnp.int32(failure), stalled=jnp.bool_(stalled),
-        pose=jnp.asarray(pose, jnp.float32))
+        pose=jnp.asarray(pose, jnp.float32), outside=jnp.bool_(outside))
 
 
 @pytest.fixture(scope="module")
@@ -132,13 +132,29 @@ def test_a_failed_robot_stops_accumulating(update):
     assert out["simulated_s"] == pytest.approx(1.0) and out["collisions"] == 0
 
 
+def test_a_robot_that_leaves_the_map_is_counted_and_goes_on(update):
+    inside = [record(controller.FOLLOW_WALL_LEFT, left=510.0)] * 10
+    out_there = [record(controller.WANDER, outside=True)] * 5
+    back = [record(controller.FOLLOW_WALL_LEFT, left=530.0, outside=i > 0) for i in range(5)]
+    out = run(update, inside + out_there + back)
+    assert out["left_map"] and out["left_map_time_s"] == pytest.approx(1.0)  # first time
+    assert out["failure"] == 0 and np.isnan(out["failure_time_s"])
+    assert out["simulated_s"] == pytest.approx(2.0)  # every cycle counted
+    assert out["follow_cycles"] == 15
+    stayed = run(update, inside)
+    assert not stayed["left_map"] and np.isnan(stayed["left_map_time_s"])
+
+
 def test_summaries_leave_out_failed_robots_and_count_them():
     per_robot = {name: np.array([10.0, 20.0, np.nan, 1000.0]) for name in
                  metrics.METRIC_NAMES}
     per_robot["failure"] = np.array([0, 0, 0, 2])
     per_robot["time_in_state_s"] = np.ones((4, 5))
     per_robot["overflow_cycles"] = np.zeros(4, int)
+    per_robot["left_map"] = np.array([False, True, False, False])
     summary = metrics.summarize(per_robot)
     assert summary["failed_robots"] == 1 and summary["robots"] == 4
+    assert summary["left_map_robots"] == 1
+    assert summary["rmse_mm"]["max"] == pytest.approx(20.0)  # a robot that left still counts
     assert summary["rmse_mm"]["mean"] == pytest.approx(15.0)
     assert summary["rmse_mm"]["n"] == 2  # the robot that never followed has no rmse

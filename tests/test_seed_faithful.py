@@ -7,9 +7,10 @@ routes its ``rand()`` calls to draws given with each cycle. The same cycles go t
 `mjxbot.controller.transition` (``variant="seed"``) inside one jitted `jax.lax.scan`, and
 every output of every cycle is compared.
 
-The two random generators differ (glibc ``rand()`` against JAX keys), so the cycle-by-cycle
-comparisons hand both the same raw draws, and the generators themselves are compared by the
-ranges and frequencies of what they produce.
+Both sides draw from glibc's ``rand()`` (`mjxbot.crand` is it in JAX): most cycle-by-cycle
+comparisons hand both the same raw draws, so that any state can be scripted; the
+generators themselves are compared draw for draw, against the C++ and libc, after the
+same ``srand``.
 """
 
 from __future__ import annotations
@@ -389,7 +390,7 @@ def branch_details(seqs, ours, initial) -> dict:
 
 def test_harness_sectors_match_reference(harness):
     """The stand-in's getClosestSonarRange selects the sonars the reference lists."""
-    expected = {  # reference notes aria-mobilesim.md §1.5, PeopleBot-SH
+    expected = {  # ARIA's PeopleBot-SH sonar sectors (peoplebot.SONAR_TABLE's headings)
         (-20, 20): [3, 4, 19, 20], (80, 100): [0, 15, 16, 31], (-100, -80): [7, 8, 23, 24],
         (-90, 90): [1, 2, 3, 4, 5, 6, 17, 18, 19, 20, 21, 22],
         (20, 100): [0, 1, 2, 15, 16, 17, 18, 31], (-100, -20): [5, 6, 7, 8, 21, 22, 23, 24],

@@ -4,12 +4,15 @@ command pipeline, stalls, determinism, no recompiles, failure reports.
 Batches here have 6 robots on the built-in maps, so each engine compiles once.
 """
 
+import contextlib
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import controller, evaluate, maps, metrics, replay, sim, world
+from mjxbot import cli, controller, evaluate, maps, metrics, replay, sim, world
 
 CFG = sim.SimConfig()
 SEED = 7
@@ -160,19 +163,45 @@ def test_same_seed_same_results_and_new_seed_new_results(batches):
     assert len(np.unique(starts[:, 0])) == len(starts)
 
 
+BACKEND_COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"  # jax.monitoring's
+
+
+@contextlib.contextmanager
+def compilations():
+    """The names of the programs XLA compiles within (through `jax.monitoring`); checked
+    to see a fresh program, so that a JAX which stops reporting fails here."""
+    names: list[str] = []
+
+    def listen(event, value, **kwargs):
+        if event == BACKEND_COMPILE_EVENT:
+            names.append(str(kwargs.get("fun_name", "")))
+
+    jax.monitoring.register_scalar_listener(listen)
+    try:
+        def fresh_program(x):
+            return x * 3 + 1
+
+        jax.jit(fresh_program)(jnp.float32(SEED))
+        assert any("fresh_program" in n for n in names), f"no compilation reported: {names}"
+        yield names
+    finally:
+        jax.monitoring.unregister_scalar_listener(listen)
+
+
 def test_gain_sets_share_seeds_and_changing_gains_does_not_recompile(three_maps, batches):
     assert batches["mjx"]  # its batch, of the same size, compiled the rollout already
-    one_per_map = evaluate.Evaluator(three_maps, CFG, n_robots=1, engine="mjx")
-    compiled = sim.advance._cache_size()
-    same = one_per_map.run(seed_gain_sets(2), 5.0, SEED)
+    with compilations() as compiled:
+        one_per_map = evaluate.Evaluator(three_maps, CFG, n_robots=1, engine="mjx")
+        same = one_per_map.run(seed_gain_sets(2), 5.0, SEED)
     np.testing.assert_array_equal(same["pose"][0], same["pose"][1])
     other = controller.Gains(p=0.05, i=0.001, d=1.0, i_min=-50.0, i_max=50.0)
-    mixed = one_per_map.run(evaluate.gain_sets_of([controller.SEED_GAINS, other]), 5.0,
-                            SEED)
+    with compilations() as recompiled:
+        mixed = one_per_map.run(evaluate.gain_sets_of([controller.SEED_GAINS, other]), 5.0,
+                                SEED)
     np.testing.assert_array_equal(mixed["pose"][0], same["pose"][0])
     assert not np.array_equal(mixed["pose"][1], mixed["pose"][0])
     # New gains, new seconds, new seed, another Evaluator of the same size: same program.
-    assert sim.advance._cache_size() == compiled
+    assert not [n for n in compiled + recompiled if "advance" in n], compiled + recompiled
 
 
 def test_robots_start_where_asked_with_the_rand_seeds_asked(three_maps):
@@ -207,16 +236,56 @@ def test_start_poses_are_clear_of_walls_and_from_the_map_when_asked(three_maps):
 
 
 def test_a_robot_that_breaks_is_reported_and_left_out(three_maps, batches):
-    """A robot placed far outside its map fails at once; the others are unaffected."""
+    """A robot placed across a wall fails at once; the others are unaffected, and one far
+    outside its map drives on, counted as having left it."""
     ev, healthy = batches["mujoco"]
     starts = np.full((3, 2, 3), np.nan, np.float32)
-    starts[1, 0] = [50.0, 50.0, 0.0]  # map2, robot 0: 40 m outside the room
+    starts[1, 0] = [0.0, 4.0, 0.0]  # map2, robot 0: its centre on the left wall
+    starts[2, 1] = [50.0, 50.0, 0.0]  # map3, robot 1: 40 m outside the room
     per_robot = ev.run(seed_gain_sets(), SECONDS, SEED, starts=starts)
     failure = per_robot["failure"][0]
-    assert failure[1, 0] == 2 and (failure[[0, 2]] == 0).all() and failure[1, 1] == 0
+    assert failure[1, 0] == 2 and np.count_nonzero(failure) == 1
     np.testing.assert_array_equal(per_robot["pose"][0, 0], healthy["pose"][0, 0])
     summary = metrics.summarize({k: v[0, 1] for k, v in per_robot.items()})
     assert summary["failed_robots"] == 1 and summary["rmse_mm"]["n"] <= 1
     assert np.isnan(per_robot["rmse_mm"][0, 1, 0])
     lines = metrics.failure_report(per_robot, ["map1", "map2", "map3"], ["the seed gains"])
-    assert lines == ["robot 0 on map2 with the seed gains failed at 0.0 s: left the map"]
+    assert lines == ["robot 0 on map2 with the seed gains failed at 0.0 s: inside a wall"]
+    left = per_robot["left_map"][0]
+    assert left[2, 1] and np.count_nonzero(left) == 1
+    assert per_robot["left_map_time_s"][0, 2, 1] == 0.0
+    assert per_robot["simulated_s"][0, 2, 1] == pytest.approx(SECONDS)  # it drove on
+    assert per_robot["follow_fraction"][0, 2, 1] == 0.0  # no wall out there to follow
+
+
+# A room open on its right side (x = 3 m): a robot can drive out of it.
+OPEN_ROOM = """mjxbot-map 1
+name: open
+start: 1000 1500 0
+wall: 0 0 3000 0
+wall: 0 3000 3000 3000
+wall: 0 0 0 3000
+"""
+
+
+def test_a_robot_that_drives_out_of_the_map_is_counted_not_failed(tmp_path):
+    """As in MobileSim, whose world holds nothing beyond the map: the robot drives on out
+    of the opening, its sonar sees the map from outside, and the run succeeds."""
+    path = tmp_path / "open.mjxmap"
+    path.write_text(OPEN_ROOM)
+    m = maps.load_map(path)
+    runner = replay.Replay(CFG, m, controller.SEED_GAINS, 0, np.array([2.8, 1.5, 0.0]))
+    result, trace = runner.run(100)
+    assert result["left_map"] and result["failure"] == 0
+    assert 1.0 < result["left_map_time_s"] < 10.0
+    assert trace.pose[:, 0].max() > 3.0 + metrics.LEFT_MAP_MARGIN_M
+    # 2 m above the room, beyond its grid, facing down onto its top wall: an echo from it
+    above = np.array([1.5, 3.0 + 2.0, -np.pi / 2], np.float32)
+    _, looking = replay.Replay(CFG, m, controller.SEED_GAINS, 0, above).run(1)
+    front = looking.sonar_mm[0, 3:5]  # the two front transducers (+-10 deg)
+    assert np.all(np.abs(front - (2000 - 138)) < 40), front
+    out = tmp_path / "eval.json"
+    assert cli.main(["eval", "--maps", str(path), "--robots", "2", "--seconds", "30",
+                     "--starts", "map", "--json", str(out)]) == 0
+    summary = json.loads(out.read_text())["maps"]["open"]
+    assert summary["left_map_robots"] >= 1 and summary["failed_robots"] == 0

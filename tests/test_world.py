@@ -96,5 +96,13 @@ def test_maps_of_different_sizes_batch_without_padding_to_the_largest():
 
 
 def test_memory_per_map_is_stated():
-    g = world.geometry(maps.load_map("map1"))
-    assert 100_000 < g.nbytes < 2_000_000
+    """The bytes `mjxbot maps` states for a map are those its batch's world holds for it."""
+    m = maps.load_map("map1")
+    g = world.geometry(m)
+    w = world.build([m])
+    held = sum(np.asarray(a).nbytes for a in (w.field, *w.solids, *w.surfaces,
+                                              w.solid_index, w.surface_index))
+    info = world.summary(m, g)
+    assert info["bytes"] == g.nbytes == held
+    assert info["field_bytes"] == w.field.nbytes
+    assert info["index_bytes"] == w.solid_index.nbytes + w.surface_index.nbytes

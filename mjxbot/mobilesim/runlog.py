@@ -170,7 +170,7 @@ def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
         true_left_mm=None, true_right_mm=None, clearance_mm=None,
         turn_rate_deg_s=c["rot_vel"].astype(f32),
         overflow=np.zeros(log.cycles, bool), failure=np.zeros(log.cycles, np.int32),
-        stalled=stalled, pose=pose.astype(f32))
+        stalled=stalled, pose=pose.astype(f32), outside=np.zeros(log.cycles, bool))
     return record, qpos, stalled
 
 
@@ -183,7 +183,9 @@ def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
         return sim.ground_truth(sim.surroundings(w, scn, pose[0], pose[1]), pose)
 
     left, right, clearance = jax.vmap(truth)(qpos)
-    record = record._replace(true_left_mm=left, true_right_mm=right, clearance_mm=clearance)
+    outside = jax.vmap(sim.outside_map, in_axes=(0, None))(qpos, scn.bounds)
+    record = record._replace(true_left_mm=left, true_right_mm=right, clearance_mm=clearance,
+                             outside=outside)
     return metrics.over_cycles(record, stalled, setpoint_mm, CONTROL_PERIOD_S)
 
 
