@@ -48,7 +48,7 @@ def test_follow_cycles_episodes_and_settling(update):
     assert out["true_rmse_mm"] == pytest.approx(np.sqrt((40 * 10**2 + 20 * 20**2) / 60))
     assert out["follow_fraction"] == pytest.approx(61 / 71)
     assert out["follow_cycles"] == 60 and out["episodes"] == 1
-    assert out["time_in_state_s"].tolist() == pytest.approx([1.0, 4.1, 2.0, 0.0, 0.0])
+    assert out["time_in_state_s"].tolist() == pytest.approx([1.0, 4.1, 2.0, 0.0, 0.0, 0.0])
 
 
 def test_seed_rmse_is_the_rms_of_episode_means(update):
@@ -149,7 +149,7 @@ def test_summaries_leave_out_failed_robots_and_count_them():
     per_robot = {name: np.array([10.0, 20.0, np.nan, 1000.0]) for name in
                  metrics.METRIC_NAMES}
     per_robot["failure"] = np.array([0, 0, 0, 2])
-    per_robot["time_in_state_s"] = np.ones((4, 5))
+    per_robot["time_in_state_s"] = np.ones((4, len(controllers.STATE_NAMES)))
     per_robot["overflow_cycles"] = np.zeros(4, int)
     per_robot["left_map"] = np.array([False, True, False, False])
     summary = metrics.summarize(per_robot)

@@ -266,7 +266,7 @@ def _per_run(n: int, rmse: float, stuck: np.ndarray) -> dict:
            if not name.startswith("time_")}
     out["rmse_mm"] = np.where(stuck, 900.0, rng.normal(rmse, 2.0, n))
     out["stuck"] = stuck.astype(float)
-    out["time_in_state_s"] = np.ones((n, 5))
+    out["time_in_state_s"] = np.ones((n, len(controllers.STATE_NAMES)))
     return out
 
 
