@@ -439,7 +439,7 @@ def test_aria_header_compiles_and_carries_the_gains(gxx, tuned, tmp_path):
     printed = subprocess.run([str(tmp_path / "check")], capture_output=True, text=True,
                              check=True).stdout.split()
     expected = gains.load(tuned).gains
-    assert [float(v) for v in printed] == [float(v) for v in expected]
+    assert [float(v) for v in printed] == [expected[k] for k in ("p", "i", "d", "i_min", "i_max")]
 
 
 def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
