@@ -22,7 +22,9 @@ from mjxbot import (
     maps,
     metrics,
     provenance,
+    raster,
     sim,
+    stats,
     tables,
     units,
     world,
@@ -230,7 +232,9 @@ def run_eval(args: argparse.Namespace) -> int:
     summaries = {}
     for i, m in enumerate(loaded):
         summaries[m.name] = metrics.summarize({k: v[0, i] for k, v in per_robot.items()})
+        summaries[m.name] |= stats.single_summary({k: v[0, i] for k, v in per_robot.items()})
     print(tables.eval_table(summaries))
+    print(tables.eval_intervals_table(summaries))
     print(f"{n * cycles:.3g} robot-cycles in {elapsed:.1f} s ({n * cycles / elapsed:.3g} "
           f"robot-cycles/s; compile {evaluator.compile_s:.1f} s)")
     failures = metrics.failure_report(per_robot, [m.name for m in loaded],
@@ -266,10 +270,19 @@ def run_eval(args: argparse.Namespace) -> int:
 
 def run_maps(args: argparse.Namespace) -> int:
     if args.export:
+        from mjxbot import maps_ros
+
         spec, out = args.export
         (m,) = load_maps(spec)
-        files.write_atomic(out, maps.aria_map_text(m).encode())
-        print(f"wrote {out}: {m.name} as an ARIA map, {len(m.starts)} start(s) as RobotHome")
+        if maps_ros.is_ros_map(out):
+            yaml_path, pgm_path = maps_ros.write_ros_map(m, out)
+            print(f"wrote {yaml_path} and {pgm_path}: {m.name} as a ROS map_server map "
+                  f"(its {units.m_to_mm(raster.RES_M):.0f} mm grid)")
+        else:
+            aria = maps_ros.as_aria_map(m)
+            files.write_atomic(out, maps.aria_map_text(aria).encode())
+            print(f"wrote {out}: {m.name} as an ARIA map ({len(aria.walls_mm)} lines, "
+                  f"{len(aria.points_mm)} points), {len(m.starts)} start(s) as RobotHome")
         if not args.check:
             return EXIT_OK
     names = args.check or maps.builtin_names()
@@ -301,6 +314,14 @@ def run_maps(args: argparse.Namespace) -> int:
 
 def run_export(args: argparse.Namespace) -> int:
     chosen = gains.load(args.gains)
+    if args.format == "ros2-params":
+        from mjxbot import ros2_params
+
+        out = Path(args.out or Path(args.gains).with_suffix(".yaml"))
+        files.write_text_atomic(out, ros2_params.ros2_params_text(
+            chosen, args.node, Path(args.gains).name))
+        print(f"wrote {out}: ROS 2 parameters of node {args.node}")
+        return EXIT_OK
     out = Path(args.out or Path(args.gains).with_suffix(".h"))
     aria_header.write_aria_header(out, chosen, Path(args.gains).name)
     print(f"wrote {out}")
