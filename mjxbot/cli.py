@@ -374,6 +374,7 @@ SETTING_FLAGS = {
     "seed": "--seed", "controller": "--controller", "objective": "--objective",
     "relative_error": "--error-scale", "grid_offsets": "--grid-offsets",
     "eval_robots": "--eval-robots", "eval_seconds": "--eval-seconds",
+    "eval_target": "--eval-target", "eval_time": "--eval-time",
     "start": "--start-gains",
     "weights.collision_mm": "--collision-mm", "weights.stuck_mm": "--stuck-mm",
     "weights.clearance_mm_per_mm": "--clearance-mm-per-mm",
@@ -408,8 +409,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         module, function = COMMANDS[args.command].split(":")
         return getattr(importlib.import_module(module), function)(args)
     except SettingError as err:
-        flag = SETTING_FLAGS[err.field]
-        value = getattr(args, flag[2:].replace("-", "_"), None)
+        flag = SETTING_FLAGS.get(err.field, err.field)  # the tests keep the table whole
+        value = getattr(args, flag.lstrip("-").replace("-", "_"), None)
         shown = (f" {value:g}" if isinstance(value, float)
                  else "" if value is None or value == "" else f" {value}")
         sys.stderr.write(f"mjxbot {args.command}: error: {flag}{shown}: {err}\n")
