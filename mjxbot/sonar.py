@@ -7,6 +7,10 @@ least 100 mm, exactly 5000 mm when nothing is hit within 5 m, uniform noise of 0
 peak to peak, and ARIA's rounding to whole mm (``floor(mm + 0.49)``). Transducers 24-31,
 listed by ARIA but not simulated by MobileSim, read 5000 mm.
 
+A ray from outside the map's grid (a robot that left the map) starts where it enters the
+grid, as Stage's empty cells around a map return nothing; one from outside Stage's own
+grid (`raster.world_half_size`: Stage finds no cell there) gets no echo at all.
+
 The ray walks the grid cell by cell near obstacles and jumps through free space by the
 distance field: from a cell whose Chebyshev distance to the nearest occupied cell is ``d``
 it can move ``(d - 1)`` cells' length without entering one, so the cost does not grow with
@@ -25,6 +29,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mjxbot import peoplebot as pb
 from mjxbot import units
@@ -39,6 +44,7 @@ class Grid(NamedTuple):
     offset: jnp.ndarray  # int32: index of cell (0, 0)
     shape: jnp.ndarray  # (2,) int32: cells along x and y
     origin: jnp.ndarray  # (2,) int32: Stage cell index of cell (0, 0)
+    world_half_m: jnp.ndarray = np.float32(np.inf)  # half the side of Stage's whole grid
 
 
 def transducer_poses(x, y, th):
@@ -67,6 +73,7 @@ class _Rays(NamedTuple):
     ny: jnp.ndarray
     i0: jnp.ndarray
     j0: jnp.ndarray
+    world_half_m: jnp.ndarray  # half the side of Stage's whole grid (`Grid`)
 
 
 class _March(NamedTuple):
@@ -80,7 +87,7 @@ class _March(NamedTuple):
     n: jnp.ndarray  # int32: steps taken
 
 
-def _rays(offset, shape, origin, origins, headings) -> _Rays:
+def _rays(offset, shape, origin, world_half_m, origins, headings) -> _Rays:
     dx, dy = jnp.cos(headings), jnp.sin(headings)
     return _Rays(
         ox=origins[..., 0], oy=origins[..., 1], dx=dx, dy=dy,
@@ -89,7 +96,7 @@ def _rays(offset, shape, origin, origins, headings) -> _Rays:
         step_x=jnp.where(dx > 0, 1, -1).astype(jnp.int32),
         step_y=jnp.where(dy > 0, 1, -1).astype(jnp.int32),
         offset=offset, nx=shape[..., 0], ny=shape[..., 1], i0=origin[..., 0],
-        j0=origin[..., 1])
+        j0=origin[..., 1], world_half_m=world_half_m)
 
 
 def _cell_at(ray: _Rays, t):
@@ -98,11 +105,30 @@ def _cell_at(ray: _Rays, t):
             jnp.floor((ray.oy + t * ray.dy) / res).astype(jnp.int32) - ray.j0)
 
 
-def _start(ray: _Rays) -> _March:
-    t = jnp.zeros_like(ray.ox)
+def _slab(o, inv, lo, hi):
+    """Where a ray is within [lo, hi) along one axis: (entry, exit) distances."""
+    t0, t1 = (lo - o) * inv, (hi - o) * inv
+    within = (o >= lo) & (o < hi)
+    flat = jnp.isinf(inv)
+    return (jnp.where(flat, jnp.where(within, -jnp.inf, jnp.inf), jnp.minimum(t0, t1)),
+            jnp.where(flat, jnp.where(within, jnp.inf, -jnp.inf), jnp.maximum(t0, t1)))
+
+
+def _start(ray: _Rays, max_range: float) -> _March:
+    """Each ray where it is within its grid: at 0 from inside; from outside, where it
+    enters (done at once if it never does within ``max_range``, or starts outside
+    Stage's grid)."""
+    res = jnp.float32(RES_M)
+    near_x, far_x = _slab(ray.ox, ray.inv_dx, ray.i0 * res, (ray.i0 + ray.nx) * res)
+    near_y, far_y = _slab(ray.oy, ray.inv_dy, ray.j0 * res, (ray.j0 + ray.ny) * res)
+    t = jnp.maximum(jnp.maximum(near_x, near_y), 0.0)
+    enters = (t < jnp.minimum(far_x, far_y)) & (t < max_range)
+    in_stage = (jnp.abs(ray.ox) < ray.world_half_m) & (jnp.abs(ray.oy) < ray.world_half_m)
+    t = jnp.where(enters, t, 0.0)
     ix, iy = _cell_at(ray, t)
+    ix, iy = jnp.clip(ix, 0, ray.nx - 1), jnp.clip(iy, 0, ray.ny - 1)
     false = jnp.zeros(t.shape, bool)
-    return _March(t, ix, iy, false, false, jnp.zeros(t.shape, jnp.int32))
+    return _March(t, ix, iy, false, ~(enters & in_stage), jnp.zeros(t.shape, jnp.int32))
 
 
 def _live(m: _March):
@@ -178,7 +204,7 @@ def _march(field, max_range: float, ray: _Rays, first_steps: int = FIRST_STEPS,
     def steps(count):
         return lambda r, s: jax.lax.fori_loop(0, count, lambda _, s: step(r, s), s)
 
-    m = steps(first_steps)(ray, _start(ray))
+    m = steps(first_steps)(ray, _start(ray, max_range))
 
     for share, count in stages:
         size = max(1, math.ceil(n * share))
@@ -202,12 +228,13 @@ def _caster(max_range: float):
     """`cast` for rays (R,) with their own grids: batched (vmapped) calls march the rays
     of the whole batch together (`_march`)."""
 
-    def flat(field, offset, shape, origin, origins, headings):
-        return _march(field, max_range, _rays(offset, shape, origin, origins, headings))
+    def flat(field, offset, shape, origin, world_half_m, origins, headings):
+        return _march(field, max_range,
+                      _rays(offset, shape, origin, world_half_m, origins, headings))
 
     @jax.custom_batching.custom_vmap
-    def cast_rays(field, offset, shape, origin, origins, headings):
-        return flat(field, offset, shape, origin, origins, headings)
+    def cast_rays(field, offset, shape, origin, world_half_m, origins, headings):
+        return flat(field, offset, shape, origin, world_half_m, origins, headings)
 
     @cast_rays.def_vmap
     def _batched(axis_size, in_batched, field, *per_ray):
@@ -227,12 +254,13 @@ def _caster(max_range: float):
 
 def cast(field, grid: Grid, origins, headings, max_range: float):
     """Distance (m) along each ray (R,) to the first occupied cell; inf when none is
-    entered within ``max_range`` or the ray leaves the grid. ``field`` is the flat uint8
-    distance field of all maps. Under `jax.vmap`, the rays of the whole batch are marched
-    together (`_march`); the ranges are `cast_loop`'s."""
+    entered within ``max_range``, the ray leaves the grid or starts outside Stage's.
+    ``field`` is the flat uint8 distance field of all maps. Under `jax.vmap`, the rays of
+    the whole batch are marched together (`_march`); the ranges are `cast_loop`'s."""
     rays = headings.shape[0]
-    per_ray = [jnp.broadcast_to(jnp.asarray(a, jnp.int32), (rays, *jnp.shape(a)))
-               for a in grid]
+    dtypes = (jnp.int32, jnp.int32, jnp.int32, jnp.float32)  # Grid's fields
+    per_ray = [jnp.broadcast_to(jnp.asarray(a, dtype), (rays, *jnp.shape(a)))
+               for a, dtype in zip(grid, dtypes)]
     return _caster(float(max_range))(field, *per_ray, origins, headings)
 
 
@@ -286,10 +314,25 @@ def cast_loop(field, grid: Grid, origins, headings, max_range: float):
         return (jnp.where(done, t, t_next), jnp.where(done, ix, ix_next),
                 jnp.where(done, iy, iy_next), hit, done, n + 1)
 
-    ix, iy = cell_at(jnp.zeros_like(ox))
+    # Where the ray is within the grid's box: 0 from inside; from outside, where it enters.
+    def slab(o, inv, lo, hi):
+        t0, t1 = (lo - o) * inv, (hi - o) * inv
+        within = (o >= lo) & (o < hi)
+        flat = jnp.isinf(inv)
+        return (jnp.where(flat, jnp.where(within, -jnp.inf, jnp.inf), jnp.minimum(t0, t1)),
+                jnp.where(flat, jnp.where(within, jnp.inf, -jnp.inf), jnp.maximum(t0, t1)))
+
+    near_x, far_x = slab(ox, inv_dx, i0 * res, (i0 + nx) * res)
+    near_y, far_y = slab(oy, inv_dy, j0 * res, (j0 + ny) * res)
+    t0 = jnp.maximum(jnp.maximum(near_x, near_y), 0.0)
+    enters = (t0 < jnp.minimum(far_x, far_y)) & (t0 < max_range)
+    in_stage = (jnp.abs(ox) < grid.world_half_m) & (jnp.abs(oy) < grid.world_half_m)
+    t0 = jnp.where(enters, t0, 0.0)
+    ix, iy = cell_at(t0)
+    ix, iy = jnp.clip(ix, 0, nx - 1), jnp.clip(iy, 0, ny - 1)
     false = jnp.zeros(ox.shape, bool)
     t, _, _, hit, _, _ = jax.lax.while_loop(
-        cond, body, (jnp.zeros_like(ox), ix, iy, false, false, jnp.int32(0)))
+        cond, body, (t0, ix, iy, false, ~(enters & in_stage), jnp.int32(0)))
     return jnp.where(hit & (t < max_range), t, jnp.inf)
 
 

@@ -12,7 +12,6 @@ turn on the spot when backing off stalls too, and end.
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -22,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from test_seed_faithful import BATCH, LENGTH, NUM_SONAR, random_batch
+from toolcheck import program_or_skip
 
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
@@ -49,10 +49,8 @@ OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
 
 def compile_harness(tmp_path_factory, name: str) -> Path:
     """``tests/seed_cpp/NAME.cpp`` (a twin's harness) compiled against the ARIA stand-in."""
-    gxx = shutil.which("g++")
-    if gxx is None:
-        pytest.skip("g++ is not on PATH: the C++ twin cannot be compiled to compare the "
-                    "JAX controller with it (install g++)")
+    gxx = program_or_skip("g++", "the C++ twin cannot be compiled to compare the JAX "
+                          "controller with it")
     exe = tmp_path_factory.mktemp(name) / name
     proc = subprocess.run(
         [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", "-I", str(CPP_DIR), "-I",

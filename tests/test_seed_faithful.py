@@ -7,16 +7,16 @@ routes its ``rand()`` calls to draws given with each cycle. The same cycles go t
 `SeedController.transition` (``mjxbot.controllers.SEED``) inside one jitted `jax.lax.scan`, and
 every output of every cycle is compared.
 
-The two random generators differ (glibc ``rand()`` against JAX keys), so the cycle-by-cycle
-comparisons hand both the same raw draws, and the generators themselves are compared by the
-ranges and frequencies of what they produce.
+Both sides draw from glibc's ``rand()`` (`mjxbot.crand` is it in JAX): most cycle-by-cycle
+comparisons hand both the same raw draws, so that any state can be scripted; the
+generators themselves are compared draw for draw, against the C++ and libc, after the
+same ``srand``.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import shutil
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from toolcheck import program_or_skip
 
 from mjxbot import aria, controllers, crand
 from mjxbot.controllers import (
@@ -79,10 +80,8 @@ OUTPUTS = ("state", "speed", "delta_heading", "d_state", "i_state", "obstacle_le
 @pytest.fixture(scope="module")
 def harness(tmp_path_factory) -> Path:
     """The seed's C++ compiled against the ARIA stand-in, with the harness's main."""
-    gxx = shutil.which("g++")
-    if gxx is None:
-        pytest.fail("g++ is not on PATH: the seed's C++ cannot be compiled, so the JAX "
-                    "controller cannot be checked against it (install g++)")
+    gxx = program_or_skip("g++", "the seed's C++ cannot be compiled, so the JAX controller "
+                          "cannot be checked against it")
     exe = tmp_path_factory.mktemp("seed_cpp") / "harness"
     proc = subprocess.run(
         [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(CPP_DIR), "-I", str(SEED_DIR), "-o",
@@ -392,7 +391,7 @@ def branch_details(seqs, ours, initial) -> dict:
 
 def test_harness_sectors_match_reference(harness):
     """The stand-in's getClosestSonarRange selects the sonars the reference lists."""
-    expected = {  # reference notes aria-mobilesim.md §1.5, PeopleBot-SH
+    expected = {  # ARIA's PeopleBot-SH sonar sectors (peoplebot.SONAR_TABLE's headings)
         (-20, 20): [3, 4, 19, 20], (80, 100): [0, 15, 16, 31], (-100, -80): [7, 8, 23, 24],
         (-90, 90): [1, 2, 3, 4, 5, 6, 17, 18, 19, 20, 21, 22],
         (20, 100): [0, 1, 2, 15, 16, 17, 18, 31], (-100, -20): [5, 6, 7, 8, 21, 22, 23, 24],

@@ -5,18 +5,22 @@ generation, and the final comparison 2 gain sets x 6 robots: both batches have 1
 robots, so the whole file compiles the rollout once.
 """
 
+import dataclasses
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
+from toolcheck import program_or_skip
 
 from mjxbot import cli, controllers, files, gains
 from tuning import objective, optimizers, space
@@ -275,6 +279,31 @@ def test_resume_refuses_changed_settings(tuned, capsys):
     assert "--robots 7: 7 differs from the checkpoint's 2" in err
 
 
+@pytest.mark.parametrize("flag, value", [("--error-scale", "mm"), ("--start-gains", "GAINS")])
+def test_resume_names_the_real_flag_of_a_changed_setting(tuned, capsys, flag, value):
+    checkpoint = tuned.parent / "gains.checkpoint.json"
+    value = str(tuned) if value == "GAINS" else value  # the tuned gains: not the start
+    assert cli.main(["tune", "--resume", str(checkpoint), flag, value]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mjxbot tune: error: {flag} {value}: ") and err.count("\n") == 1
+
+
+def test_every_setting_has_the_flag_the_tune_command_takes(capsys):
+    """The table errors are named by covers every setting, and names flags that exist."""
+    with pytest.raises(SystemExit):
+        cli.main(["tune", "--help"])
+    flags = set(re.findall(r"(--[a-z0-9-]+)", capsys.readouterr().out))
+    args = cli.build_parser().parse_args(["tune"])
+    from tuning import command, settings
+
+    keys = set(command.given(args)) | {"maps", "start", "relative_error"}
+    fields = {f.name for f in dataclasses.fields(settings.TuneSettings)} - {
+        "weights", "physics"}
+    assert fields <= keys
+    for key in keys:
+        assert cli.SETTING_FLAGS[key] in flags, key
+
+
 def test_settings_are_checked_before_the_first_generation(tmp_path, capsys):
     out = tmp_path / "x.json"
     began = time.perf_counter()
@@ -421,7 +450,12 @@ def test_cli_rejects_a_bad_gains_file_in_one_line(tmp_path):
 
 # --- export ---------------------------------------------------------------------------------------
 
-def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
+@pytest.fixture
+def gxx() -> Path:
+    return program_or_skip("g++", "the exported header cannot be compiled")
+
+
+def test_aria_header_compiles_and_carries_the_gains(gxx, tuned, tmp_path):
     header = tmp_path / "tuned_gains.h"
     assert cli.main(["export", "--gains", str(tuned), "--format", "aria-header",
                      "--out", str(header)]) == 0
@@ -432,9 +466,7 @@ def test_aria_header_compiles_and_carries_the_gains(tuned, tmp_path):
         'int main() { mjxbotApplyTunedGains();\n'
         '  std::printf("%.17g %.17g %.17g %.17g %.17g\\n", pGain, iGain, dGain, iMin, iMax);'
         ' }\n')
-    compiler = shutil.which("g++")
-    assert compiler, "g++ is needed to check the exported header"
-    subprocess.run([compiler, "-Wall", "-Werror", "-o", str(tmp_path / "check"),
+    subprocess.run([gxx, "-Wall", "-Werror", "-o", str(tmp_path / "check"),
                     str(program)], check=True)
     printed = subprocess.run([str(tmp_path / "check")], capture_output=True, text=True,
                              check=True).stdout.split()

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controllers, files, gains, provenance, sim, tables
+from mjxbot import config, controllers, engines, files, gains, provenance, sim, tables
 from mjxbot.commands import describe_gains, load_maps, physics_config, resolve_gains
 from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
 
@@ -78,20 +78,23 @@ def run(args: argparse.Namespace) -> int:
     cfg = sim.SimConfig(physics=physics_config(args), controller=controller,
                         start_mode="map")
     robots = max(len(s) for s in plan.starts) * args.robots
+    engine = engines.resolve(args.engine)
     print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
-          f"{args.seconds:g} s, on {provenance.device_description()}", flush=True)
+          f"{args.seconds:g} s, {engine} engine on {provenance.device_description()}",
+          flush=True)
     bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
                file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
     tick = lambda done, *_: bar.update(done - bar.n)  # noqa: E731
     if len(plans) == 1 or plans[1].chosen.controller == controller:
         both = session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg,
-                                         args.robots, args.seed, tick)
+                                         args.robots, args.seed, tick, engine)
     else:  # another controller: its own batch, on the same robots (seeds)
         own = session.predict_gain_sets(plan, [chosen.gains], cfg, args.robots, args.seed,
-                                        tick)
+                                        tick, engine)
         other = session.predict_gain_sets(
             plans[1], [plans[1].chosen.gains],
-            cfg._replace(controller=plans[1].chosen.controller), args.robots, args.seed)
+            cfg._replace(controller=plans[1].chosen.controller), args.robots, args.seed,
+            engine=engine)
         both = {k: np.concatenate([own[k], other[k]]) for k in own}
     bar.close()
     predicted = {k: v[0] for k, v in both.items()}
@@ -119,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
                          "baseline": args.baseline, "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
                          "robots_per_start": args.robots, "seed": args.seed,
-                         "runtime_gains": args.runtime_gains,
+                         "runtime_gains": args.runtime_gains, "engine": engine,
                          "physics": dataclasses.asdict(cfg.physics)},
             "toolchain": {"aria": str(toolchain.aria),
                           "mobilesim": str(toolchain.mobilesim),

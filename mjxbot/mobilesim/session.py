@@ -195,16 +195,18 @@ def score_runs(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
 
 
 def predict(plan: Plan, cfg: sim.SimConfig, robots_per_start: int, seed: int,
-            progress=None) -> dict:
-    """The MJX batch on the plan's maps, gains and starts: ``robots_per_start`` robots at
-    each start (their random draws differ). Per-robot metrics, axes (map, robot)."""
+            progress=None, engine: str = "auto") -> dict:
+    """The batch on the plan's maps, gains and starts, run by ``engine``:
+    ``robots_per_start`` robots at each start (their random draws differ). Per-robot
+    metrics, axes (map, robot)."""
     out = predict_gain_sets(plan, [plan.chosen.gains], cfg, robots_per_start, seed,
-                            progress)
+                            progress, engine)
     return {k: v[0] for k, v in out.items()}
 
 
 def predict_gain_sets(plan: Plan, gain_list: list, cfg: sim.SimConfig,
-                      robots_per_start: int, seed: int, progress=None) -> dict:
+                      robots_per_start: int, seed: int, progress=None,
+                      engine: str = "auto") -> dict:
     """`predict` for several gain sets in one batch, on the same robots (starts, seeds
     and draws); axes (gain set, map, robot)."""
     n_starts = max(len(s) for s in plan.starts)
@@ -216,7 +218,7 @@ def predict_gain_sets(plan: Plan, gain_list: list, cfg: sim.SimConfig,
                              units.deg_to_rad(pick[:, 2])], axis=1)
     # Robot j at a start seeds rand() as repeat j does in MobileSim: srand(j + 1).
     srands = np.arange(robots) // n_starts + 1
-    evaluator = evaluate.Evaluator(plan.maps, cfg, robots)
+    evaluator = evaluate.Evaluator(plan.maps, cfg, robots, engine)
     return evaluator.run(evaluate.gain_sets_of(list(gain_list)), plan.seconds, seed,
                          progress, starts=poses, srands=srands)
 

@@ -10,6 +10,11 @@ flags: `Toolchain.simulator_args`). Both are looked for where given (``--aria``,
 folders, as their own builds name them), on PATH, then where the official packages install
 them (``/usr/local/Aria``, ``/usr/local/MobileSim``, ``/usr/local/AMRISim``). Which
 simulator an executable is, is told by its name (``--simulator`` chooses otherwise).
+Xvfb and g++ are looked for on ``PATH``.
+
+With ``MJXBOT_HIDE_TOOLS=1`` in the environment nothing is found but what is given: the
+environment, ``PATH`` and /usr/local are not looked in, as on a machine without any of them
+(``.ci/run`` runs the tests that look for them so, to prove that they pass or skip there).
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ _SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
 CONTROLLER_MAIN = "mobilesim_controller.cpp"
 HEADERS = ("wanderAndAvoid.h", "robustFollow.h", "fixedFollow.h", "mjxbot_sim.h",
            "linux_prelude.h")
+HIDE = "MJXBOT_HIDE_TOOLS"
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "
                 "scripts/build_amrisim.sh DIR ARIA_DIR), or install the official packages")
 
@@ -81,6 +87,21 @@ class Toolchain:
         return [f"-I{include}", f"-I{include / 'Aria'}"]
 
 
+def hidden(environ: Mapping[str, str] | None = None) -> bool:
+    """Whether the environment asks for every tool to be looked for as if absent."""
+    environ = os.environ if environ is None else environ
+    return environ.get(HIDE) == "1"
+
+
+def which(name: str, environ: Mapping[str, str] | None = None) -> Path | None:
+    """The program ``name`` on the environment's ``PATH`` (none while tools are hidden)."""
+    environ = os.environ if environ is None else environ
+    if hidden(environ):
+        return None
+    found = shutil.which(name, path=environ.get("PATH", os.defpath))
+    return Path(found) if found else None
+
+
 def _aria_ok(folder: Path) -> bool:
     include = folder / "include"
     has_header = (include / "Aria.h").is_file() or (include / "Aria" / "Aria.h").is_file()
@@ -95,12 +116,12 @@ def find_aria(given: str | None, environ: Mapping[str, str]) -> Path:
             raise InputError(f"--aria {given}: no ARIA there (expected include/Aria.h or "
                              f"include/Aria/Aria.h and lib/libAria.so); {INSTALL_HINT}")
         return folder.resolve()
-    candidates = [Path(environ["ARIA"])] if environ.get("ARIA") else []
-    candidates.append(OFFICIAL_ARIA)
+    candidates = [] if hidden(environ) else [
+        *([Path(environ["ARIA"])] if environ.get("ARIA") else []), OFFICIAL_ARIA]
     for folder in candidates:
         if _aria_ok(folder):
             return folder.resolve()
-    looked = ", ".join(str(c) for c in candidates)
+    looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
     raise InputError(f"ARIA not found (looked in {looked}; give --aria DIR or set ARIA); "
                      f"{INSTALL_HINT}")
 
@@ -131,18 +152,18 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str],
                              f"with PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
         return exe.resolve()
     candidates = []
-    for kind in kinds:
+    for kind in kinds if not hidden(environ) else ():
         name, variable, official = _SIM_NAMES[kind]
         if environ.get(variable):
             candidates.append(Path(environ[variable]) / name)
-        on_path = shutil.which(name, path=environ.get("PATH"))
+        on_path = which(name, environ)
         if on_path:
-            candidates.append(Path(on_path).resolve())
+            candidates.append(on_path.resolve())
         candidates.append(official / name)
     for exe in candidates:
         if _mobilesim_ok(exe):
             return exe.resolve()
-    looked = ", ".join(str(c) for c in candidates)
+    looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
     first, *others = (_SIM_NAMES[k][0] for k in kinds)
     nor = "".join(f"nor {name}; " for name in others)
     raise InputError(f"{first} not found ({nor}looked for {looked}; give --mobilesim PATH or set "
@@ -152,25 +173,27 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str],
 def find(aria: str | None = None, mobilesim: str | None = None,
          environ: Mapping[str, str] | None = None, simulator: str | None = None
          ) -> Toolchain:
-    """Everything a simulator run needs, or one `InputError` saying what to install.
+    """Everything a simulator run needs, or one `InputError` naming the first missing:
+    ARIA, then the simulator (each where given, else where looked for), then g++ and Xvfb,
+    so that a wrong ``--aria`` or ``--mobilesim`` is named whatever else is missing.
     ``simulator``: 'mobilesim' or 'amrisim' (default: told by the executable's name)."""
     environ = os.environ if environ is None else environ
     if simulator not in (None, "auto", *SIMULATORS):
         raise InputError(f"--simulator {simulator}: expected one of auto, "
                          f"{', '.join(SIMULATORS)}")
     simulator = None if simulator == "auto" else simulator
-    gxx = shutil.which("g++")
+    aria_dir = find_aria(aria, environ)
+    exe = find_mobilesim(mobilesim, environ, simulator)
+    gxx = which("g++", environ)
     if gxx is None:
         raise InputError("g++ not found: the report's controller is C++ (install g++, "
                          "e.g. apt-get install g++)")
-    xvfb = shutil.which("Xvfb")
+    xvfb = which("Xvfb", environ)
     if xvfb is None:
         raise InputError("Xvfb not found: MobileSim needs a display even with --nogui "
                          "(install it, e.g. apt-get install xvfb)")
-    aria_dir = find_aria(aria, environ)
-    exe = find_mobilesim(mobilesim, environ, simulator)
-    return Toolchain(aria=aria_dir, mobilesim=exe, xvfb=Path(xvfb),
-                     gxx=Path(gxx), simulator=simulator or detect_simulator(exe))
+    return Toolchain(aria=aria_dir, mobilesim=exe, xvfb=xvfb, gxx=gxx,
+                     simulator=simulator or detect_simulator(exe))
 
 
 def _source_dir():
