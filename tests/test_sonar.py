@@ -101,7 +101,7 @@ def test_overflowing_buffers_and_lone_calls_read_the_same():
     assert np.asarray(tiny(ray)).tobytes() == ref.tobytes()
     steps = np.asarray(jax.jit(lambda ray: jax.lax.while_loop(
         lambda s: jnp.any(sonar._live(s)), lambda s: sonar._step(field, 5.0, ray, s),
-        sonar._start(ray)).n)(ray))
+        sonar._start(ray, 5.0)).n)(ray))
     assert np.median(steps) > 40  # long rays indeed: the buffers overflowed
     lone = jax.jit(sonar.cast, static_argnums=4)(field, grid, origins, headings, 5.0)
     assert np.asarray(lone).tobytes() == ref.tobytes()

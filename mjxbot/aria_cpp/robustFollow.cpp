@@ -92,6 +92,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     leftSonar = rightSonar = frontSonar = 0;
     obstacleLeft = false;
     recoverLeft = false;
+    recoverSpin = false;
     stallCount = 0;
     for (int side = 0; side < 2; side++) {
         filtered[side] = 0;
@@ -171,6 +172,7 @@ ArActionDesired *RobustFSM::fire(ArActionDesired) {
         stallCount = 0;
         startedRecover.setToNow();
         recoverLeft = leftSonar > rightSonar;  // toward the more open side
+        recoverSpin = false;
     }
 
     switch (currentState) {
@@ -233,10 +235,12 @@ ArActionDesired *RobustFSM::fire(ArActionDesired) {
     }
 
     case RECOVER:
-        // Back off turning toward the open side; if backing off stalls too, only turn.
-        speed = stallCount >= stallCycles ? 0 : -static_cast<int>(backoffSpeedMmS);
+        // Back off turning toward the open side; once backing off has stalled too, only
+        // turn. It ends on a cycle without a stall.
+        recoverSpin = recoverSpin || stallCount >= stallCycles;
+        speed = recoverSpin ? 0 : -static_cast<int>(backoffSpeedMmS);
         deltaHeading = recoverLeft ? recoverTurnDeg : -recoverTurnDeg;
-        if (startedRecover.mSecSince() > backoffMs) {
+        if (startedRecover.mSecSince() > backoffMs && !stalled) {
             restartWander();
         }
         break;

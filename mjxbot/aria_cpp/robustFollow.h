@@ -50,6 +50,7 @@ public:
     ArTime startedRecover;
     bool obstacleLeft;
     bool recoverLeft;  // the recovery turns left (counter-clockwise)
+    bool recoverSpin;  // backing off stalled too: the recovery turns on the spot
     int stallCount;  // stalled cycles in a row
     // Per side (0 left, 1 right): filtered reading, integrator, filter holds this wall.
     double filtered[2];

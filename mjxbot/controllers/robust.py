@@ -8,8 +8,9 @@ FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions an
   not move as commanded; after ``stall_cycles`` stalled cycles in a row the robot backs
   off at ``backoff_speed_mm_s`` for ``backoff_ms`` while turning ``recover_turn_deg`` a
   cycle toward the more open side, then wanders on. If backing off stalls too for
-  ``stall_cycles`` cycles, it turns on the spot for the rest of the recovery. So no robot
-  stays wedged against a wall or in a corner.
+  ``stall_cycles`` cycles, it turns on the spot for the rest of the recovery, and a
+  recovery does not end on a stalled cycle. So no robot stays wedged against a wall or
+  in a corner.
 - **The derivative on a filtered measurement.** Each side keeps a first-order filter of
   its reading (weight ``smoothing`` on the new reading) and the derivative is the
   filtered reading's change, so the 20 mm raster's jitter on angled walls does not kick
@@ -103,6 +104,7 @@ class RobustState(NamedTuple):
     stall_count: jnp.ndarray  # int32: stalled cycles in a row
     recover_started_ms: jnp.ndarray  # int32
     recover_left: jnp.ndarray  # bool: the recovery turns left (counter-clockwise)
+    recover_spin: jnp.ndarray  # bool: backing off stalled too; turning on the spot
     rand: crand.State
 
 
@@ -157,16 +159,17 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
 
 
 def _recover(params: Params, state: RobustState, obs: Observation):
-    """RECOVER: back off turning toward the open side (only turn if backing off stalls
-    too), then WANDER from here."""
+    """RECOVER: back off turning toward the open side; once backing off has stalled for
+    ``stall_cycles`` cycles, turn on the spot for the rest of it. It ends after
+    ``backoff_ms`` on a cycle without a stall, into WANDER from here."""
     dtype = state.delta_heading_deg.dtype
-    spin = state.stall_count >= params["stall_cycles"]
+    spin = state.recover_spin | (state.stall_count >= params["stall_cycles"])
     backwards = -jnp.asarray(params["backoff_speed_mm_s"]).astype(jnp.int32)
     turn = jnp.where(state.recover_left, params["recover_turn_deg"],
                      -params["recover_turn_deg"])
     state = state._replace(speed_mm_s=jnp.where(spin, 0, backwards).astype(jnp.int32),
-                           delta_heading_deg=turn.astype(dtype))
-    done = obs.time_ms - state.recover_started_ms > params["backoff_ms"]
+                           delta_heading_deg=turn.astype(dtype), recover_spin=spin)
+    done = (obs.time_ms - state.recover_started_ms > params["backoff_ms"]) & ~obs.stalled
     return where_tree(done, seed.restart_wander(state, obs), state)
 
 
@@ -187,7 +190,8 @@ class RobustController(Controller):
             start_wander_x_mm=s.start_wander_x_mm, start_wander_y_mm=s.start_wander_y_mm,
             wander_distance_mm=s.wander_distance_mm, started_random_ms=s.started_random_ms,
             obstacle_left=s.obstacle_left, stall_count=jnp.int32(0),
-            recover_started_ms=jnp.int32(0), recover_left=jnp.bool_(False), rand=s.rand)
+            recover_started_ms=jnp.int32(0), recover_left=jnp.bool_(False),
+            recover_spin=jnp.bool_(False), rand=s.rand)
 
     def transition(self, params: Params, state: RobustState, obs: Observation, draws):
         """One call of the C++ twin's ``fire`` given the cycle's raw draws."""
@@ -200,7 +204,8 @@ class RobustController(Controller):
             stall_count=jnp.where(enter, 0, stall_count).astype(jnp.int32),
             recover_started_ms=jnp.where(enter, obs.time_ms, state.recover_started_ms),
             recover_left=jnp.where(enter, readings.left > readings.right,
-                                   state.recover_left))
+                                   state.recover_left),
+            recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
                                        seed.wander_distance_squared(state, obs))

@@ -142,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
 
         plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
                            session.replayed_paths(plan, cfg, args.seed),
-                           ("MobileSim (true pose)", "mjxbot (C MuJoCo replay)"),
+                           (f"{toolchain.simulator_name} (true pose)",
+                            "mjxbot (C MuJoCo replay)"),
                            f"{controller}: {describe_gains(chosen.gains, controller)}, "
                            f"{args.seconds:g} s per run")
         print(f"wrote {args.plot}")
