@@ -15,7 +15,7 @@ from matplotlib.collections import LineCollection
 from mjxbot import controllers, files, units
 from mjxbot.maps import Map
 
-STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e")
+STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e", "#9467bd")  # by state
 
 
 def draw_walls(ax, m: Map) -> None:
