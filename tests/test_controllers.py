@@ -29,7 +29,10 @@ EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
 
 
 def test_builtin_controllers_are_named_once():
+    from mjxbot import plots
+
     assert tuple(controllers.BUILTIN) == config.CONTROLLER_NAMES
+    assert len(plots.STATE_COLOURS) == len(controllers.STATE_NAMES)  # every state drawn
     for ctl in controllers.BUILTIN.values():
         assert ctl.check(ctl.defaults()) is None
         assert len(set(ctl.names)) == len(ctl.names)
