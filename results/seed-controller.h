@@ -1,9 +1,9 @@
 // PID gains tuned by mjxbot for the seed wall-follower (FSM + updatePID).
 // Generated from seed-controller.json; do not edit by hand.
-//   controller variant: seed
+//   controller: seed
 //   units: degrees of heading change per 100 ms cycle per mm (as in the seed)
-//   tuned with: mjxbot --engine mujoco --robots 64 --seconds 600 --seed 505 --p 0.14,0.2,0.28 --d 1.6,2,2.4 --i '' --clamp '' --json sweep.json --out seed-controller.json
-//   created: 2026-12-15T04:54:19+00:00
+//   tuned with: mjxbot tune --verify --verify-logs /tmp/seed-verify-logs --out results/seed-controller.json
+//   created: 2026-12-17T07:40:29+00:00
 //
 // Use in the seed's source (wanderAndAvoid.cpp): include this header, and in FSM::FSM()
 // replace "pGain = 0.02; iGain = 0; dGain = 2;" with "mjxbotApplyTunedGains();", or set
@@ -11,11 +11,11 @@
 #ifndef MJXBOT_TUNED_GAINS_H
 #define MJXBOT_TUNED_GAINS_H
 
-const double MJXBOT_P_GAIN = 0.2;
-const double MJXBOT_I_GAIN = 0.0;
-const double MJXBOT_D_GAIN = 2.0;
-const double MJXBOT_I_MIN = 0.0;  // integrator clamp (the seed leaves it at 0)
-const double MJXBOT_I_MAX = 0.0;
+const double MJXBOT_P_GAIN = 0.13958395845111357;
+const double MJXBOT_I_GAIN = 4.158248244894533e-06;
+const double MJXBOT_D_GAIN = 1.6680348755351515;
+const double MJXBOT_I_MIN = -1.0;  // integrator clamp (the seed leaves it at 0)
+const double MJXBOT_I_MAX = 1.0;
 
 // Sets the seed's PID globals (declared in wanderAndAvoid.cpp) to the tuned values.
 #define mjxbotApplyTunedGains() \
