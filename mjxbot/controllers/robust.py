@@ -16,6 +16,10 @@ FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions an
   filtered reading's change, so the 20 mm raster's jitter on angled walls does not kick
   the heading. Each side has its own PID state, primed on the first cycle of a wall (no
   derivative kick), with a working symmetric integrator clamp ``i_max``.
+- **The wall's angle.** Where the side sonar (+-90 deg) and the oblique one (+-50 deg)
+  both see one straight wall, their hits give its angle to the heading, and so the rate
+  the reading changes at; ``angle_weight`` blends that rate (no lag, two rays) with the
+  filtered one.
 - **Capture without overshoot.** The proportional term sees the distance error clamped
   to +-``capture_mm``: a wall found 1 m away is approached at the rate where the
   derivative balances that clamped term (about ``p * capture_mm / d`` mm a cycle), not
