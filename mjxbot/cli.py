@@ -198,7 +198,8 @@ def build_parser() -> Parser:
                       help=HELP["relative_error"])
     tune.add_argument("--grid-offsets", type=positive_int, help=HELP["grid_offsets"])
     tune.add_argument("--start-gains", metavar="GAINS",
-                      help="where the search starts: 'seed' (default) or a gains file")
+                      help="where the search starts: the controller's defaults (for the seed "
+                           "controller 'seed', its gains), 'defaults' or a gains file")
     tune.add_argument("--eval-robots", type=positive_int, help=HELP["eval_robots"])
     tune.add_argument("--eval-seconds", type=positive_float, help=HELP["eval_seconds"])
     tune.add_argument("--eval-target", type=positive_float, metavar="FRACTION",
