@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Controllers side by side: each entry (a gains file, or CONTROLLER:seed|defaults) on the
 same maps, robots, starts and random draws, with every ratio to the first entry paired
-over the robots (95 % bootstrap intervals) and each entry's stuck rate (Wilson interval).
+over the robots (95 % bootstrap intervals; of the means over all robots and over those
+never stuck) and each entry's stuck rate (Wilson interval).
 
     python scripts/compare_controllers.py --maps map1,map2,map3 --robots 64 --seconds 600 \\
         seed:seed results/seed-controller.json results/robust-controller.json --json out.json
@@ -63,8 +64,9 @@ def summarize(entries, loaded, results: list[dict]) -> dict:
             for name in METRICS:
                 values = np.asarray(res[name][i], np.float64)
                 row["metrics"][name] = {
-                    "mean": stats.robust(values, res["stuck"][i])["mean"],
-                    "ratio": stats.paired_ratio(base[name][i], values)}
+                    **stats.robust(values, res["stuck"][i]),
+                    "ratio": stats.ratio_row(base[name][i], values, base["stuck"][i],
+                                             res["stuck"][i])}
             rows.append(row)
         maps[m.name] = rows
     return maps
@@ -72,12 +74,14 @@ def summarize(entries, loaded, results: list[dict]) -> dict:
 
 def print_table(maps: dict, robots: int, seconds: float) -> None:
     print(f"{robots} robots per map, {seconds:g} s, the same starts and draws for every "
-          "entry; ratio to the first entry [95 %], paired bootstrap over robots")
+          "entry; ratio of the means to the first entry's [95 %], and of the means over "
+          "the robots never stuck; paired bootstrap over robots")
     for name, rows in maps.items():
         print(f"{name}")
         for row in rows:
             cells = "  ".join(
-                f"{LABELS[k]} {v['mean']:.3g} ({stats.fmt_interval(v['ratio'])})"
+                f"{LABELS[k]} {v['mean']:.3g} ({stats.fmt_interval(v['ratio']['mean'])}; "
+                f"never stuck {stats.fmt_interval(v['ratio']['moving_mean'])})"
                 if v["mean"] is not None else f"{LABELS[k]} -"
                 for k, v in row["metrics"].items())
             print(f"  {row['entry']}: stuck {stats.fmt_rate(row['stuck'])}, failed "
