@@ -45,7 +45,7 @@ SURFACE_REACH_M = 1.35  # true distances matter up to twice the setpoint + offse
 MAX_INDEXED = 1024  # the most solids or surfaces listed for one coarse cell
 FREE_CELL_M = 0.1  # free-space cell; coarser for large maps
 MAX_FREE_CELLS = 1_000_000  # free-space cells per map at most
-MAX_GRID_CELLS = 50_000_000  # Stage cells per map, a byte each: about 140 m x 140 m
+MAX_GRID_CELLS = 110_000_000  # Stage cells per map, a byte each: about 210 m x 210 m
 MAX_FREE_POINTS = 4096
 START_MODES = ("free", "map")
 

@@ -106,3 +106,13 @@ def test_memory_per_map_is_stated():
     assert info["bytes"] == g.nbytes == held
     assert info["field_bytes"] == w.field.nbytes
     assert info["index_bytes"] == w.solid_index.nbytes + w.surface_index.nbytes
+
+
+def test_a_map_too_large_for_memory_is_refused_in_one_line(tmp_path):
+    path = tmp_path / "huge.mjxmap"
+    path.write_text("mjxbot-map 1\nname: huge\nstart: 1000 1000 0\n"
+                    "wall: 0 0 250000 0\nwall: 0 0 0 250000\n")  # 250 m x 250 m
+    with pytest.raises(InputError) as err:
+        world.geometry(maps.load_map(str(path)))
+    assert "million cells, more than 110 million" in str(err.value)
+    assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
