@@ -4,7 +4,6 @@ controller adds to the seed's FSM (stall recovery, capture, derivative filter)."
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from toolcheck import program_or_skip
 
 from mjxbot import aria_header, cli, config, controllers, gains
 from mjxbot.controllers import (
@@ -165,9 +165,7 @@ def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
     header = aria_header.aria_header(loaded, "robust.json")
     for name, value in values.items():
         assert f"#define MJXBOT_{name.upper()} {float(value)!r}" in header
-    gxx = shutil.which("g++")
-    if gxx is None:
-        pytest.skip("g++ is not on PATH: the header cannot be compiled into robustFollow.cpp")
+    gxx = program_or_skip("g++", "the header cannot be compiled into robustFollow.cpp")
     (tmp_path / "robust.h").write_text(header)
     exe = tmp_path / "harness"
     subprocess.run([gxx, "-std=c++17", f'-DMJXBOT_GAINS_HEADER="{tmp_path / "robust.h"}"',
