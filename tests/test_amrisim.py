@@ -60,8 +60,8 @@ def _amrisim_or_skip() -> tools.Toolchain:
     try:
         return tools.find(simulator="amrisim")
     except InputError as err:
-        if os.environ.get("MJXBOT_REQUIRE_MOBILESIM") == "1":
-            pytest.fail(f"MJXBOT_REQUIRE_MOBILESIM=1 but {err}")
+        if os.environ.get("MJXBOT_REQUIRE_AMRISIM") == "1":
+            pytest.fail(f"MJXBOT_REQUIRE_AMRISIM=1 but {err}")
         pytest.skip(f"no AMRISim here ({err})")
 
 
