@@ -2,7 +2,7 @@
 
 The seed's five states, sectors and thresholds stay as they are (WANDER, FOLLOW_WALL_LEFT,
 FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions and
-``rand()`` calls); three things change:
+``rand()`` calls); what changes is how it follows a wall and what it does when stalled:
 
 - **Stall recovery** (a sixth state, RECOVER). ARIA reports a stall when the robot could
   not move as commanded; after ``stall_cycles`` stalled cycles in a row the robot backs
