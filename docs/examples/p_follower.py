@@ -28,7 +28,6 @@ class State(NamedTuple):
 
 class PFollower(Controller):
     name = "p_follower"
-    description = "follow the nearer wall with a P term; turn on the spot at obstacles"
     parameters = (
         Parameter("p", 0.1, (0.0, 5.0), (0.01, 1.0),
                   unit="deg of heading change per cycle per mm of error"),

@@ -150,7 +150,6 @@ class Controller:
     """A controller: its name, parameters, state and one pure cycle (see the module)."""
 
     name: str = ""
-    description: str = ""
     parameters: tuple[Parameter, ...] = ()
     fsm: FsmParams = FsmParams()
     cpp_source: str | None = None  # its C++ twin in mjxbot/aria_cpp/, if it has one

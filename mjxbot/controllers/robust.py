@@ -179,8 +179,6 @@ def _recover(params: Params, state: RobustState, obs: Observation):
 
 class RobustController(Controller):
     name = "robust"
-    description = ("the seed's FSM with stall recovery, a filtered derivative and a "
-                   "clamped capture")
     parameters = PARAMETERS
     cpp_source = "robustFollow.cpp"
     cpp_define = "MJXBOT_ROBUST"

@@ -272,9 +272,6 @@ class SeedController(Controller):
         if variant not in ("seed", "fixed"):
             raise ValueError(variant)
         self.variant = self.name = variant
-        self.description = ("the report's FSM and PID, quirks kept" if variant == "seed" else
-                            "the report's FSM with the PID repaired (per-side state, no "
-                            "derivative kick, working integrator)")
         self.cpp_source = "wanderAndAvoid.cpp" if variant == "seed" else "fixedFollow.cpp"
         self.cpp_define = None if variant == "seed" else "MJXBOT_FIXED"
 
