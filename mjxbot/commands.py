@@ -84,7 +84,7 @@ def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
     return chosen, name
 
 
-def describe_gains(values: controllers.Params, controller: str = "seed") -> str:
+def describe_gains(values: controllers.Params, controller: str) -> str:
     return controllers.get(controller).describe(values)
 
 
