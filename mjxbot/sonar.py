@@ -179,6 +179,7 @@ def _result(m: _March, max_range: float):
 # steps run in loops, not unrolled in Python: 8 unrolled steps took 4x the time of 8
 # looped ones on a CPU (XLA's fusion of the chain). docs/BENCHMARKS.md has the figures.
 FIRST_STEPS = 8
+MARCH_MIN_RAYS = 4096  # smaller batches loop (`_loop`): the same ranges, a quicker compile
 STAGES = ((1 / 2, 8), (1 / 8, 16))
 TAIL_SHARE = 1 / 64
 TAIL_MIN = 32
@@ -223,14 +224,26 @@ def _march(field, max_range: float, ray: _Rays, first_steps: int = FIRST_STEPS,
     return _result(m, max_range)
 
 
+def _loop(field, max_range: float, ray: _Rays):
+    """Every ray stepped side by side until the last is done: the same steps as
+    `_march`, in one loop, which compiles in about half the time."""
+    step = functools.partial(_step, field, max_range)
+    m = jax.lax.while_loop(lambda s: jnp.any(_live(s)), lambda s: step(ray, s),
+                           _start(ray, max_range))
+    return _result(m, max_range)
+
+
 @functools.cache
 def _caster(max_range: float):
     """`cast` for rays (R,) with their own grids: batched (vmapped) calls march the rays
-    of the whole batch together (`_march`)."""
+    of the whole batch together (`_march`); batches under `MARCH_MIN_RAYS` rays, where
+    the march saves less than its compilation costs, take `_loop`."""
 
     def flat(field, offset, shape, origin, world_half_m, origins, headings):
-        return _march(field, max_range,
-                      _rays(offset, shape, origin, world_half_m, origins, headings))
+        ray = _rays(offset, shape, origin, world_half_m, origins, headings)
+        if headings.shape[0] < MARCH_MIN_RAYS:
+            return _loop(field, max_range, ray)
+        return _march(field, max_range, ray)
 
     @jax.custom_batching.custom_vmap
     def cast_rays(field, offset, shape, origin, world_half_m, origins, headings):

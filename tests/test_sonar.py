@@ -74,10 +74,12 @@ def test_the_march_reads_the_loops_ranges_in_the_generated_office(tmp_path):
     _compare([maps.load_map(str(path))], range(2))
 
 
-def test_overflowing_buffers_and_lone_calls_read_the_same():
+def test_overflowing_buffers_and_lone_calls_read_the_same(monkeypatch):
     """Rays along the walls take 50 to 250 steps: with buffers far too small for them
     (a 64th, then 2 rays at a time) the march still ends every ray where the loop does;
-    and unbatched, and under two vmaps, `cast` gives the loop's ranges too."""
+    and unbatched, and under two vmaps, `cast` gives the loop's ranges too (marched,
+    although these batches are small enough to loop)."""
+    monkeypatch.setattr(sonar, "MARCH_MIN_RAYS", 0)
     w = world.build([maps.load_map("map2")])
     field = jnp.asarray(w.field)
     grid = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios.grid)
