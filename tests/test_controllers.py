@@ -171,7 +171,7 @@ def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
     subprocess.run([gxx, "-std=c++17", f'-DMJXBOT_GAINS_HEADER="{tmp_path / "robust.h"}"',
                     "-I", str(ROOT / "tests" / "seed_cpp"), "-I",
                     str(ROOT / "mjxbot" / "aria_cpp"), "-o", str(exe),
-                    str(ROOT / "tests" / "seed_cpp" / "robust_harness.cpp")], check=True)
+                    str(ROOT / "tests" / "seed_cpp" / "twin_harness.cpp")], check=True)
     first = subprocess.run([str(exe), "1"], input="", capture_output=True, text=True,
                            check=True).stdout.splitlines()[0]
     compiled = {k: float(v) for k, v in (item.split("=") for item in first[2:].split())}

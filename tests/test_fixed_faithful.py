@@ -26,7 +26,7 @@ LIVE = {"p": 0.2, "i": 0.002, "d": 2.0, "i_min": -120.0, "i_max": 120.0}
 
 @pytest.fixture(scope="module")
 def harness(tmp_path_factory) -> Path:
-    return compile_harness(tmp_path_factory, "fixed_harness")
+    return compile_harness(tmp_path_factory, "fixed")
 
 
 @jax.jit

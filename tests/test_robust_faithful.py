@@ -2,7 +2,7 @@
 
 ``mjxbot/aria_cpp/robustFollow.cpp`` (the code `mjxbot mobilesim --controller robust` builds
 against the real ARIA) is compiled against the ARIA stand-in of ``tests/seed_cpp`` with
-``robust_harness.cpp``, which feeds it cycles from stdin; the same cycles go through
+``twin_harness.cpp``, which feeds it cycles from stdin; the same cycles go through
 `mjxbot.controllers.ROBUST.step` in one jitted `jax.lax.scan`. Both sides draw from glibc's
 ``rand()`` after the same ``srand``, so a branch that draws differently shows up as a
 difference. The cycles are the seed test's random regimes (every state and transition of
@@ -47,23 +47,25 @@ OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "backoff_speed_mm_s": 150.0, "recover_turn_deg": 45.0}
 
 
-def compile_harness(tmp_path_factory, name: str) -> Path:
-    """``tests/seed_cpp/NAME.cpp`` (a twin's harness) compiled against the ARIA stand-in."""
+def compile_harness(tmp_path_factory, twin: str) -> Path:
+    """``tests/seed_cpp/twin_harness.cpp`` for the ``twin`` ("robust" or "fixed")
+    compiled against the ARIA stand-in."""
     gxx = program_or_skip("g++", "the C++ twin cannot be compiled to compare the JAX "
                           "controller with it")
-    exe = tmp_path_factory.mktemp(name) / name
+    exe = tmp_path_factory.mktemp(twin) / f"{twin}_harness"
+    define = ["-DMJXBOT_FIXED"] if twin == "fixed" else []
     proc = subprocess.run(
-        [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", "-I", str(CPP_DIR), "-I",
-         str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / f"{name}.cpp")],
+        [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", *define, "-I", str(CPP_DIR), "-I",
+         str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / "twin_harness.cpp")],
         capture_output=True, text=True, check=False)
-    assert proc.returncode == 0, f"compiling {name} failed:\n{proc.stderr}"
+    assert proc.returncode == 0, f"compiling the {twin} harness failed:\n{proc.stderr}"
     assert "warning" not in proc.stderr, proc.stderr
     return exe
 
 
 @pytest.fixture(scope="module")
 def harness(tmp_path_factory) -> Path:
-    return compile_harness(tmp_path_factory, "robust_harness")
+    return compile_harness(tmp_path_factory, "robust")
 
 
 def with_stalls(seqs: dict, seed: int) -> dict:

@@ -1,0 +1,89 @@
+// Drives one of mjxbot's C++ twins (mjxbot/aria_cpp/robustFollow.cpp, or with -DMJXBOT_FIXED
+// fixedFollow.cpp, compiled as-is against the Aria.h stand-in) one cycle per input line,
+// for tests/test_robust_faithful.py and tests/test_fixed_faithful.py. Usage:
+//   twin_harness SRAND [NAME=VALUE]...   glibc's srand(SRAND) before the constructor, then
+//       the parameters given; stdin per cycle: 32 sonar ranges, x_mm, y_mm, th_deg, time_ms,
+//       stalled (0/1; the fixed controller does not look at stalls). Writes "P
+//       <parameters>", then per cycle "R <state> <vel> <deltaHeading>" and the twin's
+//       state: robust: <filtered left> <filtered right> <iState left> <iState right>
+//       <stallCount> <obstacleLeft> <recoverLeft>; fixed: <dState left> <dState right>
+//       <iState left> <iState right> <obstacleLeft>; then both: <startWanderX>
+//       <startWanderY> <wanderDistance> <left> <right> <front>.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "Aria.h"
+#ifdef MJXBOT_FIXED
+#include "fixedFollow.cpp"
+typedef FixedFSM Twin;
+#else
+#include "robustFollow.cpp"
+typedef RobustFSM Twin;
+#endif
+
+// The twin's own state after a cycle.
+static void printState(const Twin &fsm) {
+#ifdef MJXBOT_FIXED
+    printf(" %.17g %.17g %.17g %.17g %d", fsm.dState[0], fsm.dState[1], fsm.iState[0],
+           fsm.iState[1], fsm.obstacleLeft ? 1 : 0);
+#else
+    printf(" %.17g %.17g %.17g %.17g %d %d %d", fsm.filtered[0], fsm.filtered[1],
+           fsm.iState[0], fsm.iState[1], fsm.stallCount, fsm.obstacleLeft ? 1 : 0,
+           fsm.recoverLeft ? 1 : 0);
+#endif
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        fprintf(stderr, "usage: twin_harness SRAND [NAME=VALUE]...\n");
+        return 2;
+    }
+    srand(static_cast<unsigned>(strtoul(argv[1], NULL, 10)));
+    ArRobot robot;
+    Twin fsm;
+    fsm.setRobot(&robot);
+    for (int k = 2; k < argc; k++) {
+        char name[64];
+        double value;
+        if (sscanf(argv[k], "%63[^=]=%lf", name, &value) != 2 || !fsm.setParameter(name, value)) {
+            fprintf(stderr, "twin_harness: bad parameter '%s'\n", argv[k]);
+            return 2;
+        }
+    }
+    printf("P ");
+    fsm.printParameters(stdout);
+    printf("\n");
+    for (long cycle = 0;; cycle++) {
+        int ranges[ArRobot::NUM_SONAR];
+        int n = scanf("%d", &ranges[0]);
+        if (n == EOF) {
+            break;
+        }
+        for (int i = 1; i < ArRobot::NUM_SONAR; i++) {
+            n += scanf("%d", &ranges[i]);
+        }
+        double x, y, th;
+        long long timeMs;
+        int stalled;
+        n += scanf("%lf %lf %lf %lld %d", &x, &y, &th, &timeMs, &stalled);
+        if (n != ArRobot::NUM_SONAR + 5) {
+            fprintf(stderr, "twin_harness: cycle %ld is incomplete\n", cycle);
+            return 2;
+        }
+        for (int i = 0; i < ArRobot::NUM_SONAR; i++) {
+            robot.setSonarRange(i, ranges[i]);
+        }
+        robot.setPose(x, y, th);
+        robot.setStalled(stalled != 0);
+        ArTime::harnessNowMs() = timeMs;
+        ArActionDesired *desired = fsm.fire(ArActionDesired());
+        printf("R %d %.17g %.17g", static_cast<int>(fsm.currentState), desired->getVel(),
+               desired->getDeltaHeading());
+        printState(fsm);
+        printf(" %.17g %.17g %.17g %.17g %.17g %.17g\n", fsm.startWanderX, fsm.startWanderY,
+               fsm.wanderDistance, fsm.leftSonar, fsm.rightSonar, fsm.frontSonar);
+    }
+    return 0;
+}
