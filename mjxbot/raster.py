@@ -19,7 +19,8 @@ walls, are MobileSim's:
 
 `Raster` holds the occupied cells of one map as a boolean array over the cells of its
 bounding box, padded by `PAD_M`; `distance_field` gives each cell's Chebyshev distance to
-the nearest occupied cell, which lets a ray skip free space (`mjxbot.sonar`).
+the nearest occupied cell, which lets a ray skip free space (`mjxbot.sonar`); `FieldGrid`
+says where one map's distance field lies in a batch's flat array of them.
 """
 
 from __future__ import annotations
@@ -166,3 +167,12 @@ def distance_field(occupied: np.ndarray, cap: int = FIELD_CAP) -> np.ndarray:
         reach[:, 1:] |= grown[:, :-1]
         reach[:, :-1] |= grown[:, 1:]
     return field
+
+
+class FieldGrid(NamedTuple):
+    """Where one map's distance field lies in the batch's flat field array."""
+
+    offset: np.ndarray  # int32: index of cell (0, 0)
+    shape: np.ndarray  # (2,) int32: cells along x and y
+    origin: np.ndarray  # (2,) int32: Stage cell index of cell (0, 0)
+    world_half_m: np.ndarray = np.float32(np.inf)  # half the side of Stage's whole grid

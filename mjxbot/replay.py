@@ -41,7 +41,7 @@ class Replay:
         """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key as
         the batch does; ``engine`` computes the contacts (`mjxbot.engines`)."""
         self.cfg = cfg
-        self.world = jax.tree.map(jnp.asarray, world.build([m]))
+        self.world, _ = world.one_map(m)
         self.map_index = jnp.zeros(1, jnp.int32)
         self.gains = jax.tree.map(lambda v: jnp.full(1, v, jnp.float32), gains)
         self.rb = robot.build(cfg.physics)

@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import aria, controllers, geometry, metrics, motion, robot, sonar, units, world
+from mjxbot import aria, controllers, metrics, motion, robot, sonar, units, world
 from mjxbot import peoplebot as pb
 from mjxbot.config import CONTROL_PERIOD_S
 
@@ -38,9 +38,6 @@ with contextlib.redirect_stdout(io.StringIO()):  # MJX prints when warp is absen
     from mujoco import mjx
 
 PERIOD_S = CONTROL_PERIOD_S
-# Solids given the exact tests each cycle (the nearest to the robot): a robot touches few;
-# a crowded cell lists hundreds.
-NEAREST_SOLIDS = 32
 
 
 class MobileSimTiming(NamedTuple):
@@ -121,8 +118,8 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
     still = aria.initial_command()
     queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
     zeros = jnp.zeros(2, jnp.float32)
-    solids, _ = nearest_solids(surroundings(w, scn, pose[0], pose[1]), pose)
-    clearance = clearance_mm(solids, pose, separations(solids, pose))
+    solids, _ = world.nearest_solids(world.surroundings(w, scn, pose[0], pose[1]), pose)
+    clearance = world.clearance_mm(solids, pose, world.separations(solids, pose))
     carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
                   early=jnp.bool_(False), move=Move(pose, pose, zeros, clearance),
                   odom=jnp.zeros(3, jnp.float32), clearance_mm=clearance, key=k_run,
@@ -138,87 +135,6 @@ def observe(odom, sonar_mm, cycle, stalled,
     return controllers.Observation(
         sonar_mm=sonar_mm, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
         time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32), stalled=stalled)
-
-
-class Surroundings(NamedTuple):
-    """The solids and surfaces near a robot (from its map's index)."""
-
-    lo: jnp.ndarray  # (Ks, 2) solid boxes
-    hi: jnp.ndarray
-    solid: jnp.ndarray  # (Ks,) bool: a real solid, not padding
-    a: jnp.ndarray  # (Kf, 2) surface segments
-    b: jnp.ndarray
-    radius: jnp.ndarray  # (Kf,)
-    surface: jnp.ndarray  # (Kf,) bool
-
-
-def surroundings(w: world.World, scn: world.Scenario, x, y) -> Surroundings:
-    row = world.index_row(scn, x, y)
-    solids, surfaces = w.solid_index[row], w.surface_index[row]
-    s, f = jnp.maximum(solids, 0), jnp.maximum(surfaces, 0)
-    return Surroundings(w.solids.lo[s], w.solids.hi[s], solids >= 0,
-                        w.surfaces.a[f], w.surfaces.b[f], w.surfaces.radius[f], surfaces >= 0)
-
-
-def nearest_solids(near: Surroundings, pose) -> tuple[Surroundings, jnp.ndarray]:
-    """The `NEAREST_SOLIDS` solids nearest the robot's centre at ``pose`` (box distance),
-    which get the exact tests; and whether more than that many lie within the robot's
-    radius, so that one it touches may have been left out (counted as an overflow)."""
-    if near.lo.shape[0] <= NEAREST_SOLIDS:
-        return near, jnp.bool_(False)
-    gap = jnp.maximum(jnp.maximum(near.lo - pose[:2], pose[:2] - near.hi), 0.0)
-    d = jnp.where(near.solid, jnp.hypot(gap[:, 0], gap[:, 1]), jnp.inf)
-    _, pick = jax.lax.top_k(-d, NEAREST_SOLIDS)
-    crowded = jnp.sum(d <= world.turning_radius_m()) > NEAREST_SOLIDS
-    return near._replace(lo=near.lo[pick], hi=near.hi[pick], solid=near.solid[pick]), crowded
-
-
-def separations(near: Surroundings, pose):
-    """The separating-axis separation (m) of the robot at ``pose`` and each nearby solid
-    (`geometry.polygon_box_separation`; inf where there is none)."""
-    outline = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), *pose)
-    return jnp.where(near.solid,
-                     geometry.footprint_box_separations(outline, near.lo, near.hi), jnp.inf)
-
-
-def clearance_mm(near: Surroundings, pose, seps):
-    """The gap (mm) between the robot at ``pose`` and the nearest solid (negative: the
-    depth of an overlap), exact for the two solids whose separations ``seps`` are least;
-    gaps beyond the solids' reach (`world.REACH_M`) read as that reach."""
-    outline = geometry.transform(jnp.asarray(world.footprint_m(), jnp.float32), *pose)
-    _, two = jax.lax.top_k(-seps, min(2, seps.shape[0]))
-    exact = geometry.footprint_box_gaps(outline, near.lo[two], near.hi[two])
-    gap = jnp.min(jnp.where(jnp.isfinite(seps[two]), exact, jnp.inf))
-    return units.m_to_mm(jnp.minimum(gap, world.REACH_M))
-
-
-def true_distances(near: Surroundings, pose):
-    """The distances (mm) from the side transducers (sonars 0 and 7) at ``pose`` to the
-    nearest of the map's lines and points: what the metrics call true distances."""
-    origins, _ = sonar.transducer_poses(pose[0], pose[1], pose[2])
-
-    def side_mm(index):
-        d = jax.vmap(geometry.point_segment_distance, in_axes=(None, 0, 0))(
-            origins[index], near.a, near.b)
-        d = jnp.maximum(d - near.radius, 0.0)
-        return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
-
-    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR)
-
-
-def ground_truth(near: Surroundings, pose):
-    """What the metrics measure from a true pose: the true distances (mm) of both sides
-    and the clearance (mm)."""
-    left, right = true_distances(near, pose)
-    solids, _ = nearest_solids(near, pose)
-    return left, right, clearance_mm(solids, pose, separations(solids, pose))
-
-
-def outside_map(pose, bounds):
-    """Whether the robot's centre is beyond the map's bounds (by the margin): a metric, as
-    MobileSim lets a robot drive on past its map into an empty world."""
-    x, y, m = pose[0], pose[1], metrics.LEFT_MAP_MARGIN_M
-    return (x < bounds[0] - m) | (y < bounds[1] - m) | (x > bounds[2] + m) | (y > bounds[3] + m)
 
 
 def _failure(pose, vel, clearance_mm):
@@ -280,22 +196,22 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
         odom[2], vel, PERIOD_S, cfg.limits)
     target = motion.move(pose, vel_next, PERIOD_S)
 
-    near = surroundings(w, scn, pose[0], pose[1])
-    solids, crowded = nearest_solids(near, target)
-    seps = separations(solids, target)
+    near = world.surroundings(w, scn, pose[0], pose[1])
+    solids, crowded = world.nearest_solids(near, target)
+    seps = world.separations(solids, target)
     slots, missed = robot.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
-    true_left_mm, true_right_mm = true_distances(near, pose)
+    true_left_mm, true_right_mm = world.true_distances(near, pose)
     record = metrics.CycleRecord(
         mode=ctl.mode(carry.fsm), readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
         turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed | crowded,
         failure=_failure(pose, vel, clearance), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
-                        units.rad_to_deg(pose[2])]), outside=outside_map(pose, scn.bounds))
+                        units.rad_to_deg(pose[2])]), outside=world.outside_map(pose, scn.bounds))
     acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, ctl.fsm.follow_wall_distance_mm)
 
-    move = Move(pose, target, vel_next, clearance_mm(solids, target, seps))
+    move = Move(pose, target, vel_next, world.clearance_mm(solids, target, seps))
     carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
                   clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
@@ -344,16 +260,12 @@ class BatchState(NamedTuple):
     touched: jnp.ndarray  # (B,) bool
 
 
-def _robot_scenarios(w: world.World, map_index) -> world.Scenario:
-    return jax.tree.map(lambda a: a[map_index], w.scenarios)
-
-
 @functools.partial(jax.jit, static_argnames=("cfg",))
 def start(cfg: SimConfig, w: world.World, map_index, keys, poses=None,
           srands=None) -> BatchState:
     """Robots at their start poses, standing still: ``poses`` (B, 3) where given (rows of
     NaN: none), else drawn from their keys; ``srands`` (B,) seed their ``rand()``."""
-    scn = _robot_scenarios(w, map_index)
+    scn = world.scenario(w, map_index)
     carry, touched = jax.vmap(functools.partial(init, cfg, w))(scn, keys, poses, srands)
     return BatchState(carry, touched)
 
@@ -365,7 +277,7 @@ def advance_batch(cfg: SimConfig, physics: Physics, w: world.World, map_index,
     Gains, maps and the number of cycles are traced: changing them never recompiles.
     `advance` is this function jitted, with the state donated.
     """
-    scn = _robot_scenarios(w, map_index)
+    scn = world.scenario(w, map_index)
 
     def one(scn, gains, carry, touched):
         def body(_, s):
@@ -386,7 +298,7 @@ advance = jax.jit(advance_batch, static_argnames=("cfg",), donate_argnames=("sta
 def step_mjx(cfg: SimConfig, physics: Physics, w: world.World, map_index,
              gains: controllers.Params, carry: Carry, touched):
     """One cycle of every robot with MJX's contacts, and its trace."""
-    scn = _robot_scenarios(w, map_index)
+    scn = world.scenario(w, map_index)
 
     def one(scn, gains, carry, touched):
         carry, act, info = cycle(cfg, w, scn, gains, carry, touched)
@@ -400,7 +312,7 @@ def cycle_batch(cfg: SimConfig, w: world.World, map_index, gains: controllers.Pa
                 carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
     """One cycle of every robot of a batch, for an engine that computes the contacts
     outside the jitted program (`engines.MujocoEngine`)."""
-    scn = _robot_scenarios(w, map_index)
+    scn = world.scenario(w, map_index)
     return jax.vmap(functools.partial(cycle, cfg, w))(scn, gains, carry, touched)
 
 

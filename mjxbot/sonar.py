@@ -29,22 +29,12 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from mjxbot import peoplebot as pb
 from mjxbot import units
-from mjxbot.raster import RES_M
+from mjxbot.raster import RES_M, FieldGrid
 
 MAX_ITERATIONS = 2048  # a bound no ray reaches: <= 2 steps per cell crossed within 5 m
-
-
-class Grid(NamedTuple):
-    """Where one map's distance field lies in the batch's flat field array."""
-
-    offset: jnp.ndarray  # int32: index of cell (0, 0)
-    shape: jnp.ndarray  # (2,) int32: cells along x and y
-    origin: jnp.ndarray  # (2,) int32: Stage cell index of cell (0, 0)
-    world_half_m: jnp.ndarray = np.float32(np.inf)  # half the side of Stage's whole grid
 
 
 def transducer_poses(x, y, th):
@@ -68,12 +58,12 @@ class _Rays(NamedTuple):
     inv_dy: jnp.ndarray
     step_x: jnp.ndarray  # int32: +-1, the cell step along x
     step_y: jnp.ndarray
-    offset: jnp.ndarray  # int32: its map's grid (`Grid`)
+    offset: jnp.ndarray  # int32: its map's grid (`FieldGrid`)
     nx: jnp.ndarray
     ny: jnp.ndarray
     i0: jnp.ndarray
     j0: jnp.ndarray
-    world_half_m: jnp.ndarray  # half the side of Stage's whole grid (`Grid`)
+    world_half_m: jnp.ndarray  # half the side of Stage's whole grid (`FieldGrid`)
 
 
 class _March(NamedTuple):
@@ -265,19 +255,19 @@ def _caster(max_range: float):
     return cast_rays
 
 
-def cast(field, grid: Grid, origins, headings, max_range: float):
+def cast(field, grid: FieldGrid, origins, headings, max_range: float):
     """Distance (m) along each ray (R,) to the first occupied cell; inf when none is
     entered within ``max_range``, the ray leaves the grid or starts outside Stage's.
     ``field`` is the flat uint8 distance field of all maps. Under `jax.vmap`, the rays of
     the whole batch are marched together (`_march`); the ranges are `cast_loop`'s."""
     rays = headings.shape[0]
-    dtypes = (jnp.int32, jnp.int32, jnp.int32, jnp.float32)  # Grid's fields
+    dtypes = (jnp.int32, jnp.int32, jnp.int32, jnp.float32)  # FieldGrid's fields
     per_ray = [jnp.broadcast_to(jnp.asarray(a, dtype), (rays, *jnp.shape(a)))
                for a, dtype in zip(grid, dtypes)]
     return _caster(float(max_range))(field, *per_ray, origins, headings)
 
 
-def cast_loop(field, grid: Grid, origins, headings, max_range: float):
+def cast_loop(field, grid: FieldGrid, origins, headings, max_range: float):
     """`cast` as one loop of every ray side by side until the longest is done (vmapped:
     the batch's longest): the reference the march is tested and timed against."""
     res = jnp.float32(RES_M)
@@ -349,7 +339,7 @@ def cast_loop(field, grid: Grid, origins, headings, max_range: float):
     return jnp.where(hit & (t < max_range), t, jnp.inf)
 
 
-def measure(field, grid: Grid, origins, headings, key: jax.Array,
+def measure(field, grid: FieldGrid, origins, headings, key: jax.Array,
             noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM) -> jnp.ndarray:
     """All 32 sonar ranges in whole mm, from the transducers' world poses (SI)."""
     hit_m = cast(field, grid, origins, headings, units.mm_to_m(pb.SONAR_MAX_RANGE_MM))

@@ -18,7 +18,12 @@ Per map (`MapGeometry`, NumPy, built once):
 
 `build` lays the maps of a batch end to end in flat arrays (`World`), so maps of very
 different sizes batch together without padding each to the largest; a robot's `Scenario`
-says where its map's part of each array lies.
+says where its map's part of each array lies (its distance field's: a `raster.FieldGrid`,
+which the sonar casts through); `one_map` is the world of a single map.
+
+The world's queries (JAX, per robot) are here too: the solids and surfaces around a pose
+(`surroundings`), the nearest solids and the robot's separation and clearance from them,
+the true distances of its sides, and whether it has left its map.
 """
 
 from __future__ import annotations
@@ -32,8 +37,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbot import geometry as geo
+from mjxbot import metrics, raster, sonar, units
 from mjxbot import peoplebot as pb
-from mjxbot import raster, sonar, units
 from mjxbot.errors import InputError
 from mjxbot.maps import MAX_STARTS, Map
 
@@ -47,6 +52,9 @@ FREE_CELL_M = 0.1  # free-space cell; coarser for large maps
 MAX_FREE_CELLS = 1_000_000  # free-space cells per map at most
 MAX_GRID_CELLS = 110_000_000  # Stage cells per map, a byte each: about 210 m x 210 m
 MAX_FREE_POINTS = 4096
+# Solids given the exact tests each cycle (the nearest to the robot): a robot touches few;
+# a crowded cell lists hundreds.
+NEAREST_SOLIDS = 32
 START_MODES = ("free", "map")
 
 
@@ -318,7 +326,7 @@ def geometry(m: Map) -> MapGeometry:
 class Scenario(NamedTuple):
     """One map's small per-map arrays (stacked with a leading map axis in `World`)."""
 
-    grid: sonar.Grid  # where its distance field lies in `World.field`
+    grid: raster.FieldGrid  # where its distance field lies in `World.field`
     index_origin: jnp.ndarray  # (2,) m
     index_shape: jnp.ndarray  # (2,) int32
     index_offset: jnp.ndarray  # int32: its first row in the index tables
@@ -357,8 +365,8 @@ def _scenario(m: Map, g: MapGeometry, offsets: tuple[int, int, int, int]) -> Sce
     points[: len(free)] = free
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
     return Scenario(
-        grid=sonar.Grid(np.int32(field_offset), np.array(g.field.shape, np.int32),
-                        np.array(g.grid.origin, np.int32), np.float32(g.grid.half)),
+        grid=raster.FieldGrid(np.int32(field_offset), np.array(g.field.shape, np.int32),
+                              np.array(g.grid.origin, np.int32), np.float32(g.grid.half)),
         index_origin=g.index.origin, index_shape=np.array(g.index.shape, np.int32),
         index_offset=np.int32(index_offset), solid_offset=np.int32(solid_offset),
         surface_offset=np.int32(surface_offset),
@@ -407,6 +415,17 @@ def build(maps: list[Map]) -> World:
                                       for g, o in zip(geometries, offsets)]))
 
 
+def scenario(w: World, map_index) -> Scenario:
+    """The scenario of map ``map_index`` of the world (an array of indices: one per robot)."""
+    return jax.tree.map(lambda a: a[map_index], w.scenarios)
+
+
+def one_map(m: Map) -> tuple[World, Scenario]:
+    """The world of one map, as JAX arrays, and that map's scenario."""
+    w = jax.tree.map(jnp.asarray, build([m]))
+    return w, scenario(w, 0)
+
+
 def index_row(scn: Scenario, x, y):
     """The row of the index tables for a robot at (x, y) m (JAX)."""
     cell = jnp.floor((jnp.stack([x, y]) - scn.index_origin) / INDEX_CELL_M).astype(jnp.int32)
@@ -425,6 +444,89 @@ def sample_start(scn: Scenario, key: jax.Array, mode: str = "free") -> jnp.ndarr
     heading = jax.random.uniform(k_heading, (), minval=-jnp.pi, maxval=jnp.pi)
     xy = scn.free_points[index] + jitter
     return jnp.concatenate([xy, heading[None]])
+
+
+# --- queries (JAX): what lies around a robot ------------------------------------------
+
+class Surroundings(NamedTuple):
+    """The solids and surfaces near a robot (from its map's index)."""
+
+    lo: jnp.ndarray  # (Ks, 2) solid boxes
+    hi: jnp.ndarray
+    solid: jnp.ndarray  # (Ks,) bool: a real solid, not padding
+    a: jnp.ndarray  # (Kf, 2) surface segments
+    b: jnp.ndarray
+    radius: jnp.ndarray  # (Kf,)
+    surface: jnp.ndarray  # (Kf,) bool
+
+
+def surroundings(w: World, scn: Scenario, x, y) -> Surroundings:
+    row = index_row(scn, x, y)
+    solids, surfaces = w.solid_index[row], w.surface_index[row]
+    s, f = jnp.maximum(solids, 0), jnp.maximum(surfaces, 0)
+    return Surroundings(w.solids.lo[s], w.solids.hi[s], solids >= 0,
+                        w.surfaces.a[f], w.surfaces.b[f], w.surfaces.radius[f], surfaces >= 0)
+
+
+def nearest_solids(near: Surroundings, pose) -> tuple[Surroundings, jnp.ndarray]:
+    """The `NEAREST_SOLIDS` solids nearest the robot's centre at ``pose`` (box distance),
+    which get the exact tests; and whether more than that many lie within the robot's
+    radius, so that one it touches may have been left out (counted as an overflow)."""
+    if near.lo.shape[0] <= NEAREST_SOLIDS:
+        return near, jnp.bool_(False)
+    gap = jnp.maximum(jnp.maximum(near.lo - pose[:2], pose[:2] - near.hi), 0.0)
+    d = jnp.where(near.solid, jnp.hypot(gap[:, 0], gap[:, 1]), jnp.inf)
+    _, pick = jax.lax.top_k(-d, NEAREST_SOLIDS)
+    crowded = jnp.sum(d <= turning_radius_m()) > NEAREST_SOLIDS
+    return near._replace(lo=near.lo[pick], hi=near.hi[pick], solid=near.solid[pick]), crowded
+
+
+def separations(near: Surroundings, pose):
+    """The separating-axis separation (m) of the robot at ``pose`` and each nearby solid
+    (`geometry.polygon_box_separation`; inf where there is none)."""
+    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
+    return jnp.where(near.solid,
+                     geo.footprint_box_separations(outline, near.lo, near.hi), jnp.inf)
+
+
+def clearance_mm(near: Surroundings, pose, seps):
+    """The gap (mm) between the robot at ``pose`` and the nearest solid (negative: the
+    depth of an overlap), exact for the two solids whose separations ``seps`` are least;
+    gaps beyond the solids' reach (`REACH_M`) read as that reach."""
+    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
+    _, two = jax.lax.top_k(-seps, min(2, seps.shape[0]))
+    exact = geo.footprint_box_gaps(outline, near.lo[two], near.hi[two])
+    gap = jnp.min(jnp.where(jnp.isfinite(seps[two]), exact, jnp.inf))
+    return units.m_to_mm(jnp.minimum(gap, REACH_M))
+
+
+def true_distances(near: Surroundings, pose):
+    """The distances (mm) from the side transducers (sonars 0 and 7) at ``pose`` to the
+    nearest of the map's lines and points: what the metrics call true distances."""
+    origins, _ = sonar.transducer_poses(pose[0], pose[1], pose[2])
+
+    def side_mm(index):
+        d = jax.vmap(geo.point_segment_distance, in_axes=(None, 0, 0))(
+            origins[index], near.a, near.b)
+        d = jnp.maximum(d - near.radius, 0.0)
+        return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
+
+    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR)
+
+
+def ground_truth(near: Surroundings, pose):
+    """What the metrics measure from a true pose: the true distances (mm) of both sides
+    and the clearance (mm)."""
+    left, right = true_distances(near, pose)
+    solids, _ = nearest_solids(near, pose)
+    return left, right, clearance_mm(solids, pose, separations(solids, pose))
+
+
+def outside_map(pose, bounds):
+    """Whether the robot's centre is beyond the map's bounds (by the margin): a metric, as
+    MobileSim lets a robot drive on past its map into an empty world."""
+    x, y, m = pose[0], pose[1], metrics.LEFT_MAP_MARGIN_M
+    return (x < bounds[0] - m) | (y < bounds[1] - m) | (x > bounds[2] + m) | (y > bounds[3] + m)
 
 
 def _check_size(m: Map, bounds: tuple[float, float, float, float]) -> None:

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import maps, sim, world
+from mjxbot import maps, world
 from mjxbot.errors import InputError
 
 
@@ -91,7 +91,7 @@ def test_maps_of_different_sizes_batch_without_padding_to_the_largest():
     assert w.scenarios.grid.offset.tolist() == [0, sizes[0]]
     # Each map keeps its own results in a mixed batch.
     scn = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios)
-    near = sim.surroundings(jax.tree.map(jnp.asarray, w), scn, 0.3, 4.0)
+    near = world.surroundings(jax.tree.map(jnp.asarray, w), scn, 0.3, 4.0)
     assert int(near.solid.sum()) == 1  # map1's left wall only
 
 

@@ -19,7 +19,7 @@ HEADER = "# mjxbot-mobilesim-probe 1"
 
 def poses(m: maps.Map, n: int, seed: int) -> np.ndarray:
     """``n`` poses (whole mm and degrees) drawn from the map's free space."""
-    scn = jax.tree.map(lambda a: jnp.asarray(a)[0], world.build([m]).scenarios)
+    _, scn = world.one_map(m)
     keys = jax.random.split(jax.random.key(seed), n)
     drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
     return np.stack([np.rint(units.m_to_mm(drawn[:, 0])), np.rint(units.m_to_mm(drawn[:, 1])),
@@ -70,8 +70,7 @@ def load(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 def ranges(m: maps.Map, pose_mm_deg: np.ndarray) -> np.ndarray:
     """mjxbot's noise-free ranges (N, 24) of the simulated transducers at the poses."""
-    w = jax.tree.map(jnp.asarray, world.build([m]))
-    scn = jax.tree.map(lambda a: a[0], w.scenarios)
+    w, scn = world.one_map(m)
 
     def one(p):
         origins, headings = sonar.transducer_poses(units.mm_to_m(p[0]), units.mm_to_m(p[1]),

@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import NamedTuple
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import controllers, metrics, sim, units, world
+from mjxbot import controllers, metrics, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
@@ -193,13 +192,13 @@ def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
 @functools.partial(jax.jit, static_argnames=("setpoint_mm",))
 def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
            setpoint_mm: float) -> dict:
-    scn = jax.tree.map(lambda a: a[0], w.scenarios)
+    scn = world.scenario(w, 0)
 
     def truth(pose):
-        return sim.ground_truth(sim.surroundings(w, scn, pose[0], pose[1]), pose)
+        return world.ground_truth(world.surroundings(w, scn, pose[0], pose[1]), pose)
 
     left, right, clearance = jax.vmap(truth)(qpos)
-    outside = jax.vmap(sim.outside_map, in_axes=(0, None))(qpos, scn.bounds)
+    outside = jax.vmap(world.outside_map, in_axes=(0, None))(qpos, scn.bounds)
     record = record._replace(true_left_mm=left, true_right_mm=right, clearance_mm=clearance,
                              outside=outside)
     return metrics.over_cycles(record, stalled, setpoint_mm, CONTROL_PERIOD_S)
@@ -208,7 +207,7 @@ def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
 def score(log: RunLog, m: Map) -> dict:
     """mjxbot's metrics of a MobileSim run on map ``m``."""
     record, qpos, stalled = records(log)
-    w = jax.tree.map(jnp.asarray, world.build([m]))
+    w, _ = world.one_map(m)
     out = _score(w, record, qpos, stalled,
                  setpoint_mm=controllers.FsmParams().follow_wall_distance_mm)
     return {k: np.asarray(v) for k, v in jax.device_get(out).items()}

@@ -15,7 +15,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from mjxbot import (
@@ -74,7 +73,7 @@ def choose_starts(m: maps.Map, n: int, seed: int) -> np.ndarray:
     in whole millimetres (as ARIA's map stores them)."""
     chosen = [tuple(p) for p in m.starts[:n]]
     if len(chosen) < n:
-        scn = jax.tree.map(lambda a: jnp.asarray(a)[0], world.build([m]).scenarios)
+        _, scn = world.one_map(m)
         keys = jax.random.split(jax.random.key(seed), n - len(chosen))
         drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
         chosen += [(units.m_to_mm(x), units.m_to_mm(y), units.rad_to_deg(th))
