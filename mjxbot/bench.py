@@ -54,32 +54,29 @@ PROCESS_VARIANTS = {
 
 
 def _batch(maps: list[Map], n: int, cfg: sim.SimConfig, engine: str, seed: int = 0):
+    """``n`` robots with the seed gains, spread over the maps, on the engine ``engine``:
+    the engine, the gains and the robots at their start poses."""
     ev = evaluate.Evaluator(maps, cfg, 1, engine)
     map_index = jnp.asarray(np.arange(n) % len(maps), jnp.int32)
     keys = jax.vmap(sim.robot_key, in_axes=(None, 0, 0))(seed, map_index, jnp.arange(n))
     gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), controllers.SEED_GAINS)
-    state = sim.start(cfg, ev.world, map_index, keys, jnp.full((n, 3), jnp.nan))
-    return ev, map_index, gains, state
+    chosen = engines.make(engine, ev.robot, cfg, ev.world, map_index)
+    return chosen, gains, chosen.start(keys, jnp.full((n, 3), jnp.nan))
 
 
 def measure(maps: list[Map], n: int, cfg: sim.SimConfig, cycles: int, repeats: int,
             engine: str = "auto") -> dict:
     """Throughput of ``n`` robots running ``cycles`` control cycles per call."""
-    ev, map_index, gains, state = _batch(maps, n, cfg, engine)
-    chosen = engines.make(engine, ev.robot, n)
-    memory = None
+    chosen, gains, state = _batch(maps, n, cfg, engine)
     began = time.perf_counter()
-    if chosen.name == "mjx":
-        args = (cfg, chosen.physics, ev.world, map_index, gains)
-        compiled = sim.advance.lower(*args, state, cycles).compile()
-        memory = compiled.memory_analysis()
-    state = chosen.advance(cfg, ev.world, map_index, gains, state, 1)
+    memory = chosen.memory_analysis(gains, state, cycles)
+    state = chosen.advance(gains, state, 1)
     jax.block_until_ready(state.touched)
     compile_s = time.perf_counter() - began
     times = []
     for _ in range(repeats + 1):  # the first run warms up
         began = time.perf_counter()
-        state = chosen.advance(cfg, ev.world, map_index, gains, state, cycles)
+        state = chosen.advance(gains, state, cycles)
         jax.block_until_ready(state.touched)
         times.append(time.perf_counter() - began)
     best = min(times[1:])

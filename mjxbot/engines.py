@@ -12,9 +12,14 @@ robot touches a slot:
   sensor reporting the deepest contact. The rollout returns to Python once a cycle.
   On a CPU it is the faster one (docs/BENCHMARKS.md), so ``auto`` picks it there (on
   one host: a multi-host run takes ``mjx``).
+
+Both are an `Engine`: bound when made to the settings, the world and the robots' maps, so
+a call passes only the gains, the state and the number of cycles.
 """
 
 from __future__ import annotations
+
+import abc
 
 import jax
 import jax.numpy as jnp
@@ -22,7 +27,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from mjxbot import robot, sim
+from mjxbot import robot, sim, world
 from mjxbot.errors import InputError
 
 ENGINES = ("auto", "mjx", "mujoco")
@@ -39,24 +44,62 @@ def resolve(name: str) -> str:
     return name
 
 
-class MjxEngine:
+class Engine(abc.ABC):
+    """A batch of robots bound at construction to its settings, world and maps (one map
+    index per robot); a call passes the gains, the state and the number of cycles."""
+
+    name: str
+
+    def __init__(self, cfg: sim.SimConfig, w: world.World, map_index):
+        self.cfg, self.world, self.map_index = cfg, w, map_index
+
+    @property
+    def n_robots(self) -> int:
+        return int(self.map_index.shape[0])
+
+    def start(self, keys, poses=None, srands=None) -> sim.BatchState:
+        """The robots at their start poses, standing still (`sim.start`)."""
+        return sim.start(self.cfg, self.world, self.map_index, keys, poses, srands)
+
+    @abc.abstractmethod
+    def step(self, gains, state: sim.BatchState) -> tuple[sim.BatchState, sim.CycleInfo]:
+        """One cycle, with its trace (for replays)."""
+
+    @abc.abstractmethod
+    def advance(self, gains, state: sim.BatchState, n_cycles: int) -> sim.BatchState:
+        """``n_cycles`` more cycles of every robot."""
+
+    def memory_analysis(self, gains, state: sim.BatchState, n_cycles: int):
+        """What the compiled rollout holds in memory (XLA's analysis), where the whole
+        rollout is one program; else None."""
+        return None
+
+
+class MjxEngine(Engine):
     name = "mjx"
 
-    def __init__(self, rb: robot.Robot, n_robots: int, place=lambda tree: tree):
+    def __init__(self, rb: robot.Robot, cfg: sim.SimConfig, w: world.World, map_index,
+                 place=lambda tree: tree):
+        super().__init__(cfg, w, map_index)
         self.physics = place(sim.put_physics(rb))
 
-    def advance(self, cfg, w, map_index, gains, state: sim.BatchState, n_cycles: int
-                ) -> sim.BatchState:
-        return sim.advance(cfg, self.physics, w, map_index, gains, state, n_cycles)
+    def _args(self, gains):
+        return self.cfg, self.physics, self.world, self.map_index, gains
 
-    def step(self, cfg, w, map_index, gains, state: sim.BatchState):
-        """One cycle, with its trace (for replays)."""
-        carry, touched, info = sim.step_mjx(cfg, self.physics, w, map_index, gains, *state)
+    def advance(self, gains, state: sim.BatchState, n_cycles: int) -> sim.BatchState:
+        return sim.advance(*self._args(gains), state, n_cycles)
+
+    def step(self, gains, state: sim.BatchState):
+        carry, touched, info = sim.step_mjx(*self._args(gains), *state)
         return sim.BatchState(carry, touched), info
 
+    def memory_analysis(self, gains, state: sim.BatchState, n_cycles: int):
+        return sim.advance.lower(*self._args(gains), state, n_cycles).compile(
+        ).memory_analysis()
 
-class MujocoEngine:
-    name = "mujoco"
+
+class MujocoContacts:
+    """MuJoCo's batch of ``n_robots`` simulations of the robot, for its contacts."""
 
     def __init__(self, rb: robot.Robot, n_robots: int, threads: int = 0):
         if jax.process_count() > 1:
@@ -84,21 +127,31 @@ class MujocoEngine:
         self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_POS.value)
         return (self.sensor[:, 0] > 0) & (self.sensor[:, 1] < 0.0)
 
-    def step(self, cfg, w, map_index, gains, state: sim.BatchState):
-        """One cycle, with its trace."""
-        carry, act, info = sim.cycle_batch(cfg, w, map_index, gains, *state)
-        return sim.BatchState(carry, jnp.asarray(self.contacts(act))), info
 
-    def advance(self, cfg, w, map_index, gains, state: sim.BatchState, n_cycles: int
-                ) -> sim.BatchState:
+class MujocoEngine(Engine):
+    name = "mujoco"
+
+    def __init__(self, rb: robot.Robot, cfg: sim.SimConfig, w: world.World, map_index,
+                 threads: int = 0):
+        super().__init__(cfg, w, map_index)
+        self.mujoco = MujocoContacts(rb, self.n_robots, threads)
+
+    def step(self, gains, state: sim.BatchState):
+        carry, act, info = sim.cycle_batch(self.cfg, self.world, self.map_index, gains,
+                                           *state)
+        return sim.BatchState(carry, jnp.asarray(self.mujoco.contacts(act))), info
+
+    def advance(self, gains, state: sim.BatchState, n_cycles: int) -> sim.BatchState:
         for _ in range(n_cycles):
-            state, _ = self.step(cfg, w, map_index, gains, state)
+            state, _ = self.step(gains, state)
         return state
 
 
-def make(name: str, rb: robot.Robot, n_robots: int, place=lambda tree: tree):
-    """The engine ``name`` (resolved) for a batch of ``n_robots``."""
+def make(name: str, rb: robot.Robot, cfg: sim.SimConfig, w: world.World, map_index,
+         place=lambda tree: tree) -> Engine:
+    """The engine ``name`` (resolved) for the robots of ``map_index``, one map index per
+    robot; ``place`` puts what every robot reads where the robots run (`MjxEngine`)."""
     name = resolve(name)
     if name == "mjx":
-        return MjxEngine(rb, n_robots, place)
-    return MujocoEngine(rb, n_robots)
+        return MjxEngine(rb, cfg, w, map_index, place)
+    return MujocoEngine(rb, cfg, w, map_index)

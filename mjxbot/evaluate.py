@@ -98,7 +98,7 @@ class Evaluator:
         self.robot = robot.build(cfg.physics)
         self.engine_name = engines.resolve(engine)
         self.world = replicate(jax.tree.map(jnp.asarray, world.build(maps)))
-        self.engines: dict[int, object] = {}  # by batch size
+        self.engines: dict[int, engines.Engine] = {}  # by the number of gain sets
         self.compile_s = self.run_s = 0.0  # of the last run
         self.sharding = None  # how the last run's robots were spread over devices
 
@@ -138,14 +138,13 @@ class Evaluator:
             (sim.gather_gains(gain_sets, batch.gain_index), jnp.asarray(batch.map_index),
              jax.random.key_data(batch.keys), jnp.asarray(poses), seeds), n)
         keys = jax.random.wrap_key_data(key_data)
-        state = sim.start(self.cfg, self.world, map_index, keys, poses, seeds)
-        size = int(map_index.shape[0])
-        if size not in self.engines:
-            self.engines[size] = engines.make(self.engine_name, self.robot, size, replicate)
-        engine = self.engines[size]
+        if n_sets not in self.engines:  # the gain sets fix the robots' maps
+            self.engines[n_sets] = engines.make(self.engine_name, self.robot, self.cfg,
+                                                self.world, map_index, replicate)
+        engine = self.engines[n_sets]
+        state = engine.start(keys, poses, seeds)
         began = time.perf_counter()
-        state = engine.advance(self.cfg, self.world, map_index, gains, state,
-                               1 if engine.name == "mujoco" else 0)  # compiles
+        state = engine.advance(gains, state, 1 if engine.name == "mujoco" else 0)  # compiles
         jax.block_until_ready(state.touched)
         self.compile_s = time.perf_counter() - began
         done = 1 if engine.name == "mujoco" else 0  # the compiling call ran one cycle
@@ -153,7 +152,7 @@ class Evaluator:
         began = time.perf_counter()
         while done < total:
             step = min(chunk, total - done)
-            state = engine.advance(self.cfg, self.world, map_index, gains, state, step)
+            state = engine.advance(gains, state, step)
             done += step
             if progress is not None:
                 jax.block_until_ready(state.touched)

@@ -45,10 +45,10 @@ class Replay:
         self.map_index = jnp.zeros(1, jnp.int32)
         self.gains = jax.tree.map(lambda v: jnp.full(1, v, jnp.float32), gains)
         self.rb = robot.build(cfg.physics)
-        self.engine = engines.make(engine, self.rb, 1)
+        self.engine = engines.make(engine, self.rb, cfg, self.world, self.map_index)
         key = sim.robot_key(seed, map_index, robot_index)[None]
         pose = jnp.full((1, 3), jnp.nan) if start is None else jnp.asarray(start)[None]
-        self.state = sim.start(cfg, self.world, self.map_index, key, pose)
+        self.state = self.engine.start(key, pose)
         self.model = self.rb.model
         self.data = mujoco.MjData(self.model)  # what a viewer shows
 
@@ -56,8 +56,7 @@ class Replay:
         """Simulates ``n_cycles``; ``on_cycle(data)`` is called after each (the viewer)."""
         infos = []
         for _ in range(n_cycles):
-            self.state, info = self.engine.step(self.cfg, self.world, self.map_index,
-                                                self.gains, self.state)
+            self.state, info = self.engine.step(self.gains, self.state)
             infos.append(jax.tree.map(lambda a: np.asarray(a)[0], info))
             if on_cycle is not None:
                 self.data.qpos[:] = np.asarray(self.state.carry.move.start[0], np.float64)

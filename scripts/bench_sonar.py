@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import bench, engines, sim, sonar
+from mjxbot import bench, sim, sonar, world
 from mjxbot.commands import load_maps
 
 
@@ -34,19 +34,17 @@ def _best(run, repeats: int = 3) -> tuple[float, float]:
 
 def _round(maps, engine: str, n: int, cycles: int) -> dict:
     jax.clear_caches()
-    cfg = sim.SimConfig()
-    ev, map_index, gains, state = bench._batch(maps, n, cfg, engine)
-    eng = engines.make(engine, ev.robot, n)
-    box = [eng.advance(cfg, ev.world, map_index, gains, state, 1)]
+    eng, gains, state = bench._batch(maps, n, sim.SimConfig(), engine)
+    box = [eng.advance(gains, state, 1)]
 
     def pipeline():
-        box[0] = eng.advance(cfg, ev.world, map_index, gains, box[0], cycles)
+        box[0] = eng.advance(gains, box[0], cycles)
         jax.block_until_ready(box[0].touched)
 
     wall, cpu = _best(pipeline)
     pose = jnp.copy(box[0].carry.move.start)
-    grids = jax.tree.map(lambda a: jnp.asarray(a)[map_index], ev.world.scenarios.grid)
-    field = jnp.asarray(ev.world.field)
+    grids = world.scenario(eng.world, eng.map_index).grid
+    field = jnp.asarray(eng.world.field)
     alone = jax.jit(jax.vmap(lambda g, p: sonar.cast(
         field, g, *sonar.transducer_poses(p[0], p[1], p[2]), 5.0)))
     jax.block_until_ready(alone(grids, pose))

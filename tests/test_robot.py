@@ -77,7 +77,7 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
     slots = jax.vmap(lambda a, b: robot.slots_for(a[None], b[None], jnp.zeros(1), 1)[0])(
         jnp.asarray(lo), jnp.asarray(hi))
     act = sim.Actuation(jnp.asarray(qpos), slots)
-    touched_c = engines.MujocoEngine(rb, n).contacts(act)
+    touched_c = engines.MujocoContacts(rb, n).contacts(act)
     physics = sim.put_physics(rb)
     touched_x = np.asarray(jax.jit(jax.vmap(lambda a: sim.contact_mjx(physics, a)))(act))
     clear = np.abs(cross) > 0.002
