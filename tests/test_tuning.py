@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import optax
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 from toolcheck import program_or_skip
@@ -91,6 +92,27 @@ def test_failed_candidates_rank_last_and_do_not_break_the_step():
     assert ranks[[1, 5]].min() > np.delete(ranks, [1, 5]).max()
     state = es.tell(x, fitness, state)
     assert np.isfinite(state.mean).all()
+
+
+def test_es_takes_the_shaping_and_transform_passed_and_records_its_settings_only():
+    told = []
+
+    def shaping(fitness):
+        told.append(len(fitness))
+        return optimizers.centred_ranks(fitness)
+
+    es = optimizers.EvolutionStrategy(pairs=2, shaping=shaping, transform=optax.sgd(0.1))
+    state = es.init(np.full(4, 0.5))
+    x = es.ask(np.random.default_rng(0), state)
+    after = es.tell(x, bowl(x), state)
+    grad = optimizers.centred_ranks(bowl(x)) @ ((x - 0.5) / es.sigma) / (4 * es.sigma)
+    np.testing.assert_allclose(after.mean, np.clip(0.5 - 0.1 * grad, 0, 1))  # plain SGD
+    assert told == [4]
+    again = es.load(json.loads(json.dumps(es.dump(after))))
+    np.testing.assert_array_equal(again.mean, after.mean)
+    assert es.settings() == optimizers.EvolutionStrategy(pairs=2).settings() == {
+        "pairs": 2, "sigma": 0.08, "sigma_decay": 0.97, "sigma_min": 0.02,
+        "learning_rate": 0.05, "name": "es", "dim": 4}
 
 
 def test_search_space_round_trip_and_bounds():

@@ -1,7 +1,7 @@
 """Optimisers over the normalised parameter space [0, 1]^dim, with one ask/tell shape.
 
-Each optimiser has a typed state (a NamedTuple; ES keeps optax's state inside it) and
-the same calls, as evosax's strategies do:
+Each optimiser is an `Optimizer` with a typed state (a NamedTuple; ES keeps optax's state
+inside it) and the same calls, as evosax's strategies do:
 
     state = opt.init(x0)
     population = opt.ask(rng, state)             # (population, dim) points in [0, 1]
@@ -14,8 +14,10 @@ lists and back. `landscape` gives what a generation shows of the objective over 
 (the grid's heatmap; None for the others). ``dim`` is the number of parameters searched
 (`tuning.space.Space`); the grid varies the two at ``axes`` (P and D) and holds the rest.
 
-- `EvolutionStrategy`: antithetic Gaussian perturbations, centred-rank fitness shaping,
-  the gradient estimate applied with optax's Adam (OpenAI-ES).
+- `EvolutionStrategy`: antithetic Gaussian perturbations, a fitness shaping (default
+  centred ranks), the gradient estimate applied by an optax transform (default Adam at
+  ``learning_rate``): OpenAI-ES. Both are fields, so another shaping or transform is
+  passed in, not written in.
 - `CMAES`: covariance matrix adaptation (Hansen's standard update), written here: the
   problem has a few dimensions and the whole cost is the batched rollout, so a library
   would add dependencies and no speed.
@@ -25,7 +27,9 @@ lists and back. `landscape` gives what a generation shows of the objective over 
 
 from __future__ import annotations
 
+import abc
 import dataclasses
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import jax
@@ -50,12 +54,32 @@ def _host(tree):
     return jax.tree.map(leaf, tree)
 
 
-class _Optimizer:
-    """What every optimiser shares: JSON round trips of its state (``dim`` is each
-    optimiser's field)."""
+class Optimizer(abc.ABC):
+    """What every optimiser declares (init, ask, tell, estimate) and shares: JSON round
+    trips of its state and its settings (``dim`` is each optimiser's field)."""
 
+    dim: int
+
+    @abc.abstractmethod
     def init(self, x0: np.ndarray) -> Any:
-        raise NotImplementedError
+        """The state at the start point ``x0`` (dim,)."""
+
+    @abc.abstractmethod
+    def ask(self, rng: np.random.Generator, state) -> np.ndarray:
+        """The points (population, dim) in [0, 1] to evaluate next."""
+
+    @abc.abstractmethod
+    def tell(self, population: np.ndarray, fitness: np.ndarray, state) -> Any:
+        """The state after the points asked were evaluated (lower fitness is better)."""
+
+    @abc.abstractmethod
+    def estimate(self, state) -> np.ndarray:
+        """The current best guess (dim,)."""
+
+    def settings(self) -> dict:
+        """The optimiser's settings, JSON-ready (what is passed in as code is left out)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.metadata.get("setting", True)}
 
     def dump(self, state) -> list:
         return [np.asarray(leaf).tolist() for leaf in jax.tree.leaves(state)]
@@ -76,29 +100,40 @@ class _Optimizer:
 class ESState(NamedTuple):
     mean: np.ndarray  # (dim,)
     sigma: np.ndarray  # ()
-    opt_state: Any  # optax Adam's state
+    opt_state: Any  # the optax transform's state
+
+
+# The metadata of a field holding code (a function, an optax transform): not a setting.
+_CODE = {"setting": False}
 
 
 @dataclasses.dataclass(frozen=True)
-class EvolutionStrategy(_Optimizer):
+class EvolutionStrategy(Optimizer):
     pairs: int = 8
     sigma: float = 0.08
     sigma_decay: float = 0.97
     sigma_min: float = 0.02
-    learning_rate: float = 0.05
+    learning_rate: float = 0.05  # Adam's, where no ``transform`` is given
     name: str = "es"
     dim: int = 4
+    # fitness (population,) -> weights (population,); lower fitness is better
+    shaping: Callable[[np.ndarray], np.ndarray] = dataclasses.field(
+        default=centred_ranks, compare=False, metadata=_CODE)
+    transform: optax.GradientTransformation | None = dataclasses.field(
+        default=None, compare=False, metadata=_CODE)  # None: Adam at learning_rate
 
     @property
     def population(self) -> int:
         return 2 * self.pairs
 
-    def _adam(self):
+    def _transform(self) -> optax.GradientTransformation:
+        if self.transform is not None:
+            return self.transform
         return optax.adam(self.learning_rate)
 
     def init(self, x0: np.ndarray) -> ESState:
         mean = np.asarray(x0, np.float64)
-        return ESState(mean, np.float64(self.sigma), _host(self._adam().init(mean)))
+        return ESState(mean, np.float64(self.sigma), _host(self._transform().init(mean)))
 
     def ask(self, rng: np.random.Generator, state: ESState) -> np.ndarray:
         eps = rng.standard_normal((self.pairs, self.dim))
@@ -108,8 +143,8 @@ class EvolutionStrategy(_Optimizer):
     def tell(self, population: np.ndarray, fitness: np.ndarray, state: ESState) -> ESState:
         # The points as evaluated (clipped to the box) give the perturbations.
         eps = (np.asarray(population) - state.mean) / state.sigma
-        grad = centred_ranks(fitness) @ eps / (len(fitness) * state.sigma)
-        updates, opt_state = self._adam().update(grad, state.opt_state)
+        grad = self.shaping(np.asarray(fitness)) @ eps / (len(fitness) * state.sigma)
+        updates, opt_state = self._transform().update(grad, state.opt_state)
         mean = np.clip(state.mean + np.asarray(updates, np.float64), 0.0, 1.0)
         sigma = max(float(state.sigma) * self.sigma_decay, self.sigma_min)
         return ESState(mean, np.float64(sigma), _host(opt_state))
@@ -128,7 +163,7 @@ class CMAState(NamedTuple):
 
 
 @dataclasses.dataclass(frozen=True)
-class CMAES(_Optimizer):
+class CMAES(Optimizer):
     population: int = 16
     sigma: float = 0.15
     name: str = "cmaes"
@@ -194,7 +229,7 @@ class GridState(NamedTuple):
 
 
 @dataclasses.dataclass(frozen=True)
-class GridSearch(_Optimizer):
+class GridSearch(Optimizer):
     size: int = 12
     zoom: float = 0.5
     name: str = "grid"
@@ -239,13 +274,15 @@ class GridSearch(_Optimizer):
 
 
 def make(name: str, population: int | None = None, dim: int = 4,
-         grid_axes: tuple[int, int] = (0, 2)) -> EvolutionStrategy | CMAES | GridSearch:
+         grid_axes: tuple[int, int] = (0, 2), **options) -> Optimizer:
     """An optimiser by name over ``dim`` dimensions; ``population`` is candidates per
-    generation (grid: per axis, over the dimensions ``grid_axes``)."""
+    generation (grid: per axis, over the dimensions ``grid_axes``). ``options`` go to the
+    optimiser (ES: ``shaping``, ``transform``, ...)."""
     if name == "es":
-        return EvolutionStrategy(pairs=max(1, (population or 16) // 2), dim=dim)
+        return EvolutionStrategy(pairs=max(1, (population or 16) // 2), dim=dim, **options)
     if name == "cmaes":
-        return CMAES(population=max(4, population or 16), dim=dim)
+        return CMAES(population=max(4, population or 16), dim=dim, **options)
     if name == "grid":
-        return GridSearch(size=max(2, population or 12), dim=dim, axes_index=grid_axes)
+        return GridSearch(size=max(2, population or 12), dim=dim, axes_index=grid_axes,
+                          **options)
     raise ValueError(f"unknown optimizer {name!r}")

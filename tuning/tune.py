@@ -14,6 +14,7 @@ shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's ce
 
 from __future__ import annotations
 
+import enum
 import json
 import time
 from collections.abc import Callable
@@ -107,6 +108,32 @@ def make_optimizer(settings: TuneSettings, searched: space.Space):
     return optimizers.make(settings.optimizer, settings.population, searched.dim, axes)
 
 
+class Lineup(NamedTuple):
+    """A generation's gain sets in batch order: the optimiser's population, then its
+    estimate, then the reference (the controller's defaults), on the same seeds."""
+
+    size: int  # the population's
+
+    @property
+    def population(self) -> slice:
+        return slice(0, self.size)
+
+    @property
+    def estimate(self) -> int:
+        return self.size
+
+    @property
+    def reference(self) -> int:
+        return self.size + 1
+
+
+class Compared(enum.IntEnum):
+    """The final comparison's gain sets in batch order: the reference first."""
+
+    seed_gains = 0  # the report's controller with the seed gains
+    tuned = 1
+
+
 class TuneResult(NamedTuple):
     """What a finished run found."""
 
@@ -170,16 +197,17 @@ class Tuner:
         asked = self.state
         population = self.optimizer.ask(_rng(self.settings.seed, index), asked)
         estimate = self.optimizer.estimate(asked)
+        at = Lineup(len(population))
         candidates = self.space.decode(np.concatenate([population, estimate[None]]),
                                        self.settings.start_values)
-        gain_sets = {name: np.append(v, self.reference[name])
+        gain_sets = {name: np.append(v, self.reference[name])  # in `Lineup` order
                      for name, v in candidates.items()}
         seed = generation_seed(self.settings.seed, index)
         per_robot = self.evaluator.run(gain_sets, self.settings.seconds, seed)
-        reference_follow = float(np.mean(per_robot["follow_fraction"][-1]))
-        scores = scoring.score(per_robot, -1, self.settings.objective, self.settings.weights,
-                               self.settings.relative_error)
-        fitness = scores["objective"][: len(population)]
+        reference_follow = float(np.mean(per_robot["follow_fraction"][at.reference]))
+        scores = scoring.score(per_robot, at.reference, self.settings.objective,
+                               self.settings.weights, self.settings.relative_error)
+        fitness = scores["objective"][at.population]
         if self.landscape is None:
             shown = self.optimizer.landscape(asked, population, fitness)
             if shown is not None:
@@ -198,15 +226,15 @@ class Tuner:
             "mean": float(fitness[valid].mean()) if valid.any() else scoring.WORST,
             "median": float(np.median(fitness)),
             "failed_candidates": int((~valid).sum()),
-            "estimate": float(scores["objective"][-2]),
-            "reference": float(scores["objective"][-1]),
+            "estimate": float(scores["objective"][at.estimate]),
+            "reference": float(scores["objective"][at.reference]),
             "best_rmse_mm": float(scores["rmse_mm"][best]),
             "best_follow_fraction": float(scores["follow_fraction"][best]),
-            "estimate_follow_fraction": float(scores["follow_fraction"][-2]),
+            "estimate_follow_fraction": float(scores["follow_fraction"][at.estimate]),
             "reference_follow_fraction": reference_follow,
-            "collisions": int(scores["collisions"][: len(population)].sum()),
-            "stuck_robots": int(scores["stuck_robots"][: len(population)].sum()),
-            "estimate_gains": space.as_list(candidates)[-1],
+            "collisions": int(scores["collisions"][at.population].sum()),
+            "stuck_robots": int(scores["stuck_robots"][at.population].sum()),
+            "estimate_gains": space.as_list(candidates)[at.estimate],
             "robot_cycles_per_s": robot_cycles / self.evaluator.run_s,
             "compile_s": self.evaluator.compile_s,
             "wall_s": time.perf_counter() - began,
@@ -251,6 +279,7 @@ class Tuner:
         baseline = None if s.controller == "seed" else evaluate.Evaluator(
             self.maps, self.cfg._replace(controller="seed"), s.eval_robots, self.engine)
         used = {record["seed"] for record in self.history}
+        compared = {Compared.seed_gains: SEED_GAINS, Compared.tuned: tuned}
         chunks: list[dict] = []
         seeds: list[int] = []
         began = time.perf_counter()
@@ -260,9 +289,9 @@ class Tuner:
             assert seed not in used, "evaluation seeds must be fresh"
             chunk_began = time.perf_counter()
             if baseline is None:
-                chunks.append(evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]),
-                                            s.eval_seconds, seed, progress))
-            else:
+                chunks.append(evaluator.run(evaluate.gain_sets_of(
+                    [compared[c] for c in Compared]), s.eval_seconds, seed, progress))
+            else:  # in `Compared` order: the seed gains on the seed controller first
                 runs = [baseline.run(evaluate.gain_sets_of([SEED_GAINS]), s.eval_seconds,
                                      seed),
                         evaluator.run(evaluate.gain_sets_of([tuned]), s.eval_seconds, seed,
@@ -292,16 +321,17 @@ class Tuner:
                 chunk_done(status)
             if stopped:
                 break
-        scores = scoring.score(per_robot, 0, s.objective, s.weights, s.relative_error)
+        scores = scoring.score(per_robot, Compared.seed_gains, s.objective, s.weights,
+                               s.relative_error)
         per_map = {}
         for m_index, m in enumerate(self.maps):
             pair = {k: v[:, m_index] for k, v in per_robot.items()}
             per_map[m.name] = {
-                label: metrics.summarize({k: v[g] for k, v in pair.items()})
-                for g, label in enumerate(("seed_gains", "tuned"))}
+                c.name: metrics.summarize({k: v[c] for k, v in pair.items()})
+                for c in Compared}
             summary = stats.pair_summary(pair)
-            for label in ("seed_gains", "tuned"):
-                per_map[m.name][label] |= summary[label]
+            for c in Compared:
+                per_map[m.name][c.name] |= summary[c.name]
             per_map[m.name]["ratios"] = summary["ratios"]
         failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
                                           ["the seed gains", "the tuned gains"])
@@ -314,8 +344,7 @@ class Tuner:
                 "chunk_robots_per_map": s.eval_robots, "chunks": len(chunks),
                 "seconds": s.eval_seconds,
                 "baseline": "the seed controller with the seed gains",
-                "objective": {"seed_gains": float(scores["objective"][0]),
-                              "tuned": float(scores["objective"][1]),
+                "objective": {**{c.name: float(scores["objective"][c]) for c in Compared},
                               "ratio": interval, "half_width": width},
                 "sized_by": {"stopped_by": stopped, "reason": reason,
                              "target_half_width": s.eval_target, "time_cap_s": s.eval_time,
@@ -336,7 +365,7 @@ class Tuner:
             "tuned_on": [m.name for m in self.tune_maps],
             "engine": self.evaluator.engine_name,
             "generation_seeds": [r["seed"] for r in result.history],
-            "optimizer_settings": {k: v for k, v in vars(self.optimizer).items()},
+            "optimizer_settings": self.optimizer.settings(),
             "search_bounds": self.space.bounds(),
             "reference": self.reference,
             "history": result.history,
