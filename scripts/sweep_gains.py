@@ -6,10 +6,12 @@ batch shares keys across gain sets), so the ratios are paired comparisons. A can
 passes a map when, on that map and relative to the seed gains, its settled and
 report-style RMSE are at most ``--settled`` and ``--report`` times, its rmse at most
 ``--rmse`` times, its follow fraction at least ``--follow`` times, and no robot got
-stuck. The ranking is by the error term of tune's default objective, over the robots
-that never got stuck: the three error ratios (rmse, settled, report-style) summed over
-metrics and maps (the seed gains score 3 per map); ``--out`` writes the best candidate
-as a gains file.
+stuck. The ranking is the sweep's own: the three error ratios (rmse, settled,
+report-style) to the seed gains', each over the robots that never got stuck, summed over
+metrics and maps (the seed gains score 3 per map). Tune's objective
+(`tuning.objective.score`) differs: it averages its errors over every robot with a value,
+stuck or not, and charges each stuck robot a penalty. ``--out`` writes the best
+candidate as a gains file.
 
     python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json --out gains.json
 
