@@ -318,15 +318,8 @@ def cast_loop(field, grid: FieldGrid, origins, headings, max_range: float):
                 jnp.where(done, iy, iy_next), hit, done, n + 1)
 
     # Where the ray is within the grid's box: 0 from inside; from outside, where it enters.
-    def slab(o, inv, lo, hi):
-        t0, t1 = (lo - o) * inv, (hi - o) * inv
-        within = (o >= lo) & (o < hi)
-        flat = jnp.isinf(inv)
-        return (jnp.where(flat, jnp.where(within, -jnp.inf, jnp.inf), jnp.minimum(t0, t1)),
-                jnp.where(flat, jnp.where(within, jnp.inf, -jnp.inf), jnp.maximum(t0, t1)))
-
-    near_x, far_x = slab(ox, inv_dx, i0 * res, (i0 + nx) * res)
-    near_y, far_y = slab(oy, inv_dy, j0 * res, (j0 + ny) * res)
+    near_x, far_x = _slab(ox, inv_dx, i0 * res, (i0 + nx) * res)
+    near_y, far_y = _slab(oy, inv_dy, j0 * res, (j0 + ny) * res)
     t0 = jnp.maximum(jnp.maximum(near_x, near_y), 0.0)
     enters = (t0 < jnp.minimum(far_x, far_y)) & (t0 < max_range)
     in_stage = (jnp.abs(ox) < grid.world_half_m) & (jnp.abs(oy) < grid.world_half_m)

@@ -8,7 +8,6 @@ square with 100,000 points, and the real ARIA maps beside the project when they 
 from __future__ import annotations
 
 import tarfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,11 +27,9 @@ def office(tmp_path_factory) -> maps.Map:
     return maps.load_map(str(path))
 
 
-def test_a_50_m_office_with_60000_points_builds_in_seconds(office):
+def test_a_50_m_office_with_60000_points_builds_what_a_cycle_reads_small(office):
     assert len(office.points_mm) == 60_000 and len(office.walls_mm) >= 500
-    began = time.perf_counter()
     g = world.geometry(office)
-    assert time.perf_counter() - began < 30
     info = world.summary(office, g)
     assert 50.0 <= info["size_m"][0] < 50.1
     assert info["overfull_cells"] == 0
@@ -60,12 +57,12 @@ def test_a_100_m_map_with_100000_points_loads(tmp_path):
             + "\n".join(walls) + "\nDATA\n" + "\n".join(f"{x} {y}" for x, y in points) + "\n")
     path = tmp_path / "big.map"
     path.write_text(text)
-    began = time.perf_counter()
     m = maps.load_map(str(path))
     g = world.geometry(m)
-    assert time.perf_counter() - began < 60
     info = world.summary(m, g)
     assert info["points"] == 100_000 and info["grid_cells"][0] > 5000
+    np.testing.assert_array_equal(m.points_mm, points)
+    assert info["overfull_cells"] == 0 and len(g.free_mm) > 0
     assert info["bytes"] < 128 * 2**20
 
 

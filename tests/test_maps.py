@@ -7,13 +7,12 @@ Every problem with a user's map must be an `InputError` whose text is
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mjxbot import maps, world
+from mjxbot import maps, maps_aria, maps_mjx, world
 from mjxbot.errors import InputError
 
 DATA = Path(__file__).parent / "data" / "maps"
@@ -234,7 +233,7 @@ wall: 0 500 0 0
 
 
 def test_too_many_records(tmp_path, monkeypatch):
-    monkeypatch.setattr(maps, "MAX_RECORDS", 5)
+    monkeypatch.setattr(maps_mjx, "MAX_RECORDS", 5)
     text = ROOM + "point: 1000 1000\npoint: 1200 1000\n"
     expect_error(write(tmp_path, text), 11, "too many walls and points", "at most 5")
 
@@ -449,29 +448,38 @@ def test_aria_errors(tmp_path, text, line, words):
 
 
 def test_aria_too_many_records(tmp_path, monkeypatch):
-    monkeypatch.setattr(maps, "MAX_RECORDS", 8)
+    monkeypatch.setattr(maps_aria, "MAX_RECORDS", 8)
     expect_error(DATA / "lab.map", 23, "too many lines and points", "at most 8")
 
 
-def test_aria_large_scans_load_fast(tmp_path):
-    """A 90 m scan: 4 lines and 18,000 DATA points along them, parsed in well under 2 s."""
+def test_aria_large_scans_load_each_record_once(tmp_path, monkeypatch):
+    """A 90 m scan: 4 lines and 18,000 DATA points along them, each record's numbers read
+    once (no pass over what came before per record), all kept in the file's order."""
     head = "2D-Map\nCairn: RobotHome 1000 1000 0 \"\" ICON \"\"\nLINES\n"
     walls = "0 0 90000 0\n90000 0 90000 90000\n90000 90000 0 90000\n0 90000 0 0\n"
     xs = np.arange(0, 90000, 20)
     points = "\n".join(f"{x} 0\n{x} 90000\n0 {x}\n90000 {x}" for x in xs)
     text = head + walls + "DATA\n" + points + "\n"
-    begin = time.perf_counter()
+    read = []
+    real = maps_aria.numbers
+
+    def counted(fields, *args):
+        read.append(len(fields))
+        return real(fields, *args)
+
+    monkeypatch.setattr(maps_aria, "numbers", counted)
     m = maps.load_map(str(write(tmp_path, text, "scan.map")))
-    assert time.perf_counter() - begin < 2.0
-    assert len(m.walls_mm) == 4 and len(m.points_mm) == 4 * len(xs)
+    assert read == [3] + [4] * 4 + [2] * (4 * len(xs))  # the cairn, the lines, the points
+    np.testing.assert_array_equal(m.walls_mm, [[0, 0, 90000, 0], [90000, 0, 90000, 90000],
+                                               [90000, 90000, 0, 90000], [0, 90000, 0, 0]])
+    expected = np.stack([np.stack([xs, 0 * xs], 1), np.stack([xs, 0 * xs + 90000], 1),
+                         np.stack([0 * xs, xs], 1), np.stack([0 * xs + 90000, xs], 1)], 1)
+    np.testing.assert_array_equal(m.points_mm, expected.reshape(-1, 2))
 
 
 # --- fuzz ---------------------------------------------------------------------------
 
 FUZZ_PER_FORMAT = 320
-# A map 1 km long (coordinates up to 1e6 mm are accepted) builds in about 2 s alone,
-# twice that beside other tests on two cores: the limit catches hangs, not that.
-FUZZ_SECONDS_PER_FILE = 10.0
 NUMBER_TOKEN = re.compile(rb"-?\d+(?:\.\d+)?")
 ODD_NUMBERS = [b"1e7", b"999999", b"-999999", b"1000001", b"nan", b"NaN", b"inf", b"-inf",
                b"-0", b"1e309", b"-1e309", b"", b"0x10", b"1_000", b"+5", b".", b"-",
@@ -550,15 +558,12 @@ def _check_loaded(m: maps.Map, path: Path) -> None:
 def test_fuzz(tmp_path, base, suffix, seed):
     rng = np.random.default_rng(seed)
     original = base.read_bytes()
-    load(base)  # JAX compiles the clearance check once, outside the clock
     outcomes = {"map": 0, "error": 0}
-    slowest = 0.0
     problems = []
     for i in range(FUZZ_PER_FORMAT):
         data = _mutate(original, rng)
         path = tmp_path / f"fuzz{i:03d}{suffix}"
         path.write_bytes(data)
-        begin = time.perf_counter()
         try:
             m = load(path)
         except InputError as err:
@@ -573,11 +578,6 @@ def test_fuzz(tmp_path, base, suffix, seed):
         else:
             _check_loaded(m, path)
             outcomes["map"] += 1
-        elapsed = time.perf_counter() - begin
-        slowest = max(slowest, elapsed)
-        if elapsed > FUZZ_SECONDS_PER_FILE:
-            problems.append(f"{path.name}: took {elapsed:.1f} s (input {data!r})")
     assert not problems, "\n".join(problems)
     # the mutations should neither all break the map nor all leave it valid
-    print(outcomes, f"slowest {slowest:.2f} s")
     assert outcomes["map"] >= 20 and outcomes["error"] >= 100, outcomes

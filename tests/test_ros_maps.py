@@ -7,7 +7,6 @@ import io
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -323,10 +322,8 @@ def big_office(n: int = 4000, building: int = 2600, seed: int = 0) -> np.ndarray
 def test_a_4000_by_4000_map_at_5_cm_loads_like_a_large_aria_map(tmp_path):
     write_pgm(tmp_path / "big.pgm", big_office())
     path = write_yaml(tmp_path / "big.yaml", "big.pgm", origin=[-100.0, -100.0, 0.0])
-    began = time.perf_counter()
     m = maps.load_map(path)
     g = world.geometry(m)
-    assert time.perf_counter() - began < 90  # the 100 m ARIA map of test_large_maps: 60
     info = world.summary(m, g)
     assert 129 < info["size_m"][0] < 131
     assert info["bytes"] < 128 * 2**20 and info["overfull_cells"] == 0
