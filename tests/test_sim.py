@@ -5,6 +5,7 @@ Batches here have 6 robots on the built-in maps, so each engine compiles once.
 """
 
 import contextlib
+import itertools
 import json
 
 import jax
@@ -164,6 +165,7 @@ def test_same_seed_same_results_and_new_seed_new_results(batches):
 
 
 BACKEND_COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"  # jax.monitoring's
+_FRESH = itertools.count(1)
 
 
 @contextlib.contextmanager
@@ -177,9 +179,10 @@ def compilations():
             names.append(str(kwargs.get("fun_name", "")))
 
     jax.monitoring.register_scalar_listener(listen)
+    offset = next(_FRESH)  # a program no process compiled before, cache or not
     try:
         def fresh_program(x):
-            return x * 3 + 1
+            return x * 3 + offset
 
         jax.jit(fresh_program)(jnp.float32(SEED))
         assert any("fresh_program" in n for n in names), f"no compilation reported: {names}"

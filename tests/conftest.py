@@ -1,0 +1,41 @@
+"""One JAX compilation cache for the test session, shared by every process it starts.
+
+The suite runs the same programs (a batch of a given size on given maps) in several
+processes: the two pytest-xdist workers and the command lines that tests start
+(``mjxbot tune`` interrupted and resumed, several ranks of a distributed run). The
+session's first process makes an empty folder for JAX's persistent compilation cache,
+which the workers and every subprocess inherit through the environment, so a program is
+compiled once per session rather than once per process; the folder is removed when the
+session ends, so every run of the suite starts cold and compiles everything it runs once.
+A cache folder set by the user is left as it is.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+
+import pytest
+
+CACHE_DIR = "JAX_COMPILATION_CACHE_DIR"
+# Every program is worth keeping: most of a command line's start-up is small programs.
+MIN_COMPILE_TIME = "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"
+_MADE = pytest.StashKey[str]()  # the folder this process made
+
+
+def pytest_configure(config):
+    if os.environ.get(CACHE_DIR):  # a worker of this session, or the user's own cache
+        return
+    folder = tempfile.mkdtemp(prefix="mjxbot-tests-jax-cache-")
+    os.environ[CACHE_DIR] = folder
+    os.environ.setdefault(MIN_COMPILE_TIME, "0")
+    config.stash[_MADE] = folder
+
+
+def pytest_unconfigure(config):
+    folder = config.stash.get(_MADE, None)
+    if folder is not None:
+        shutil.rmtree(folder, ignore_errors=True)
+        del os.environ[CACHE_DIR]
+
