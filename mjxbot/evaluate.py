@@ -130,8 +130,7 @@ class Evaluator:
                 raise ValueError(f"starts must be (maps, robots, 3), got {starts.shape}")
             poses = starts[batch.map_index, batch.robot_index]
         if srands is None:
-            seeds = jax.vmap(lambda k: jax.random.bits(jax.random.fold_in(k, 1),
-                                                       dtype=jnp.uint32))(batch.keys)
+            seeds = _srands(batch.keys)
         else:
             seeds = jnp.asarray(np.asarray(srands, np.uint32)[batch.robot_index])
         gains, map_index, key_data, poses, seeds = spread(
@@ -165,6 +164,13 @@ class Evaluator:
         shape = (n_sets, len(self.maps), self.n_robots)
         return {k: np.asarray(v)[:n].reshape(shape + np.shape(v)[1:])
                 for k, v in out.items()}
+
+
+@jax.jit
+@jax.vmap
+def _srands(key):
+    """Each robot's ``srand`` seed, drawn from its key."""
+    return jax.random.bits(jax.random.fold_in(key, 1), dtype=jnp.uint32)
 
 
 def gain_sets_of(gains: list[controllers.Params]) -> controllers.Params:

@@ -431,10 +431,16 @@ def plan(n_robots: int, n_maps: int, n_gain_sets: int, seed: int) -> Batch:
     g, m, r = np.meshgrid(np.arange(n_gain_sets), np.arange(n_maps), np.arange(n_robots),
                           indexing="ij")
     g, m, r = (a.reshape(-1).astype(np.int32) for a in (g, m, r))
-    keys = jax.vmap(robot_key, in_axes=(None, 0, 0))(seed, m, r)
+    keys = _robot_keys(np.uint32(int(seed) % 2**32), m, r)  # as `jax.random.key(seed)`
     return Batch(m, g, r, keys)
 
 
+# Jitted, as everything run once per batch: one compile per batch shape instead of an
+# eager compile of each operation.
+_robot_keys = jax.jit(jax.vmap(robot_key, in_axes=(None, 0, 0)))
+
+
+@jax.jit
 def gather_gains(gain_sets: controllers.Params, index) -> controllers.Params:
     """Per-robot parameters from a pytree of (G,) parameter sets."""
     return jax.tree.map(lambda a: jnp.asarray(a, jnp.float32)[index], gain_sets)

@@ -456,10 +456,18 @@ def _clearance_mm(solids: Solids, x_mm: float, y_mm: float, th_deg: float) -> fl
         return np.inf
     distance = _box_distance(solids.lo, solids.hi, pose[:2], pose[:2])
     nearest = np.resize(np.argsort(distance)[:64], 64)  # one shape: compiled once
-    outline = geo.transform(jnp.asarray(footprint_m(), jnp.float32), *pose)
-    gaps = geo.footprint_box_gaps(outline, jnp.asarray(solids.lo[nearest]),
-                                  jnp.asarray(solids.hi[nearest]))
-    return float(units.m_to_mm(jnp.min(gaps)))
+    gap = _footprint_gap(jnp.asarray(footprint_m(), jnp.float32),
+                         jnp.asarray(pose, jnp.float32), jnp.asarray(solids.lo[nearest]),
+                         jnp.asarray(solids.hi[nearest]))
+    return float(units.m_to_mm(gap))
+
+
+@jax.jit
+def _footprint_gap(footprint, pose, lo, hi):
+    """The smallest gap between the robot at ``pose`` and the boxes [lo, hi]: one
+    compiled program, not an eager dispatch (and compile) of each of its operations."""
+    outline = geo.transform(footprint, pose[0], pose[1], pose[2])
+    return jnp.min(geo.footprint_box_gaps(outline, lo, hi))
 
 
 def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:

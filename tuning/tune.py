@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import NamedTuple
 
@@ -141,6 +142,8 @@ class Tuner:
         self.landscape: dict | None = None
         self.outputs = dict(outputs)
         self.commands = [command]  # the run's command, then each resume's
+        self._comparison: tuple[evaluate.Evaluator, evaluate.Evaluator | None] | None = None
+        self._warming: Future | None = None
 
     @classmethod
     def resumed(cls, data: dict, settings: TuneSettings, maps: list[Map], checkpoint: Path,
@@ -213,8 +216,16 @@ class Tuner:
         }
 
     def run(self, progress: Callable[[dict], None] | None = None) -> TuneResult:
-        """Runs the generations still to do, checkpointing after each."""
+        """Runs the generations still to do, checkpointing after each.
+
+        Meanwhile a thread compiles the final comparison's programs (its batch has
+        another shape), which the generations, one core busy with the cycle, leave room
+        for: the comparison then starts at once."""
         saved = len(self.history)
+        if self._warming is None and saved < self.settings.generations:
+            pool = ThreadPoolExecutor(1, thread_name_prefix="compile-comparison")
+            self._warming = pool.submit(self._warm_comparison)
+            pool.shutdown(wait=False)  # its one task done, the thread ends
         try:
             while len(self.history) < self.settings.generations:
                 record = self.generation(len(self.history))
@@ -233,6 +244,27 @@ class Tuner:
 
     # --- the final comparison ----------------------------------------------------------
 
+    def _comparison_evaluators(self) -> tuple[evaluate.Evaluator, evaluate.Evaluator | None]:
+        """The tuned controller's evaluator for the final comparison and, for a controller
+        other than the seed's, the seed controller's (None for the seed's: both gain sets
+        then share one batch)."""
+        if self._comparison is None:
+            s = self.settings
+            evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
+            baseline = None if s.controller == "seed" else evaluate.Evaluator(
+                self.maps, self.cfg._replace(controller="seed"), s.eval_robots, self.engine)
+            self._comparison = (evaluator, baseline)
+        return self._comparison
+
+    def _warm_comparison(self) -> None:
+        """Compiles the final comparison's programs by running one cycle of them."""
+        evaluator, baseline = self._comparison_evaluators()
+        if baseline is None:
+            evaluator.run(evaluate.gain_sets_of([SEED_GAINS, self.reference]), sim.PERIOD_S, 0)
+        else:
+            baseline.run(evaluate.gain_sets_of([SEED_GAINS]), sim.PERIOD_S, 0)
+            evaluator.run(evaluate.gain_sets_of([self.reference]), sim.PERIOD_S, 0)
+
     def compare(self, tuned: dict[str, float],
                 progress: Callable[[int, int, float], None] | None = None,
                 chunk_done: Callable[[dict], None] | None = None) -> dict:
@@ -247,9 +279,9 @@ class Tuner:
         runs). ``chunk_done(status)`` is called after each chunk.
         """
         s = self.settings
-        evaluator = evaluate.Evaluator(self.maps, self.cfg, s.eval_robots, self.engine)
-        baseline = None if s.controller == "seed" else evaluate.Evaluator(
-            self.maps, self.cfg._replace(controller="seed"), s.eval_robots, self.engine)
+        if self._warming is not None:
+            self._warming.result()  # its errors are the comparison's
+        evaluator, baseline = self._comparison_evaluators()
         used = {record["seed"] for record in self.history}
         chunks: list[dict] = []
         seeds: list[int] = []

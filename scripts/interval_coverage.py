@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""How often the final comparison's intervals hold: a gains file and the seed gains on many
+fresh robots per map, cut into chunks of the comparison's size; for each chunk, each
+map, metric and statistic, whether its 95 % interval (as `mjxbot tune` prints it) holds the
+ratio over all the robots.
+
+    python scripts/interval_coverage.py results/seed-controller.json --robots 128 \\
+        --chunk 8 --seconds 600 --seed 777
+
+A calibrated 95 % interval holds the all-robot ratio in about 95 % of the chunks (less the
+all-robot ratio's own noise). The seeds are not the tune's: its generations and final
+comparison draw theirs from other streams.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from mjxbot import evaluate, gains, sim, stats
+from mjxbot.commands import load_maps
+from mjxbot.controllers import SEED_GAINS
+
+METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
+
+
+def per_robot(chosen: gains.GainsFile, loaded, robots: int, seconds: float, seed: int):
+    """Per-robot metrics, axes (gain set: seed gains then chosen, map, robot)."""
+    cfg = sim.SimConfig(controller=chosen.controller, start_mode="free")
+    if chosen.controller == "seed":
+        return evaluate.Evaluator(loaded, cfg, robots).run(
+            evaluate.gain_sets_of([SEED_GAINS, chosen.gains]), seconds, seed)
+    base = evaluate.Evaluator(loaded, cfg._replace(controller="seed"), robots).run(
+        evaluate.gain_sets_of([SEED_GAINS]), seconds, seed)
+    ours = evaluate.Evaluator(loaded, cfg, robots).run(
+        evaluate.gain_sets_of([chosen.gains]), seconds, seed)
+    return {k: np.concatenate([base[k], ours[k]]) for k in base}
+
+
+def coverage(data: dict, chunk: int) -> dict:
+    """Per (metric, statistic): chunks whose interval holds the all-robot ratio, chunks
+    with an interval, and the intervals' mean half-width."""
+    n_maps, n = data["stuck"].shape[1:3]
+    out = {}
+    for name in METRICS:
+        for m in range(n_maps):
+            every = stats.pair_summary({k: v[:, m] for k, v in data.items()})["ratios"][name]
+            for c in range(n // chunk):
+                part = {k: v[:, m, c * chunk:(c + 1) * chunk] for k, v in data.items()}
+                rows = stats.pair_summary(part)["ratios"][name]
+                for statistic, row in rows.items():
+                    truth = every[statistic]["ratio"]
+                    if row["low"] is None or truth is None:
+                        continue
+                    held, total, width = out.get((name, statistic), (0, 0, 0.0))
+                    out[name, statistic] = (held + (row["low"] <= truth <= row["high"]),
+                                            total + 1, width + stats.half_width(row))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("gains", help="a gains file (compared with the seed gains)")
+    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--robots", type=int, default=128, help="robots per map")
+    parser.add_argument("--chunk", type=int, default=8, help="robots per map in a chunk")
+    parser.add_argument("--seconds", type=float, default=600.0)
+    parser.add_argument("--seed", type=int, default=777)
+    args = parser.parse_args()
+    loaded = load_maps(args.maps)
+    data = per_robot(gains.load(args.gains), loaded, args.robots, args.seconds, args.seed)
+    for m, name in enumerate(loaded):
+        print(f"{name.name}: stuck {int(data['stuck'][0, m].sum())} (seed gains) and "
+              f"{int(data['stuck'][1, m].sum())} of {args.robots}")
+    print(f"chunks of {args.chunk} robots per map; 95 % intervals holding the ratio over "
+          f"all {args.robots}:")
+    for (name, statistic), (held, total, width) in coverage(data, args.chunk).items():
+        print(f"  {name:16} {statistic:12} {held:4d} of {total:<4d} "
+              f"({100 * held / total:3.0f} %), mean half-width {100 * width / total:.0f} %")
+
+
+if __name__ == "__main__":
+    main()
