@@ -191,13 +191,18 @@ def solids_and_surfaces(grid: raster.Raster, segments_m: np.ndarray
     direction, then the cells no line marked (points) as rectangles. Surfaces: the lines,
     then the point cells more than a cell away from a line's cells in runs (`Surfaces`):
     points along a line, as scanned walls have them, are that line's surface."""
-    runs, taken = [], np.zeros(0, np.int64)
+    runs, parts, seen = [], [np.zeros(0, np.int64)], set()
     for seg, cells in zip(np.asarray(segments_m).reshape(-1, 4), grid.line_cells):
         cells = np.unique(cells, axis=0)
-        cells = cells[~np.isin(_keys(cells), taken)]
-        taken = np.concatenate([taken, _keys(cells)])
+        keys = _keys(cells)
+        # A set, not the cells taken so far searched again for each line: linear in them.
+        new = np.fromiter((k not in seen for k in keys.tolist()), bool, len(keys))
+        cells, keys = cells[new], keys[new]
+        seen.update(keys.tolist())
+        parts.append(keys)
         along = 0 if abs(seg[2] - seg[0]) >= abs(seg[3] - seg[1]) else 1
         runs.append(_runs(cells, along))
+    taken = np.concatenate(parts)
     occupied = np.argwhere(grid.occupied) + np.array(grid.origin)
     points = occupied[~np.isin(_keys(occupied), taken)]
     runs.append(_rectangles(points))

@@ -207,19 +207,21 @@ def test_gain_sets_share_seeds_and_changing_gains_does_not_recompile(three_maps,
     assert not [n for n in compiled + recompiled if "advance" in n], compiled + recompiled
 
 
-def test_robots_start_where_asked_with_the_rand_seeds_asked(three_maps):
-    ev = evaluate.Evaluator(three_maps[:1], CFG, n_robots=6)
-    starts = np.zeros((1, 6, 3), np.float32)
-    starts[0, :, :2] = [5.0, 4.0]
-    starts[0, :, 2] = np.linspace(-3, 3, 6)
-    srands = np.array([1, 1, 2, 2, 3, 3])
-    out = ev.run(seed_gain_sets(), 0.1, SEED, starts=starts, srands=srands)
-    np.testing.assert_allclose(out["pose"][0, 0], starts[0], atol=1e-6)  # not moved yet
-    state = sim.start(CFG, ev.world, jnp.zeros(2, jnp.int32),
-                      jax.random.split(jax.random.key(0), 2), jnp.asarray(starts[0, :2]),
-                      jnp.array([1, 1], jnp.uint32))
+def test_robots_start_where_asked_with_the_rand_seeds_asked(three_maps, batches):
+    ev, _ = batches["mujoco"]  # its batch: compiled already
+    starts = np.zeros((3, 2, 3), np.float32)
+    for k, m in enumerate(three_maps):  # each map's first start, two headings each
+        starts[k, :, :2] = m.starts[0, :2] / 1000.0
+    starts[:, :, 2] = np.linspace(-3, 3, 6).reshape(3, 2)
+    out = ev.run(seed_gain_sets(), 0.1, SEED, starts=starts, srands=np.array([1, 2]))
+    np.testing.assert_allclose(out["pose"][0], starts, atol=1e-6)  # not moved yet
+    state = sim.start(CFG, ev.world, jnp.repeat(jnp.arange(3, dtype=jnp.int32), 2),
+                      jax.random.split(jax.random.key(0), 6), jnp.asarray(starts.reshape(6, 3)),
+                      jnp.array([1, 1, 2, 2, 3, 3], jnp.uint32))
     draws = np.asarray(state.carry.fsm.rand.r)
     assert np.array_equal(draws[0], draws[1])  # the same srand, the same rand() stream
+    assert np.array_equal(draws[2], draws[3]) and np.array_equal(draws[4], draws[5])
+    assert not np.array_equal(draws[0], draws[2]) and not np.array_equal(draws[2], draws[4])
 
 
 def test_start_poses_are_clear_of_walls_and_from_the_map_when_asked(three_maps):
