@@ -16,8 +16,11 @@ EVAL = ["eval", "--maps", "map1,map2", "--robots", "3", "--seconds", "2", "--see
 
 
 def eval_process(out, env=None):
+    # Each rank compiles for itself (not from the session's cache, tests/conftest.py): a
+    # rank that found its programs compiled would wait on the other past Gloo's deadline.
+    environ = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
     return subprocess.Popen([sys.executable, "-m", "mjxbot.cli", *EVAL, "--json", str(out)],
-                            env={**os.environ, "JAX_PLATFORMS": "cpu", **(env or {})},
+                            env={**environ, "JAX_PLATFORMS": "cpu", **(env or {})},
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
