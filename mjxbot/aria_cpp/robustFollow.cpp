@@ -65,6 +65,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     captureMm = 150.0;
     maxTurnDeg = 30.0;
     angleWeight = 0.5;
+    entryMm = 650.0;
     stallCycles = 5.0;
     backoffMs = 1500.0;
     backoffSpeedMmS = 200.0;
@@ -78,6 +79,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     captureMm = MJXBOT_CAPTURE_MM;
     maxTurnDeg = MJXBOT_MAX_TURN_DEG;
     angleWeight = MJXBOT_ANGLE_WEIGHT;
+    entryMm = MJXBOT_ENTRY_MM;
     stallCycles = MJXBOT_STALL_CYCLES;
     backoffMs = MJXBOT_BACKOFF_MS;
     backoffSpeedMmS = MJXBOT_BACKOFF_SPEED_MM_S;
@@ -109,7 +111,7 @@ bool RobustFSM::setParameter(const char *name, double value) {
         {"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_max", &iMax},
         {"smoothing", &smoothing}, {"capture_mm", &captureMm},
         {"max_turn_deg", &maxTurnDeg}, {"angle_weight", &angleWeight},
-        {"stall_cycles", &stallCycles},
+        {"entry_mm", &entryMm}, {"stall_cycles", &stallCycles},
         {"backoff_ms", &backoffMs}, {"backoff_speed_mm_s", &backoffSpeedMmS},
         {"recover_turn_deg", &recoverTurnDeg},
     };
@@ -124,10 +126,10 @@ bool RobustFSM::setParameter(const char *name, double value) {
 
 void RobustFSM::printParameters(FILE *out) const {
     fprintf(out, "p=%.17g i=%.17g d=%.17g i_max=%.17g smoothing=%.17g capture_mm=%.17g "
-                 "max_turn_deg=%.17g angle_weight=%.17g stall_cycles=%.17g backoff_ms=%.17g "
-                 "backoff_speed_mm_s=%.17g recover_turn_deg=%.17g",
+                 "max_turn_deg=%.17g angle_weight=%.17g entry_mm=%.17g stall_cycles=%.17g "
+                 "backoff_ms=%.17g backoff_speed_mm_s=%.17g recover_turn_deg=%.17g",
             pGain, iGain, dGain, iMax, smoothing, captureMm, maxTurnDeg, angleWeight,
-            stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
+            entryMm, stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
 }
 
 // The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
@@ -150,6 +152,12 @@ double RobustFSM::followPid(int side, double reading) {
     iState[side] = integral;
     primed[side] = true;
     return clampTo(output, -maxTurnDeg, maxTurnDeg);
+}
+
+// Whether a wall found on one side (0 left, 1 right) may be followed: once the side sonar
+// (+-90 deg) sees it within entryMm, not while only the oblique ones see it ahead.
+bool RobustFSM::beside(int side) const {
+    return myRobot->getSonarRange(SIDE_SONAR[side]) <= entryMm;
 }
 
 void RobustFSM::restartWander() {
@@ -182,9 +190,9 @@ ArActionDesired *RobustFSM::fire(ArActionDesired) {
         if (frontSonar < OBSTACLE_DISTANCE + 1000) {
             currentState = OBSTACLE_INFRONT;
             obstacleLeft = leftSonar < rightSonar;
-        } else if (leftSonar < FIND_WALL_DISTANCE) {
+        } else if (leftSonar < FIND_WALL_DISTANCE && beside(0)) {
             currentState = FOLLOW_WALL_LEFT;
-        } else if (rightSonar < FIND_WALL_DISTANCE) {
+        } else if (rightSonar < FIND_WALL_DISTANCE && beside(1)) {
             currentState = FOLLOW_WALL_RIGHT;
         }
         if (currentState == WANDER && currentDistance > wanderDistance) {

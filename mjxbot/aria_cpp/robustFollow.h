@@ -35,6 +35,7 @@ public:
     double captureMm;  // capture_mm: the P term sees the error clamped to +-captureMm
     double maxTurnDeg;  // max_turn_deg: the heading change while following is clamped
     double angleWeight;  // angle_weight: share of the derivative from the wall's angle
+    double entryMm;  // entry_mm: a wall is followed once the side sonar reads under this
     double stallCycles;  // stall_cycles: stalled cycles in a row that start a recovery
     double backoffMs;  // backoff_ms: how long a recovery lasts
     double backoffSpeedMmS;  // backoff_speed_mm_s: reverse speed while recovering
@@ -65,6 +66,7 @@ public:
 private:
     double followPid(int side, double reading);
     bool wallSlope(int side, double *slope) const;
+    bool beside(int side) const;
     void restartWander();
 };
 

@@ -20,6 +20,13 @@ FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions an
   both see one straight wall, their hits give its angle to the heading, and so the rate
   the reading changes at; ``angle_weight`` blends that rate (no lag, two rays) with the
   filtered one.
+- **A wall is followed once it is beside the robot.** The seed starts following when any
+  sonar of a side sector reads under 1 m, so a wall that begins ahead (a block's corner
+  seen by the oblique sonars) is "followed" at 0.8-1 m before the robot reaches it, and the
+  error of those cycles is geometry, not control. Here WANDER hands over to FOLLOW only
+  once the side sonar itself (+-90 deg) reads under ``entry_mm`` (5000: always, as the
+  seed). Its default, 650, is where 600 s runs on map1-3 measured the lowest rmse and
+  report-style RMSE (24 robots a map; 500 loses a tenth of the following).
 - **Capture without overshoot.** The proportional term sees the distance error clamped
   to +-``capture_mm``: a wall found 1 m away is approached at the rate where the
   derivative balances that clamped term (about ``p * capture_mm / d`` mm a cycle), not
@@ -76,6 +83,8 @@ PARAMETERS = (
               unit="deg: the largest heading change a cycle while following"),
     Parameter("angle_weight", 0.5, (0.0, 1.0), (0.0, 1.0), "linear",
               unit="share of the derivative taken from the wall's angle (two sonars)"),
+    Parameter("entry_mm", 650.0, (0.0, 5000.0), (500.0, 1500.0), "linear",
+              unit="mm: a wall is followed once the side sonar (+-90 deg) reads under this"),
     Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
               unit="stalled cycles in a row that start a recovery"),
     Parameter("backoff_ms", 1500.0, (0.0, 10000.0), (500.0, 4000.0), "linear",
@@ -209,8 +218,9 @@ class RobustController(Controller):
                                    state.recover_left),
             recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
+        beside = (obs.sonar_mm[0] <= params["entry_mm"], obs.sonar_mm[7] <= params["entry_mm"])
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
-                                       seed.wander_distance_squared(state, obs))
+                                       seed.wander_distance_squared(state, obs), beside)
         branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
         branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, readings, 1)
         branches[OBSTACLE_INFRONT] = seed.obstacle_in_front(fsm, state, obs, readings)

@@ -167,15 +167,16 @@ def _follow(gains, params, state, obs, draws, readings, side, variant):
 
 
 def wander(params: FsmParams, state, obs: Observation, readings: Readings,
-           distance_squared):
+           distance_squared, beside=(True, True)):
     """The WANDER branch: straight ahead, into OBSTACLE_INFRONT, a FOLLOW state or, past
-    the wander distance, TURN_RANDOMLY."""
+    the wander distance, TURN_RANDOMLY. ``beside`` (left, right): whether a wall found on
+    that side may be followed (the seed's: always)."""
     dtype = state.delta_heading_deg.dtype
     state = state._replace(speed_mm_s=jnp.int32(params.full_speed_mm_s),
                            delta_heading_deg=jnp.zeros((), dtype))
     obstacle = obstacle_ahead(params, readings)
-    wall_left = readings.left < params.find_wall_distance_mm
-    wall_right = readings.right < params.find_wall_distance_mm
+    wall_left = (readings.left < params.find_wall_distance_mm) & beside[0]
+    wall_right = (readings.right < params.find_wall_distance_mm) & beside[1]
     mode = jnp.select([obstacle, wall_left, wall_right],
                       [OBSTACLE_INFRONT, FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT],
                       WANDER).astype(jnp.int32)
