@@ -32,8 +32,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from mjxbot import config, controllers, engines, evaluate, files, provenance, robot, sim
-from mjxbot.errors import EXIT_OK, InputError
+from mjxbot import config, controllers, engines, evaluate, robot, sim
 from mjxbot.maps import Map
 
 ROBOTS = {"cpu": "1,8,64,512,2048", "gpu": "1,64,1024,8192,32768,131072,262144"}
@@ -86,7 +85,8 @@ def measure(maps: list[Map], n: int, cfg: sim.SimConfig, cycles: int, repeats: i
     failed = int(np.count_nonzero(np.asarray(state.carry.metrics.failure)))
     out = {"engine": chosen.name, "robots": n, "cycles": cycles, "compile_s": compile_s,
            "run_s": best, "robot_cycles_per_s": n * cycles / best,
-           "sim_seconds_per_s": n * cycles * sim.PERIOD_S / best, "failed_robots": failed}
+           "sim_seconds_per_s": n * cycles * config.CONTROL_PERIOD_S / best,
+           "failed_robots": failed}
     if memory is not None:
         total = (memory.argument_size_in_bytes + memory.output_size_in_bytes
                  + memory.temp_size_in_bytes - memory.alias_size_in_bytes)
@@ -149,7 +149,7 @@ def physics_batch(n: int, cycles: int) -> dict:
 def replay_one_robot(map_spec: str, cycles: int) -> dict:
     """One robot through `mjxbot replay`'s path, after a warm-up (compile apart)."""
     from mjxbot import replay
-    from mjxbot.commands import load_maps
+    from mjxbot.map_specs import load_maps
 
     runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controllers.SEED_GAINS, 0)
     runner.run(20)
@@ -188,92 +188,11 @@ def variant_in_process(env: dict, map_specs: list[str], n: int, cycles: int, rep
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def _int_list(text: str, flag: str) -> list[int]:
-    try:
-        values = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"{flag} '{text}' must be whole numbers separated by commas"
-                         ) from None
-    if not values or min(values) < 1:
-        raise InputError(f"{flag} '{text}' must list robot counts of at least 1")
-    return values
-
-
-def _line(label: str, row: dict) -> str:
-    if "robot_cycles_per_s" not in row:
-        return f"  {label:<34} failed: {row.get('error')}"
-    note = (f"  ({row['failed_robots']} of {row['robots']} robots failed)"
-            if row.get("failed_robots") else "")
-    return f"  {label:<34}{row['robot_cycles_per_s']:>14.3g} robot-cycles/s{note}"
-
-
-def run_command(args) -> int:
-    """``mjxbot bench``: the sweep, the baselines, the variants; JSON and a figure."""
-    from mjxbot import plots
-    from mjxbot.commands import load_maps, physics_config
-
-    backend = "cpu" if jax.default_backend() == "cpu" else "gpu"
-    sizes = _int_list(args.robots or ROBOTS[backend], "--robots")
-    engine_names = ["mjx", "mujoco"] if args.engine == "both" else [
-        engines.resolve(args.engine)]
-    loaded = load_maps(args.maps)
-    cfg = sim.SimConfig(physics=physics_config(args))
-    cycles = config.cycles(args.seconds)
-    result = {**provenance.stamp(), "command": provenance.command_line(),
-              "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
-                           "repeats": args.repeats, "engines": engine_names,
-                           "physics": dataclasses.asdict(cfg.physics)}}
-    print(f"bench: full pipeline on {result['device']}, {args.seconds:g} s per run, best "
-          f"of {args.repeats}, {cfg.physics.contact_slots} contact slots", flush=True)
-    print(f"{'engine':>8}{'robots':>8}{'robot-cycles/s':>16}{'sim s/s':>12}"
-          f"{'compile s':>11}{'KiB/robot':>11}", flush=True)
-    sweep = []
-    for name in engine_names:
-        for n in sizes:
-            try:
-                row = measure(loaded, n, cfg, cycles, args.repeats, name)
-            except Exception as err:  # out of device memory ends the sweep, reported
-                if "RESOURCE_EXHAUSTED" not in str(err) and "out of memory" not in str(err):
-                    raise
-                sweep.append({"engine": name, "robots": n, "error": "out of memory"})
-                print(f"{name:>8}{n:>8}  out of memory: the largest batch is below this",
-                      flush=True)
-                break
-            sweep.append(row)
-            kib = row.get("bytes_per_robot", float("nan")) / 1024
-            print(f"{name:>8}{n:>8}{row['robot_cycles_per_s']:>16.3g}"
-                  f"{row['sim_seconds_per_s']:>12.3g}{row['compile_s']:>11.1f}{kib:>11.1f}",
-                  flush=True)
-    result["sweep"] = sweep
-    if args.baseline_seconds:
-        base_cycles = config.cycles(args.baseline_seconds, "baseline_seconds")
-        largest = max(sizes)
-        result["baselines"] = baselines = [
-            on_one_core("physics_one_core", base_cycles),
-            physics_batch(largest, max(1, base_cycles // 10)),
-            on_one_core("replay_one_robot", args.maps, base_cycles)]
-        print("baselines (same run):", flush=True)
-        for row in baselines:
-            print(_line(f"{row['baseline']} ({row['robots']})", row), flush=True)
-    if args.variants:
-        n = args.variant_robots or VARIANT_ROBOTS[backend]
-        result["variants"] = _variants(loaded, args.maps, n, cfg, cycles, args.repeats,
-                                       engine_names[0])
-    if args.json:
-        files.write_json_atomic(args.json, result)
-        print(f"wrote {args.json}")
-    if args.plot:
-        plots.throughput(args.plot, sweep, result.get("baselines", []),
-                         f"mjxbot full pipeline on {result['device']}")
-        print(f"wrote {args.plot}")
-    return EXIT_OK
-
-
-def _variants(loaded, map_specs: str, n: int, cfg: sim.SimConfig, cycles: int, repeats: int,
-              engine: str) -> list[dict]:
-    print(f"variants at {n} robots, {engine} engine (ratio to default, this run):",
-          flush=True)
-    rows, default = [], None
+def variants(loaded: list[Map], map_specs: list[str], n: int, cfg: sim.SimConfig,
+             cycles: int, repeats: int, engine: str):
+    """Each variant's row in turn, with its ratio to the default's: `VARIANTS` measured
+    here, then `PROCESS_VARIANTS` each in a fresh process (a generator)."""
+    default = None
     for name, (change, expected) in VARIANTS.items():
         change = dict(change)
         physics = dataclasses.replace(cfg.physics, **{k: v for k, v in change.items()
@@ -282,20 +201,14 @@ def _variants(loaded, map_specs: str, n: int, cfg: sim.SimConfig, cycles: int, r
         row = measure(loaded, n, cfg._replace(physics=physics, sonar_noise_mm=noise),
                       cycles, repeats, engine)
         default = default or row
-        rows.append(_variant_row(name, expected, row, default))
+        yield _variant_row(name, expected, row, default)
     for name, (env, expected) in PROCESS_VARIANTS.items():
-        row = variant_in_process(env, [s.strip() for s in map_specs.split(",")], n, cycles,
-                                 repeats, engine)
-        rows.append(_variant_row(name, expected, row, default))
-    return rows
+        row = variant_in_process(env, map_specs, n, cycles, repeats, engine)
+        yield _variant_row(name, expected, row, default)
 
 
 def _variant_row(name, expected, row, default) -> dict:
     out = {"variant": name, "expected": expected, **row}
     if "robot_cycles_per_s" in row:
         out["ratio"] = row["robot_cycles_per_s"] / default["robot_cycles_per_s"]
-        print(f"{_line(name, row)}  {out['ratio']:>5.2f}x  (expected: {expected})",
-              flush=True)
-    else:
-        print(_line(name, row), flush=True)
     return out

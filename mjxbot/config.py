@@ -12,6 +12,8 @@ CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)  # ARIA's cycle, MobileSim's
 # The built-in controllers (`mjxbot.controllers`), named here so the command line can list
 # them without importing JAX.
 CONTROLLER_NAMES = ("seed", "fixed", "robust")
+# The maps a command runs on when none are given: the three built-in maps of the report.
+DEFAULT_MAPS = ("map1", "map2", "map3")
 
 
 @dataclasses.dataclass(frozen=True)

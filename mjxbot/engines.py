@@ -60,7 +60,7 @@ class MujocoEngine:
 
     def __init__(self, rb: robot.Robot, n_robots: int, threads: int = 0):
         if jax.process_count() > 1:
-            raise InputError("the mujoco engine runs on one host; use --engine mjx for "
+            raise InputError("the mujoco engine runs on one host; use `engine` mjx for "
                              "a multi-host run")
         self.model = mujoco.MjModel.from_xml_string(robot.mjcf(rb.physics,
                                                                contact_sensor=True))

@@ -1,13 +1,13 @@
-"""Errors that reach the user as one line (and the exit codes of the command line)."""
+"""The library's errors: what a user gave that is wrong, said in one line.
+
+A message names a setting (not a command-line flag) as ```name``` in backticks, e.g.
+``use `engine` mjx``; a `SettingError` carries the name of the setting whose value is
+wrong. The command line shows each named setting as its flag (`mjxbot.cli.flags`).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
-
-EXIT_OK = 0
-EXIT_FAILURE = 1  # the run went wrong (numerical failure, I/O error)
-EXIT_USAGE = 2  # bad input: arguments, map, gains or checkpoint file
-EXIT_INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM after saving a checkpoint
 
 
 class InputError(Exception):
@@ -28,8 +28,8 @@ class InputError(Exception):
 
 
 class SettingError(InputError):
-    """A setting's value is wrong; ``field`` names the setting (e.g. ``eval_seconds``), so
-    the command line can name its flag (``cli.SETTING_FLAGS``)."""
+    """A setting's value is wrong; ``field`` names the setting (e.g. ``eval_seconds``,
+    ``weights.stuck_mm``), so that whoever took the value can say where it came from."""
 
     def __init__(self, field: str, message: str):
         super().__init__(message)

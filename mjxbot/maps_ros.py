@@ -31,7 +31,7 @@ under one 20 mm cell on each side). Only the occupied cells within reach of a no
 one are kept, as ``DATA``-like points at the cells' centres: what the sonar's rays and the
 robot's outline meet coming from free space is the same, and a 200 m floor costs its walls'
 surface, not its area. The start pose is the place nearest the image's centre where the
-robot has room to turn (``replay --start x,y,heading`` gives another); batches draw their
+robot has room to turn (a replay given its start pose chooses another); batches draw their
 starts from the free space reachable from it.
 
 Writing (`write_ros_map`): a map's 20 mm Stage grid as an 8-bit binary PGM (occupied 0,
@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import files, raster, units
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 
 YAML_SUFFIXES = (".yaml", ".yml")
@@ -75,8 +75,7 @@ def set_unknown(choice: str) -> None:
     """How unknown cells load from now on: 'wall' (the default) or 'free'."""
     global _unknown
     if choice not in UNKNOWN_CHOICES:
-        raise InputError(f"--ros-unknown {choice}: expected one of "
-                         + ", ".join(UNKNOWN_CHOICES))
+        raise SettingError("ros_unknown", "expected one of " + ", ".join(UNKNOWN_CHOICES))
     _unknown = choice
 
 
@@ -456,12 +455,12 @@ def load_ros_map(path: str | Path) -> Map:
     n_unknown = int(np.count_nonzero(unknown))
     if n_unknown:
         notes.append(f"{source}: {n_unknown} unknown cell(s) "
-                     + ("are walls (--ros-unknown free makes them free)" if _unknown == "wall"
-                        else "are free (--ros-unknown free)"))
+                     + ("are walls (`ros_unknown` free makes them free)" if _unknown == "wall"
+                        else "are free (`ros_unknown` free)"))
     origin_xy = (info.origin[0], info.origin[1])
     if blocked_xy.all():
         raise InputError("the map has no free cell"
-                         + (" (unknown cells are walls: try --ros-unknown free)"
+                         + (" (unknown cells are walls: try `ros_unknown` free)"
                             if n_unknown else ""), source)
     cells = surface_cells(blocked_xy, origin_xy, info.resolution)
     if len(cells) > MAX_POINTS:

@@ -5,9 +5,10 @@ A *follow cycle* is a cycle whose FSM branch was FOLLOW_WALL_LEFT/RIGHT and whos
 contiguous follow cycles on one side.
 
 - ``rmse_mm``: RMS over follow cycles of (followed-side sonar range - setpoint);
-- ``settled_rmse_mm``: the same over follow cycles at least 3 s into their episode;
-- ``seed_rmse_mm``: the report's method: episodes lasting at least 3 s, each reduced to
-  its mean sonar range, RMSE of those means against the setpoint;
+- ``settled_rmse_mm``: the same over follow cycles at least `SETTLE_S` (3 s) into
+  their episode;
+- ``seed_rmse_mm``: the report's method: episodes lasting at least `EPISODE_MIN_S` (3 s),
+  each reduced to its mean sonar range, RMSE of those means against the setpoint;
 - ``true_rmse_mm``: like ``rmse_mm`` with the true distance from the side transducer
   (sonar 0 or 7) to the nearest wall surface;
 - ``follow_fraction``: share of cycles that started in a FOLLOW state;
@@ -20,7 +21,7 @@ contiguous follow cycles on one side.
 - ``stalled_fraction``: share of cycles in which the robot could not move as commanded
   (MobileSim's stall flag; in mjxbot, a move blocked by a wall);
 - ``stuck``: the robot did not move (by more than `STILL_MM` or `STILL_DEG`) for
-  `STUCK_CYCLES` (10 s) or more at some point; ``stuck_time_s``: time spent past that;
+  `STUCK_S` (10 s) or more at some point; ``stuck_time_s``: time spent past that;
 - time in each state, contact time, heading-rate RMS (oscillation);
 - ``left_map``: the robot's centre went more than `LEFT_MAP_MARGIN_M` beyond the map's
   bounding box (through an opening); ``left_map_time_s``: when. As in MobileSim, whose
@@ -37,11 +38,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import controllers
+from mjxbot import config, controllers
 
-SETTLE_CYCLES = 30  # 3 s at 100 ms
-EPISODE_MIN_CYCLES = 30
-STUCK_CYCLES = 100  # 10 s without motion
+SETTLE_S = 3.0  # on a wall this long, a robot has settled
+EPISODE_MIN_S = 3.0  # a wall episode shorter than this is left out
+STUCK_S = 10.0  # without motion this long, a robot is stuck
+SETTLE_CYCLES = config.cycles(SETTLE_S)
+EPISODE_MIN_CYCLES = config.cycles(EPISODE_MIN_S)
+STUCK_CYCLES = config.cycles(STUCK_S)
 STILL_MM = 20.0  # motion smaller than this (and than STILL_DEG) is no motion
 STILL_DEG = 5.0
 RELEASE_MM = 50.0

@@ -55,7 +55,7 @@ def ros2_params_text(chosen: gains.GainsFile, node: str, source: str) -> str:
     import yaml
 
     if not NODE_PATTERN.fullmatch(node):
-        raise InputError(f"--node '{node[:40]}' is not a ROS 2 node name (letters, digits "
+        raise InputError(f"`node` '{node[:40]}' is not a ROS 2 node name (letters, digits "
                          "and '_', not starting with a digit; a namespace with '/')")
     record = chosen.record or {}
     header = [

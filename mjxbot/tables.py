@@ -169,7 +169,7 @@ def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int,
 
 
 def map_description(m, info: dict) -> list[str]:
-    """``mjxbot maps --check``: what the world made of a map, one fact per line."""
+    """A checked map: what the world made of a map, one fact per line."""
     w, h = info["size_m"]
     gx, gy = info["grid_cells"]
     ix, iy = info["index_cells"]

@@ -18,8 +18,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import bench, engines, sim, sonar
-from mjxbot.commands import load_maps
+from mjxbot import bench, config, engines, sim, sonar
+from mjxbot.map_specs import load_maps
 
 
 def _best(run, repeats: int = 3) -> tuple[float, float]:
@@ -62,7 +62,7 @@ def main() -> None:
     parser.add_argument("--robots", type=int, default=512)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--cycles", type=int, default=100)
-    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     args = parser.parse_args()
     maps = load_maps(args.maps)
     march = sonar.cast

@@ -18,8 +18,8 @@ import sys
 
 import numpy as np
 
-from mjxbot import evaluate, files, gains, provenance, sim, stats
-from mjxbot.commands import load_maps
+from mjxbot import config, evaluate, files, gains, provenance, sim, stats
+from mjxbot.map_specs import load_maps
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
            "stalled_fraction")
@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("entries", nargs="+", metavar="ENTRY",
                         help="a gains file, or CONTROLLER:seed|defaults")
-    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     parser.add_argument("--robots", type=int, default=64)
     parser.add_argument("--seconds", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=0)

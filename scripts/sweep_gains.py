@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from mjxbot import config, controllers, evaluate, files, gains, provenance, sim
-from mjxbot.commands import load_maps
+from mjxbot.map_specs import load_maps
 
 ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -80,7 +80,7 @@ def judge(row: dict, seed: dict, limits: argparse.Namespace) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     parser.add_argument("--robots", type=int, default=32, help="robots per map")
     parser.add_argument("--seconds", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=101)

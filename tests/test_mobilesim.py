@@ -28,7 +28,7 @@ import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
 from mjxbot import controllers, evaluate, gains, maps, sim, tables
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, SettingError
 from mjxbot.mobilesim import compare, probe, runlog, session, tools
 
 DATA = Path(__file__).parent / "data" / "mobilesim"
@@ -96,8 +96,9 @@ def test_mjxbot_sonar_reads_what_mobilesim_read_at_the_same_poses(name):
 
 
 def test_missing_tools_are_named_in_one_line(tmp_path):
-    with pytest.raises(InputError, match=r"--aria .*no ARIA there"):
+    with pytest.raises(SettingError, match=r"no ARIA there") as refused:
         tools.find(aria=str(tmp_path), environ={})
+    assert refused.value.field == "aria"  # the command line names its flag
     with pytest.raises(InputError, match=r"ARIA not found .*set ARIA"):
         tools.find_aria(None, {"ARIA": str(tmp_path)})
     with pytest.raises(InputError, match=r"MobileSim not found .*set MOBILESIM"):

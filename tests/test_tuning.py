@@ -294,7 +294,8 @@ def test_every_setting_has_the_flag_the_tune_command_takes(capsys):
         cli.main(["tune", "--help"])
     flags = set(re.findall(r"(--[a-z0-9-]+)", capsys.readouterr().out))
     args = cli.build_parser().parse_args(["tune"])
-    from tuning import command, settings
+    from mjxbot.cli import tune as command
+    from tuning import settings
 
     keys = set(command.given(args)) | {"maps", "start", "relative_error"}
     fields = {f.name for f in dataclasses.fields(settings.TuneSettings)} - {

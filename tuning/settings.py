@@ -1,5 +1,5 @@
-"""A tuning run's settings: what they mean, their defaults per scale, their checks, and
-which of them a resumed run may change.
+"""A tuning run's settings: their defaults (per scale where the device decides), their
+checks, and which of them a resumed run may change.
 
 `TuneSettings` is what a checkpoint and a gains file store. `from_given` builds it from
 the values a user gave (None: the default for the scale); `validate` refuses settings that
@@ -19,11 +19,12 @@ from mjxbot.errors import InputError, SettingError
 from tuning import objective as scoring
 
 OPTIMIZERS = ("es", "cmaes", "grid")
-DEFAULT_MAPS = ("map1", "map2", "map3")
+DEFAULT_OPTIMIZER = OPTIMIZERS[0]
 # The capture (rmse), the tracking once on a wall (settled) and the report's per-wall view
 # (report-style), weighed alike: tuning on one alone trades the others away.
 DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
-# Defaults by device: "cpu" finishes in minutes on two cores.
+# Defaults by device: "cpu" finishes in minutes on two cores. The `TuneSettings` fields
+# named here (population: "grid_population" for the grid) take their defaults from here.
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
             "eval_robots": 8, "grid_population": 10, "eval_time": 20.0},
@@ -32,34 +33,6 @@ SCALES: dict[str, dict[str, Any]] = {
 }
 # What a resumed run may change: how long it runs and how it is evaluated at the end.
 RESUMABLE = ("generations", "eval_robots", "eval_seconds", "eval_target", "eval_time")
-
-HELP = {
-    "maps": "maps to tune on (default map1,map2,map3); random:N draws N procedural rooms "
-            "from --seed",
-    "robots": "robots per map and candidate",
-    "generations": "generations to run",
-    "seconds": "simulated seconds per robot in a generation",
-    "optimizer": "evolution strategy (default), CMA-ES, or P x D grid",
-    "population": "candidates per generation (grid: points per axis)",
-    "seed": "random seed (default 0)",
-    "controller": "controller to tune: a built-in name or a .py file (default seed)",
-    "objective": "wall-follow error to minimise: one of rmse_mm, true_rmse_mm, "
-                 "settled_rmse_mm, seed_rmse_mm or a sum of them (default "
-                 "rmse_mm+settled_rmse_mm+seed_rmse_mm)",
-    "relative_error": "count each map's error in percent of the reference's on it (the "
-                      "controller's defaults; the seed gains for the seed controller; the "
-                      "default), or in mm pooled over maps ('mm')",
-    "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
-                    "cannot exploit one map's cells (default 1: the map as it is)",
-    "eval_robots": "robots per map in each chunk of the final comparison",
-    "eval_target": "the final comparison adds chunks of robots until the 95 %% interval of "
-                   "the objective's ratio is within this fraction of the ratio (default "
-                   "0.05: +-5 %%)",
-    "eval_time": "wall-time cap of the final comparison in seconds: no chunk is started "
-                   "that would end past it (default: 20 on a CPU, 600 on a GPU)",
-    "eval_seconds": "episode length of the final comparison (default 600)",
-}
-
 
 @dataclasses.dataclass(frozen=True)
 class TuneSettings:
@@ -77,10 +50,10 @@ class TuneSettings:
     relative_error: bool = True
     weights: scoring.Weights = scoring.Weights()
     grid_offsets: int = 1
-    eval_robots: int = 8
+    eval_robots: int = SCALES["cpu"]["eval_robots"]
     eval_seconds: float = 600.0
     eval_target: float = 0.05
-    eval_time: float = 20.0
+    eval_time: float = SCALES["cpu"]["eval_time"]
     physics: PhysicsConfig = PhysicsConfig()
     start: dict[str, float] | None = None  # where the search starts (None: the defaults)
 
@@ -139,31 +112,22 @@ class TuneSettings:
 
 
 def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
-    """Settings from the values a user gave (missing or None: the scale's default);
-    ``weights.NAME`` and ``physics.NAME`` keys set those parts. Validated."""
+    """Settings from the values a user gave (missing or None: the scale's default, else
+    `TuneSettings`' own); ``weights.NAME`` and ``physics.NAME`` keys set those parts.
+    Validated."""
     d = SCALES[scale]
     given = {k: v for k, v in given.items() if v is not None}
-    optimizer = given.get("optimizer", "es")
-    population = given.get("population",
-                           d["grid_population"] if optimizer == "grid" else d["population"])
+    optimizer = given.get("optimizer", DEFAULT_OPTIMIZER)
+    sized = {k: d[k] for k in ("robots", "generations", "seconds", "eval_robots", "eval_time")}
+    sized["population"] = d["grid_population"] if optimizer == "grid" else d["population"]
     weights = scoring.Weights(**{k.split(".", 1)[1]: v for k, v in given.items()
                                    if k.startswith("weights.")})
     physics = PhysicsConfig(**{k.split(".", 1)[1]: v for k, v in given.items()
                                if k.startswith("physics.")})
-    settings = TuneSettings(
-        maps=tuple(given.get("maps", DEFAULT_MAPS)), robots=given.get("robots", d["robots"]),
-        generations=given.get("generations", d["generations"]),
-        seconds=given.get("seconds", d["seconds"]), optimizer=optimizer,
-        population=population, seed=given.get("seed", 0),
-        controller=given.get("controller", "seed"),
-        objective=given.get("objective", DEFAULT_OBJECTIVE),
-        relative_error=given.get("relative_error", True), weights=weights,
-        grid_offsets=given.get("grid_offsets", 1),
-        eval_robots=given.get("eval_robots", d["eval_robots"]),
-        eval_seconds=given.get("eval_seconds", 600.0),
-        eval_target=given.get("eval_target", 0.05),
-        eval_time=given.get("eval_time", d["eval_time"]), physics=physics,
-        start=given.get("start"))
+    plain = {k: v for k, v in given.items() if "." not in k}
+    values = {"maps": config.DEFAULT_MAPS, "optimizer": optimizer, **sized, **plain}
+    settings = TuneSettings(**values | {"maps": tuple(values["maps"]), "weights": weights,
+                                        "physics": physics})
     settings.validate()
     return settings
 

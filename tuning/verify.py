@@ -1,4 +1,4 @@
-"""``mjxbot tune --verify``: the tuned gains and the seed gains in the real MobileSim,
+"""A tune's verification: the tuned gains and the seed gains in the real MobileSim,
 from the same starts, all runs at once, and MobileSim's ratios (tuned over seed) set
 beside the ratios of the tune's own final comparison in the gains file.
 
@@ -15,9 +15,6 @@ from pathlib import Path
 
 from mjxbot import gains, provenance, stats
 from mjxbot.maps import Map
-
-NOT_ASKED = {"verified": False,
-             "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
 
 
 def unavailable(reason: str) -> dict:

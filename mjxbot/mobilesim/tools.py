@@ -5,11 +5,11 @@ ARIA is a folder with ``include/`` (``Aria.h`` directly, as the official package
 it, or under ``include/Aria/`` as AriaCoda builds it) and ``lib/libAria.so``. The simulator
 is an executable whose folder also holds ``PioneerRobotModels.world.inc``: MobileSim 0.9.8
 or AMRISim, its continuation (the same Stage core and ARIA protocol, other command-line
-flags: `Toolchain.simulator_args`). Both are looked for where given (``--aria``,
-``--mobilesim``), then in the environment (``ARIA``, ``MOBILESIM``, ``AMRISIM``: the
+flags: `Toolchain.simulator_args`). Both are looked for where given (the ``aria``
+and ``mobilesim`` settings), then in the environment (``ARIA``, ``MOBILESIM``, ``AMRISIM``: the
 folders, as their own builds name them), on PATH, then where the official packages install
 them (``/usr/local/Aria``, ``/usr/local/MobileSim``, ``/usr/local/AMRISim``). Which
-simulator an executable is, is told by its name (``--simulator`` chooses otherwise).
+simulator an executable is, is told by its name (unless the ``simulator`` setting says).
 Xvfb and g++ are looked for on ``PATH``.
 
 With ``MJXBOT_HIDE_TOOLS=1`` in the environment nothing is found but what is given: the
@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, SettingError
 
 OFFICIAL_ARIA = Path("/usr/local/Aria")
 OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
@@ -113,8 +113,8 @@ def find_aria(given: str | None, environ: Mapping[str, str]) -> Path:
     if given:
         folder = Path(given).expanduser()
         if not _aria_ok(folder):
-            raise InputError(f"--aria {given}: no ARIA there (expected include/Aria.h or "
-                             f"include/Aria/Aria.h and lib/libAria.so); {INSTALL_HINT}")
+            raise SettingError("aria", "no ARIA there (expected include/Aria.h or "
+                               f"include/Aria/Aria.h and lib/libAria.so); {INSTALL_HINT}")
         return folder.resolve()
     candidates = [] if hidden(environ) else [
         *([Path(environ["ARIA"])] if environ.get("ARIA") else []), OFFICIAL_ARIA]
@@ -122,7 +122,7 @@ def find_aria(given: str | None, environ: Mapping[str, str]) -> Path:
         if _aria_ok(folder):
             return folder.resolve()
     looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
-    raise InputError(f"ARIA not found (looked in {looked}; give --aria DIR or set ARIA); "
+    raise InputError(f"ARIA not found (looked in {looked}; give `aria` DIR or set ARIA); "
                      f"{INSTALL_HINT}")
 
 
@@ -148,8 +148,8 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str],
             found = [exe / _SIM_NAMES[k][0] for k in kinds if (exe / _SIM_NAMES[k][0]).exists()]
             exe = found[0] if found else exe / _SIM_NAMES[kinds[0]][0]
         if not _mobilesim_ok(exe):
-            raise InputError(f"--mobilesim {given}: not a MobileSim or AMRISim executable "
-                             f"with PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
+            raise SettingError("mobilesim", "not a MobileSim or AMRISim executable with "
+                               f"PioneerRobotModels.world.inc beside it; {INSTALL_HINT}")
         return exe.resolve()
     candidates = []
     for kind in kinds if not hidden(environ) else ():
@@ -166,7 +166,7 @@ def find_mobilesim(given: str | None, environ: Mapping[str, str],
     looked = ", ".join(str(c) for c in candidates) or f"nowhere: {HIDE}=1"
     first, *others = (_SIM_NAMES[k][0] for k in kinds)
     nor = "".join(f"nor {name}; " for name in others)
-    raise InputError(f"{first} not found ({nor}looked for {looked}; give --mobilesim PATH or set "
+    raise InputError(f"{first} not found ({nor}looked for {looked}; give `mobilesim` PATH or set "
                      f"{' or '.join(_SIM_NAMES[k][1] for k in kinds)}); {INSTALL_HINT}")
 
 
@@ -175,12 +175,11 @@ def find(aria: str | None = None, mobilesim: str | None = None,
          ) -> Toolchain:
     """Everything a simulator run needs, or one `InputError` naming the first missing:
     ARIA, then the simulator (each where given, else where looked for), then g++ and Xvfb,
-    so that a wrong ``--aria`` or ``--mobilesim`` is named whatever else is missing.
+    so that a wrong ``aria`` or ``mobilesim`` is named whatever else is missing.
     ``simulator``: 'mobilesim' or 'amrisim' (default: told by the executable's name)."""
     environ = os.environ if environ is None else environ
     if simulator not in (None, "auto", *SIMULATORS):
-        raise InputError(f"--simulator {simulator}: expected one of auto, "
-                         f"{', '.join(SIMULATORS)}")
+        raise SettingError("simulator", f"expected one of auto, {', '.join(SIMULATORS)}")
     simulator = None if simulator == "auto" else simulator
     aria_dir = find_aria(aria, environ)
     exe = find_mobilesim(mobilesim, environ, simulator)

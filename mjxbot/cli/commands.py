@@ -1,4 +1,5 @@
-"""What each ``mjxbot`` subcommand does, given its parsed arguments."""
+"""``mjxbot replay``, ``eval``, ``maps`` and ``export``, given their parsed arguments, and
+the settings the subcommands share, read from the arguments."""
 
 from __future__ import annotations
 
@@ -29,31 +30,10 @@ from mjxbot import (
     units,
     world,
 )
+from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK, name_flags
 from mjxbot.config import PhysicsConfig
-from mjxbot.errors import EXIT_FAILURE, EXIT_OK, InputError
-
-
-def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
-    """Comma-separated built-in names, map files and ``random:N`` (rooms drawn from seed)."""
-    from mjxbot import rooms
-
-    names = [s.strip() for s in spec.split(",") if s.strip()]
-    if not names:
-        raise InputError("no maps given")
-    loaded = []
-    for name in names:
-        loaded += rooms.rooms(name, seed) if rooms.is_spec(name) else [maps.load_map(name)]
-    for m in loaded:
-        for note in m.notes:
-            warnings.warn(note, stacklevel=1)
-        world.geometry(m)  # checks the starts and the free space around them
-    seen = set()
-    for m in loaded:
-        if m.name in seen:
-            raise InputError(f"map '{m.name}' is given twice")
-        seen.add(m.name)
-    return loaded
-
+from mjxbot.errors import InputError
+from mjxbot.map_specs import load_maps
 
 PHYSICS_OPTIONS = ("contact_slots",)
 
@@ -191,7 +171,7 @@ def _viewer(runner):
         if not viewer.is_running():
             raise KeyboardInterrupt
         viewer.sync()
-        clock["next"] += sim.PERIOD_S
+        clock["next"] += config.CONTROL_PERIOD_S
         time.sleep(max(0.0, clock["next"] - time.perf_counter()))
 
     return on_cycle
@@ -295,7 +275,7 @@ def run_maps(args: argparse.Namespace) -> int:
                   f"{(y1 - y0) / 1000:.1f} m, {len(m.starts)} start(s))")
             continue
         info = world.summary(m, g)
-        print("\n".join(tables.map_description(m, info)))
+        print(name_flags("\n".join(tables.map_description(m, info))))
         if args.plot:
             from mjxbot import plots
 

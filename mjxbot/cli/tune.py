@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import config, controllers, gains, provenance, stats, tables
-from mjxbot.commands import describe_gains, load_maps
-from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
+from mjxbot.cli.commands import describe_gains
+from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, describe
+from mjxbot.errors import InputError
+from mjxbot.map_specs import load_maps
 from tuning import settings as tune_settings
 from tuning import verify
 from tuning.tune import Interrupted, Tuner, read_checkpoint
@@ -21,6 +23,9 @@ from tuning.tune import Interrupted, Tuner, read_checkpoint
 WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
            "coverage_floor", "oscillation_mm_per_deg_s")
 PHYSICS = ("contact_slots",)
+# The verification record of a tune run without --verify.
+NOT_ASKED = {"verified": False,
+             "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
 PLAIN = ("robots", "generations", "seconds", "optimizer", "population", "seed",
          "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
          "eval_target", "eval_time")
@@ -157,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     bar.close()
     print(tables.tune_table(comparison))
     content = tuner.gains_file(result, comparison)
-    content["verification"] = verify.NOT_ASKED
+    content["verification"] = NOT_ASKED
     gains.write(out, content)
     print(f"wrote {out}")
     if args.verify:
@@ -197,8 +202,8 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
                                lambda done, total: bar.update(round(done) - bar.n))
     except InputError as err:
         bar.close()
-        record = verify.unavailable(str(err))
-        sys.stderr.write(f"mjxbot tune: --verify skipped: {err}\n")
+        record = verify.unavailable(describe(err, args))
+        sys.stderr.write(f"mjxbot tune: --verify skipped: {describe(err, args)}\n")
         return record
     except KeyboardInterrupt:
         bar.close()

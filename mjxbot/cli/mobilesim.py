@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import config, controllers, engines, files, gains, provenance, sim, tables
-from mjxbot.commands import describe_gains, load_maps, physics_config, resolve_gains
-from mjxbot.errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, InputError
+from mjxbot.cli.commands import describe_gains, physics_config, resolve_gains
+from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
+from mjxbot.errors import InputError
+from mjxbot.map_specs import load_maps
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,27 +1,19 @@
-"""The ``mjxbot`` command: argument parsing, printing and files; the work is in the library.
-
-Exit codes: 0 success, 1 the run failed (e.g. numerical failure of every robot),
-2 bad input (arguments, map, gains or checkpoint file), 130 interrupted (after saving).
-"""
+"""The ``mjxbot`` command's parser: its subcommands, flags and help."""
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import os
+import dataclasses
 import sys
-import warnings
-from collections.abc import Sequence
 
+from mjxbot import config, metrics, peoplebot
+from mjxbot.cli.flags import EXIT_USAGE
 from mjxbot.config import CONTROLLER_NAMES, PhysicsConfig
-from mjxbot.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, InputError, SettingError
+from tuning import objective as scoring
+from tuning import settings as tune_settings
 
 PHYSICS = PhysicsConfig()
-# Where each subcommand's work is done.
-COMMANDS = {"replay": "mjxbot.commands:run_replay", "eval": "mjxbot.commands:run_eval",
-            "maps": "mjxbot.commands:run_maps", "export": "mjxbot.commands:run_export",
-            "tune": "tuning.command:run", "bench": "mjxbot.bench:run_command",
-            "mobilesim": "mjxbot.mobilesim.command:run"}
+DEFAULT_MAPS = ",".join(config.DEFAULT_MAPS)
 
 EPILOG_REPLAY = """example:
   mjxbot replay --map map1 --gains seed --seconds 600 --seed 0 --plot map1.png
@@ -129,10 +121,47 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
                    help="simulated time per robot (default: 600, as in the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="random seed for start poses and the controller's draws")
-    p.add_argument("--sonar-noise-mm", type=non_negative_float, default=0.5,
-                   help="uniform sonar noise, peak to peak (default 0.5, MobileSim's)")
+    p.add_argument("--sonar-noise-mm", type=non_negative_float,
+                   default=peoplebot.MOBILESIM_SONAR_NOISE_MM,
+                   help="uniform sonar noise, peak to peak (default "
+                        f"{peoplebot.MOBILESIM_SONAR_NOISE_MM:g}, MobileSim's)")
     add_physics_options(p)
     add_engine_option(p)
+
+
+def tune_help() -> dict[str, str]:
+    """The help of the tuning settings' flags, with the settings' own defaults."""
+    d = {f.name: f.default for f in dataclasses.fields(tune_settings.TuneSettings)}
+    scales = tune_settings.SCALES
+    target = d["eval_target"]
+    return {
+        "maps": f"maps to tune on (default {','.join(config.DEFAULT_MAPS)}); random:N "
+                "draws N procedural rooms from --seed",
+        "robots": "robots per map and candidate",
+        "generations": "generations to run",
+        "seconds": "simulated seconds per robot in a generation",
+        "optimizer": "evolution strategy (default), CMA-ES, or P x D grid",
+        "population": "candidates per generation (grid: points per axis)",
+        "seed": f"random seed (default {d['seed']})",
+        "objective": f"wall-follow error to minimise: one of "
+                     f"{', '.join(scoring.ERROR_METRICS)} or a sum of them (default "
+                     f"{tune_settings.DEFAULT_OBJECTIVE})",
+        "relative_error": "count each map's error in percent of the reference's on it (the "
+                          "controller's defaults; the seed gains for the seed controller; "
+                          "the default), or in mm pooled over maps ('mm')",
+        "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
+                        f"cannot exploit one map's cells (default "
+                        f"{d['grid_offsets']}: the map as it is)",
+        "eval_robots": "robots per map in each chunk of the final comparison",
+        "eval_target": "the final comparison adds chunks of robots until the 95 %% interval "
+                       "of the objective's ratio is within this fraction of the ratio "
+                       f"(default {target:g}: +-{100 * target:g} %%)",
+        "eval_time": "wall-time cap of the final comparison in seconds: no chunk is started "
+                     f"that would end past it (default: {scales['cpu']['eval_time']:g} on a "
+                     f"CPU, {scales['gpu']['eval_time']:g} on a GPU)",
+        "eval_seconds": "episode length of the final comparison (default "
+                        f"{d['eval_seconds']:g})",
+    }
 
 
 def build_parser() -> Parser:
@@ -164,7 +193,7 @@ def build_parser() -> Parser:
         description="Run a batch of robots (MJX, or C MuJoCo on a CPU) and report each "
                     "metric's mean and spread over robots, per map.", epilog=EPILOG_EVAL,
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    ev.add_argument("--maps", default="map1,map2,map3",
+    ev.add_argument("--maps", default=DEFAULT_MAPS,
                     help="comma-separated maps: built-in names or files (default: all "
                          "three built-in maps)")
     add_ros_map_option(ev)
@@ -182,14 +211,14 @@ def build_parser() -> Parser:
                     "gains with the seed's on fresh seeds and long episodes. Options left "
                     "out take defaults sized for the device (--scale).",
         epilog=EPILOG_TUNE, formatter_class=argparse.RawDescriptionHelpFormatter)
-    from tuning.settings import HELP, OPTIMIZERS
+    HELP = tune_help()
 
     tune.add_argument("--maps", help=HELP["maps"])
     add_ros_map_option(tune)
     tune.add_argument("--robots", type=positive_int, help=HELP["robots"])
     tune.add_argument("--generations", type=positive_int, help=HELP["generations"])
     tune.add_argument("--seconds", type=positive_float, help=HELP["seconds"])
-    tune.add_argument("--optimizer", choices=OPTIMIZERS, help=HELP["optimizer"])
+    tune.add_argument("--optimizer", choices=tune_settings.OPTIMIZERS, help=HELP["optimizer"])
     tune.add_argument("--population", type=positive_int, help=HELP["population"])
     tune.add_argument("--seed", type=non_negative_int, help=HELP["seed"])
     add_controller_option(tune, "seed")
@@ -230,21 +259,26 @@ def build_parser() -> Parser:
     tune.add_argument("--resume", metavar="CHECKPOINT",
                       help="continue the run saved in this checkpoint")
     weights = tune.add_argument_group("objective weights (see the README)")
+    w = scoring.Weights()
     weights.add_argument("--collision-mm", type=non_negative_float,
-                         help="penalty per stall, a move a wall blocked (default 200)")
+                         help=f"penalty per stall, a move a wall blocked (default "
+                              f"{w.collision_mm:g})")
     weights.add_argument("--stuck-mm", type=non_negative_float,
-                         help="penalty per robot that stopped moving for 10 s or more "
-                              "(default 2000)")
+                         help=f"penalty per robot that stopped moving for "
+                              f"{metrics.STUCK_S:g} s or more (default {w.stuck_mm:g})")
     weights.add_argument("--clearance-mm-per-mm", type=non_negative_float,
-                         help="penalty per mm closer than 100 mm to a wall (default 2)")
+                         help=f"penalty per mm closer than "
+                              f"{scoring.CLEARANCE_REQUIRED_MM:g} mm to a wall (default "
+                              f"{w.clearance_mm_per_mm:g})")
     weights.add_argument("--coverage-mm-per-percent", type=non_negative_float,
                          help="penalty per point of follow fraction under the floor "
-                              "(default 10)")
+                              f"(default {w.coverage_mm_per_percent:g})")
     weights.add_argument("--coverage-floor", type=non_negative_float,
                          help="share of the seed gains' follow fraction kept free of "
-                              "penalty (default 0.9)")
+                              f"penalty (default {w.coverage_floor:g})")
     weights.add_argument("--oscillation-mm-per-deg-s", type=non_negative_float,
-                         help="penalty per deg/s of RMS heading rate (default 0)")
+                         help="penalty per deg/s of RMS heading rate (default "
+                              f"{w.oscillation_mm_per_deg_s:g})")
     add_physics_options(tune, defaults=False)
     add_engine_option(tune)
 
@@ -276,7 +310,7 @@ def build_parser() -> Parser:
     bench.add_argument("--robots", help="comma-separated batch sizes (default: by device)")
     bench.add_argument("--engine", choices=("auto", "mjx", "mujoco", "both"), default="both",
                        help="who computes the contacts (default both, side by side)")
-    bench.add_argument("--maps", default="map1,map2,map3",
+    bench.add_argument("--maps", default=DEFAULT_MAPS,
                        help="maps the robots are spread over (default: the built-in three)")
     add_ros_map_option(bench)
     bench.add_argument("--seconds", type=positive_float, default=10.0,
@@ -301,7 +335,7 @@ def build_parser() -> Parser:
                     "set mjxbot's prediction for the same maps, starts and gains beside "
                     "them.", epilog=EPILOG_MOBILESIM,
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    ms.add_argument("--maps", default="map1,map2,map3",
+    ms.add_argument("--maps", default=DEFAULT_MAPS,
                     help="comma-separated maps (default: the three built-in maps)")
     add_ros_map_option(ms)
     ms.add_argument("--gains", default=None,
@@ -342,7 +376,8 @@ def build_parser() -> Parser:
                          "compiling in the exported ARIA header")
     ms.add_argument("--probe", type=positive_int, metavar="N",
                     help="instead: place the robot at N poses per map and compare "
-                         "MobileSim's 24 sonar ranges with mjxbot's")
+                         f"MobileSim's {peoplebot.NUM_SIMULATED_SONARS} sonar ranges with "
+                         "mjxbot's")
     ms.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
     ms.add_argument("--plot", metavar="PATH.png",
                     help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
@@ -365,71 +400,3 @@ def build_parser() -> Parser:
                                "(YAML and PGM of its 20 mm grid)")
     add_ros_map_option(maps_cmd)
     return parser
-
-
-# The flag of each setting a `SettingError` can name, for every command ("weights.NAME" and
-# "physics.NAME" are parts of the tuning settings).
-SETTING_FLAGS = {
-    "maps": "--maps", "robots": "--robots", "generations": "--generations",
-    "seconds": "--seconds", "optimizer": "--optimizer", "population": "--population",
-    "seed": "--seed", "controller": "--controller", "objective": "--objective",
-    "relative_error": "--error-scale", "grid_offsets": "--grid-offsets",
-    "eval_robots": "--eval-robots", "eval_seconds": "--eval-seconds",
-    "eval_target": "--eval-target", "eval_time": "--eval-time",
-    "start": "--start-gains",
-    "weights.collision_mm": "--collision-mm", "weights.stuck_mm": "--stuck-mm",
-    "weights.clearance_mm_per_mm": "--clearance-mm-per-mm",
-    "weights.coverage_mm_per_percent": "--coverage-mm-per-percent",
-    "weights.coverage_floor": "--coverage-floor",
-    "weights.oscillation_mm_per_deg_s": "--oscillation-mm-per-deg-s",
-    "physics.contact_slots": "--contact-slots",
-}
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    from mjxbot import provenance
-
-    provenance.set_command_line(argv)
-    warnings.showwarning = _print_warning
-    if getattr(args, "ros_unknown", None):
-        from mjxbot import maps_ros
-
-        maps_ros.set_unknown(args.ros_unknown)
-    try:
-        import jax
-
-        if jax.config.jax_enable_x64:
-            raise InputError("JAX_ENABLE_X64 is set: mjxbot simulates in float32 "
-                             "throughout; unset it")
-        from mjxbot import evaluate
-
-        evaluate.start_distributed(os.environ)
-        module, function = COMMANDS[args.command].split(":")
-        return getattr(importlib.import_module(module), function)(args)
-    except SettingError as err:
-        flag = SETTING_FLAGS.get(err.field, err.field)  # the tests keep the table whole
-        value = getattr(args, flag.lstrip("-").replace("-", "_"), None)
-        shown = (f" {value:g}" if isinstance(value, float)
-                 else "" if value is None or value == "" else f" {value}")
-        sys.stderr.write(f"mjxbot {args.command}: error: {flag}{shown}: {err}\n")
-        return EXIT_USAGE
-    except InputError as err:
-        sys.stderr.write(f"mjxbot {args.command}: error: {err}\n")
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        sys.stderr.write(f"mjxbot {args.command}: interrupted\n")
-        return EXIT_INTERRUPTED
-    except BrokenPipeError:  # the reader went away (`mjxbot maps | head`): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OK
-
-
-def _print_warning(message, category, filename, lineno, file=None, line=None):
-    sys.stderr.write(f"mjxbot: warning: {message}\n")
-
-
-if __name__ == "__main__":
-    sys.exit(main())
