@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from mjxbot import controllers, engines, robot, sim, world
+from mjxbot.config import CONTROL_PERIOD_S
 
 
 class Trace(NamedTuple):
@@ -71,7 +72,7 @@ def _trace(infos) -> Trace:
     stacked = jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *infos)
     n = len(infos)
     return Trace(
-        time_s=np.arange(n) * sim.PERIOD_S, pose=stacked.pose, mode=stacked.mode,
+        time_s=np.arange(n) * CONTROL_PERIOD_S, pose=stacked.pose, mode=stacked.mode,
         speed_mm_s=stacked.command.speed_mm_s,
         delta_heading_deg=stacked.command.delta_heading_deg,
         left_mm=stacked.readings.left, right_mm=stacked.readings.right,

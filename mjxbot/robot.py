@@ -21,7 +21,7 @@ import numpy as np
 
 from mjxbot import peoplebot as pb
 from mjxbot import units
-from mjxbot.config import PhysicsConfig
+from mjxbot.config import CONTROL_PERIOD_S, PhysicsConfig
 
 SLOT_HALF_HEIGHT_M = 0.3
 BODY_HALF_HEIGHT_M = units.mm_to_m(pb.HEIGHT_MM) / 2.0
@@ -51,7 +51,7 @@ def mjcf(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False)
         for i in range(physics.contact_slots))
     inertia = pb.MASS_KG * (units.mm_to_m(pb.LENGTH_MM) ** 2
                             + units.mm_to_m(pb.WIDTH_MM) ** 2) / 12.0
-    period = units.ms_to_s(pb.CONTROL_PERIOD_MS)
+    period = CONTROL_PERIOD_S
     sensor = ('  <sensor>\n    <contact name="touch" body1="robot" data="found dist" '
               'reduce="mindist" num="1"/>\n  </sensor>\n') if contact_sensor else ""
     return f"""<mujoco model="peoplebot">

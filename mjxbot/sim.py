@@ -37,7 +37,6 @@ from mjxbot.config import CONTROL_PERIOD_S
 with contextlib.redirect_stdout(io.StringIO()):  # MJX prints when warp is absent
     from mujoco import mjx
 
-PERIOD_S = CONTROL_PERIOD_S
 # Solids given the exact tests each cycle (the nearest to the robot): a robot touches few;
 # a crowded cell lists hundreds.
 NEAREST_SOLIDS = 32
@@ -237,9 +236,9 @@ def _odometry(odom, vel, key, enabled: bool):
         e = e * jnp.array([pb.ODOM_ERROR_XY, pb.ODOM_ERROR_TH])
     else:
         e = jnp.zeros(2)
-    step = vel[0] * PERIOD_S * (1.0 + e[0])
+    step = vel[0] * CONTROL_PERIOD_S * (1.0 + e[0])
     return jnp.stack([odom[0] + step * jnp.cos(odom[2]), odom[1] + step * jnp.sin(odom[2]),
-                      motion.wrap_angle(odom[2] + vel[1] * PERIOD_S * (1.0 + e[1]))])
+                      motion.wrap_angle(odom[2] + vel[1] * CONTROL_PERIOD_S * (1.0 + e[1]))])
 
 
 def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controllers.Params,
@@ -277,8 +276,8 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     vel_next = motion.velocity(
         units.mm_to_m(acting.vel_mm_s.astype(jnp.float32)),
         units.deg_to_rad(acting.heading_deg.astype(jnp.float32)), acting.rot_stopped,
-        odom[2], vel, PERIOD_S, cfg.limits)
-    target = motion.move(pose, vel_next, PERIOD_S)
+        odom[2], vel, CONTROL_PERIOD_S, cfg.limits)
+    target = motion.move(pose, vel_next, CONTROL_PERIOD_S)
 
     near = surroundings(w, scn, pose[0], pose[1])
     solids, crowded = nearest_solids(near, target)
@@ -305,7 +304,7 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
 def finish(cfg: SimConfig, carry: Carry) -> dict:
     """Per-robot metrics after the last cycle."""
     setpoint = controllers.get(cfg.controller).fsm.follow_wall_distance_mm
-    return metrics.finalize(carry.metrics, setpoint, PERIOD_S)
+    return metrics.finalize(carry.metrics, setpoint, CONTROL_PERIOD_S)
 
 
 # --- MJX ------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import cli, controllers, evaluate, maps, metrics, replay, sim, world
+from mjxbot import cli, config, controllers, evaluate, maps, metrics, replay, sim, world
 
 CFG = sim.SimConfig()
 SEED = 7
@@ -52,11 +52,11 @@ def test_a_replay_is_the_batch_robot_with_the_same_key(three_maps, batches):
     for index in (0, 2):
         runner = replay.Replay(CFG, three_maps[index], controllers.SEED_GAINS, SEED,
                                map_index=index, robot_index=1)
-        result, trace = runner.run(round(SECONDS / sim.PERIOD_S))
+        result, trace = runner.run(config.cycles(SECONDS))
         np.testing.assert_allclose(np.asarray(runner.state.carry.move.start[0]),
                                    batch["pose"][0, index, 1], atol=1e-5)
         assert result["rmse_mm"] == pytest.approx(batch["rmse_mm"][0, index, 1], rel=1e-5)
-        assert len(trace.mode) == round(SECONDS / sim.PERIOD_S)
+        assert len(trace.mode) == config.cycles(SECONDS)
         assert set(np.unique(trace.mode)) >= {controllers.WANDER, controllers.OBSTACLE_INFRONT}
 
 

@@ -22,10 +22,22 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot import controllers, evaluate, files, gains, metrics, provenance, sim, stats, world
+from mjxbot import (
+    config,
+    controllers,
+    evaluate,
+    files,
+    gains,
+    metrics,
+    provenance,
+    sim,
+    stats,
+    world,
+)
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
+from mjxbot.peoplebot import CONTROL_PERIOD_MS
 from mjxbot.raster import RES_M
 from tuning import objective as scoring
 from tuning import optimizers, space
@@ -189,7 +201,7 @@ class Tuner:
         self.state = self.optimizer.tell(population, fitness, asked)
         best = int(np.argmin(fitness))
         valid = fitness < scoring.WORST
-        cycles = round(self.settings.seconds / sim.PERIOD_S)
+        cycles = config.cycles(self.settings.seconds)
         robot_cycles = (len(population) + 2) * self.evaluator.n_robots * len(
             self.tune_maps) * cycles
         return {
@@ -342,5 +354,5 @@ class Tuner:
             "history": result.history,
         }
         return gains.record(
-            result.tuned, s.controller, round(sim.PERIOD_S * 1000), tuning, comparison,
+            result.tuned, s.controller, CONTROL_PERIOD_MS, tuning, comparison,
             provenance.stamp(), self.commands[0], self.commands[1:])

@@ -38,7 +38,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import crand, units
+from mjxbot import crand
+from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.controllers import seed
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
@@ -56,7 +57,7 @@ from mjxbot.controllers.base import (
     read_sectors,
     where_tree,
 )
-from mjxbot.peoplebot import CONTROL_PERIOD_MS, SONAR_TABLE
+from mjxbot.peoplebot import SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
 ANGLE_RANGE_MM = 2000.0  # beyond this a sonar's hit is too uncertain for the wall's angle
@@ -143,7 +144,7 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     rate = jnp.where(primed, filtered - old, 0.0)
     slope, valid = wall_slope(obs.sonar_mm, side)
     # The wall's angle gives the rate the reading changes at, at full speed, with no lag.
-    along = fsm.full_speed_mm_s * units.ms_to_s(CONTROL_PERIOD_MS) * slope
+    along = fsm.full_speed_mm_s * CONTROL_PERIOD_S * slope
     rate = jnp.where(valid, params["angle_weight"] * along
                      + (1.0 - params["angle_weight"]) * rate, rate)
     error = setpoint - reading

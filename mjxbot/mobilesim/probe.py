@@ -13,6 +13,7 @@ import numpy as np
 from mjxbot import files, maps, maps_ros, sonar, units, world
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import runner, tools
+from mjxbot.peoplebot import NUM_SIMULATED_SONARS as SONARS
 
 HEADER = "# mjxbot-mobilesim-probe 1"
 
@@ -59,8 +60,9 @@ def load(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         if line.startswith("#") or not line.strip():
             continue
         fields = line.split()
-        if len(fields) != 27 or not all(f.lstrip("-").isdigit() for f in fields):
-            raise InputError("expected 27 whole numbers (pose and 24 ranges)", path, number)
+        if len(fields) != 3 + SONARS or not all(f.lstrip("-").isdigit() for f in fields):
+            raise InputError(f"expected {3 + SONARS} whole numbers (pose and {SONARS} "
+                             "ranges)", path, number)
         rows.append([int(f) for f in fields])
     if not rows:
         raise InputError("the probe log has no poses", path)
@@ -79,7 +81,7 @@ def ranges(m: maps.Map, pose_mm_deg: np.ndarray) -> np.ndarray:
         return sonar.measure(w.field, scn.grid, origins, headings, jax.random.key(0), 0.0)
 
     out = jax.jit(jax.vmap(one))(jnp.asarray(pose_mm_deg, jnp.float32))
-    return np.asarray(out)[:, :24]
+    return np.asarray(out)[:, :SONARS]
 
 
 def agreement(m: maps.Map, probe: tuple[np.ndarray, np.ndarray]) -> dict:

@@ -26,12 +26,14 @@ from mjxbot import controllers, metrics, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
+from mjxbot.peoplebot import NUM_SIMULATED_SONARS
 
 FORMAT = "mjxbot-mobilesim-log"
 VERSION = 1
 COLUMNS = ("cycle", "t_ms", "odom_x", "odom_y", "odom_th", "true_x", "true_y", "true_th",
            "sim_stats", "state", "left", "right", "front", "speed", "delta_heading", "vel",
-           "rot_vel", "stall_left", "stall_right", *(f"sonar{i}" for i in range(24)))
+           "rot_vel", "stall_left", "stall_right",
+           *(f"sonar{i}" for i in range(NUM_SIMULATED_SONARS)))
 MAX_LOG_BYTES = 256 * 2**20
 
 
@@ -51,7 +53,8 @@ class RunLog(NamedTuple):
     @property
     def sonar_mm(self) -> np.ndarray:
         """(T, 24) the ranges of the simulated transducers."""
-        return np.stack([self.columns[f"sonar{i}"] for i in range(24)], axis=1)
+        return np.stack([self.columns[f"sonar{i}"] for i in range(NUM_SIMULATED_SONARS)],
+                        axis=1)
 
     def true_pose(self) -> np.ndarray:
         """(T, 3) MobileSim's true pose per cycle: x mm, y mm, heading deg in (-180, 180].
