@@ -2,7 +2,7 @@
 
 A message names a setting (not a command-line flag) as ```name``` in backticks, e.g.
 ``use `engine` mjx``; a `SettingError` carries the name of the setting whose value is
-wrong. The command line shows each named setting as its flag (`mjxbot.cli.flags`).
+wrong. The command line shows each named setting as its flag.
 """
 
 from __future__ import annotations

@@ -5,10 +5,25 @@ from __future__ import annotations
 
 from mjxbot import stats
 
-EVAL_COLUMNS = (("rmse_mm", "rmse mm"), ("settled_rmse_mm", "settled mm"),
-                ("seed_rmse_mm", "report-st mm"), ("true_rmse_mm", "true rmse mm"),
-                ("follow_fraction", "follow frac"), ("collisions", "stalls"),
-                ("stuck", "stuck"))
+# How every table names each metric: its label, and its header in eval's narrow columns.
+METRIC_LABELS = {
+    "rmse_mm": ("rmse mm", "rmse mm"),
+    "settled_rmse_mm": ("settled rmse mm", "settled mm"),
+    "seed_rmse_mm": ("report-style rmse mm", "report-st mm"),
+    "true_rmse_mm": ("true rmse mm", "true rmse mm"),
+    "follow_fraction": ("follow fraction", "follow frac"),
+    "collisions": ("stalls", "stalls"),
+    "stalled_fraction": ("stalled fraction", "stalled frac"),
+    "stuck": ("stuck", "stuck"),
+}
+EVAL_COLUMNS = tuple((key, METRIC_LABELS[key][1]) for key in (
+    "rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
+    "collisions", "stuck"))
+
+
+def label(metric: str) -> str:
+    """The label of ``metric`` in the tables (its own name where it has none)."""
+    return METRIC_LABELS.get(metric, (metric,))[0]
 
 
 def _mean_std(stat: dict, digits: int) -> str:
@@ -50,7 +65,7 @@ def eval_intervals_table(summaries: dict) -> str:
                 f"{interval['mean']:.{digits}f} [{interval['low']:.{digits}f}, "
                 f"{interval['high']:.{digits}f}]")
             r = s["robust"][key]
-            lines.append(f"{name:<10}{RATIO_LABELS.get(key, key):<22}{shown:>26}"
+            lines.append(f"{name:<10}{label(key):<22}{shown:>26}"
                          f"{_fixed(r['median'], digits):>10}"
                          f"{_fixed(r['moving_mean'], digits):>13}")
         lines.append(f"{name:<10}{'stuck':<22}{stats.fmt_rate(s['stuck_rate']):>26}")
@@ -59,12 +74,6 @@ def eval_intervals_table(summaries: dict) -> str:
 
 def _fixed(v: float | None, digits: int) -> str:
     return "n/a" if v is None else f"{v:.{digits}f}"
-
-
-RATIO_LABELS = {"rmse_mm": "rmse mm", "settled_rmse_mm": "settled rmse mm",
-                "seed_rmse_mm": "report-style rmse mm", "true_rmse_mm": "true rmse mm",
-                "follow_fraction": "follow fraction", "collisions": "stalls",
-                "stalled_fraction": "stalled fraction"}
 
 
 def _value(v: float | None, digits: int = 3) -> str:
@@ -77,12 +86,12 @@ def ratio_block(title: str, entry: dict, labels: tuple[str, str],
     `mjxbot.stats.pair_summary`, maybe with `metrics.summarize`'s added): per metric
     both means, the ratio of the means, of the medians and of the never-stuck means, each
     with its 95 % interval; then both stuck rates with their Wilson intervals."""
-    a, b = (entry[label] for label in labels)
+    a, b = (entry[gain_set] for gain_set in labels)
     lines = [f"{title:<24}{names[0] + ' mean':>12}{names[1] + ' mean':>12}"
              f"{'ratio of means [95 %]':>25}{'of medians [95 %]':>25}"
              f"{'never-stuck [95 %]':>25}"]
     for key, ratios in entry["ratios"].items():
-        lines.append(f"  {RATIO_LABELS.get(key, key):<22}"
+        lines.append(f"  {label(key):<22}"
                      f"{_value(a['robust'][key]['mean']):>12}"
                      f"{_value(b['robust'][key]['mean']):>12}"
                      f"{stats.fmt_interval(ratios['mean']):>25}"

@@ -87,11 +87,11 @@ def describe(record: dict) -> list[str]:
         return [record["how"]]
     lines = [f"verified in MobileSim: {record['how']}",
              f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'mjxbot [95 %]':>26}"]
-    from mjxbot.tables import RATIO_LABELS
+    from mjxbot.tables import label
 
     for name, entry in record["maps"].items():
         for key, pair in entry["ratios"].items():
-            lines.append(f"{name:<8}{RATIO_LABELS.get(key, key):<22}"
+            lines.append(f"{name:<8}{label(key):<22}"
                          f"{stats.fmt_interval(pair['mobilesim']):>26}"
                          f"{stats.fmt_interval(pair['mjxbot']):>26}")
         ms = entry["stuck"]["mobilesim"]

@@ -18,18 +18,15 @@ import math
 
 import numpy as np
 
-from mjxbot import controllers
+from mjxbot import controllers, tables
 
 RELATIVE_TOLERANCE = 0.15
 SD_TOLERANCE = 1.5
 COMPARED = (
-    ("rmse_mm", "rmse mm"),
-    ("settled_rmse_mm", "settled rmse mm"),
-    ("seed_rmse_mm", "report-style rmse mm"),
-    ("true_rmse_mm", "true rmse mm"),
-    ("follow_fraction", "follow fraction"),
-    ("stalled_fraction", "stalled fraction"),
-    ("stuck", "stuck runs"),
+    *((name, tables.label(name)) for name in (
+        "rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
+        "stalled_fraction")),
+    ("stuck", f"{tables.label('stuck')} runs"),
     *((f"time_{name}_s", f"time {name} s") for name in controllers.STATE_NAMES),
 )
 
