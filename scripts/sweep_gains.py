@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
     ranked = sorted(rows[1:], key=lambda r: r["objective"])
     files.write_json_atomic(args.json, {
-        "device": provenance.device_description(), "command": provenance.command_line(),
+        **provenance.stamp(), "command": provenance.command_line(),
         "settings": vars(args), "robots_total": n,
         "wall_s": time.perf_counter() - began, "compile_s": ev.compile_s,
         "run_s": ev.run_s, "seed_gains": rows[0], "ranked": ranked})

@@ -11,21 +11,23 @@ seeds):
   once captured, so a sum weighs the two (robots without a value for a metric are left
   out of its mean). With ``relative``, each map's error in percent of the seed gains';
 - ``collision``: ``collision_mm`` per stall (a move a wall blocked; consecutive blocked
-  cycles are one), per robot. Default 200: a touch costs more than the whole wall-follow
-  error of the seed gains (about 90 mm), so no gain set can buy accuracy with contact;
-- ``stuck``: ``stuck_mm`` per robot that stopped moving for 10 s or more (wedged against
-  a wall, as robots in MobileSim can be for good), per robot. Default 2000: for a user a
-  stuck robot is a failed run, so one stuck robot in 12 outweighs any accuracy gained;
-- ``clearance``: ``clearance_mm_per_mm`` for every mm a robot came closer than 100 mm to a
-  wall (the seed's own requirement), averaged over robots. Default 2;
+  cycles are one), per robot. The default (`Weights` holds every default) makes a touch
+  cost more than the whole wall-follow error of the seed gains (about 90 mm), so no gain
+  set can buy accuracy with contact;
+- ``stuck``: ``stuck_mm`` per robot that stopped moving for `metrics.STUCK_S` or more
+  (wedged against a wall, as robots in MobileSim can be for good), per robot. For a user
+  a stuck robot is a failed run, so by default one stuck robot in 12 outweighs any
+  accuracy gained;
+- ``clearance``: ``clearance_mm_per_mm`` for every mm a robot came closer than
+  `CLEARANCE_REQUIRED_MM` to a wall (the seed's own requirement), averaged over robots;
 - ``coverage``: ``coverage_mm_per_percent`` for every percentage point a map's follow
   fraction falls below ``coverage_floor`` times the seed gains' on that map (measured in
-  the same batch, on the same seeds), averaged over maps. Defaults 10 and 0.9: better
-  tracking may cost a little coverage (the capture is slower when the robot dives less at
-  the wall), but gains that avoid or drop walls, whose rmse is computed over few easy
-  cycles, cannot win;
-- ``oscillation``: ``oscillation_mm_per_deg_s`` times the RMS heading rate (deg/s).
-  Default 0 (off): the RMS error already punishes weaving.
+  the same batch, on the same seeds), averaged over maps. By default better tracking may
+  cost a little coverage (the capture is slower when the robot dives less at the wall),
+  but gains that avoid or drop walls, whose rmse is computed over few easy cycles, cannot
+  win;
+- ``oscillation``: ``oscillation_mm_per_deg_s`` times the RMS heading rate (deg/s). Off
+  by default: the RMS error already punishes weaving.
 
 A candidate any of whose robots failed numerically (NaN, flung, inside a wall), or whose
 objective is not finite, gets `WORST`.
@@ -53,6 +55,8 @@ def error_terms(spec: str) -> list[str]:
 
 
 class Weights(NamedTuple):
+    """The penalty weights, with the tuning's defaults (the one place they are set)."""
+
     collision_mm: float = 200.0
     stuck_mm: float = 2000.0
     clearance_mm_per_mm: float = 2.0

@@ -143,11 +143,10 @@ def run_replay(args: argparse.Namespace) -> int:
         print(f"wrote {args.plot}")
     if args.json:
         files.write_json_atomic(args.json, {
-            "command": provenance.command_line(), "created": provenance.now(),
+            **provenance.stamp(), "command": provenance.command_line(),
             "map": m.name, "map_source": m.source, "controller": controller,
             "gains": chosen.gains, "seconds": args.seconds, "seed": args.seed,
-            "engine": runner.engine.name, "software": provenance.software_versions(),
-            "metrics": result})
+            "engine": runner.engine.name, "metrics": result})
         print(f"wrote {args.json}")
     if result["failure"]:
         sys.stderr.write(f"mjxbot replay: error: the robot failed at "
@@ -227,9 +226,7 @@ def run_eval(args: argparse.Namespace) -> int:
                       "raise it", stacklevel=1)
     if args.json:
         files.write_json_atomic(args.json, {
-            "command": provenance.command_line(), "created": provenance.now(),
-            "device": provenance.device_description(),
-            "software": provenance.software_versions(),
+            **provenance.stamp(), "command": provenance.command_line(),
             "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
                          "seed": args.seed, "starts": args.starts, "controller": controller,
                          "gains": chosen.gains,

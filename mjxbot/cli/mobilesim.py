@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         print(tables.paired_ratio_table(ratios, args.gains, args.baseline))
     if args.json:
         files.write_json_atomic(args.json, {
-            "command": provenance.command_line(), "created": provenance.now(),
+            **provenance.stamp(), "command": provenance.command_line(),
             "settings": {"maps": [m.name for m in loaded], "controller": controller,
                          "gains": args.gains, "gain_values": chosen.gains,
                          "baseline": args.baseline, "starts": args.starts,
@@ -129,8 +129,6 @@ def run(args: argparse.Namespace) -> int:
             "toolchain": {"aria": str(toolchain.aria),
                           "mobilesim": str(toolchain.mobilesim),
                           "simulator": toolchain.simulator},
-            "device": provenance.device_description(),
-            "software": provenance.software_versions(),
             "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
             "runs": session.per_run_json(plan, runs, statuses, scores),
             "tolerance": {"relative": compare.RELATIVE_TOLERANCE,
