@@ -14,6 +14,7 @@ from matplotlib.collections import LineCollection
 
 from mjxbot import controllers, files, units
 from mjxbot.maps import Map
+from mjxbot.peoplebot import CONTROL_PERIOD_MS
 
 STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e", "#9467bd")  # by state
 
@@ -240,7 +241,7 @@ def throughput(path: str | Path, sweep: list[dict], baselines: list[dict],
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("robots in the batch")
-    ax.set_ylabel("robot-cycles per second (100 ms of robot time each)")
+    ax.set_ylabel(f"robot-cycles per second ({CONTROL_PERIOD_MS} ms of robot time each)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)

@@ -51,7 +51,7 @@ class TuneSettings:
     weights: scoring.Weights = scoring.Weights()
     grid_offsets: int = 1
     eval_robots: int = SCALES["cpu"]["eval_robots"]
-    eval_seconds: float = 600.0
+    eval_seconds: float = config.REPORT_SECONDS
     eval_target: float = 0.05
     eval_time: float = SCALES["cpu"]["eval_time"]
     physics: PhysicsConfig = PhysicsConfig()

@@ -117,8 +117,9 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
                         "controller's own) or a gains file (default: seed for the seed "
                         "controllers, else defaults)")
     add_controller_option(p, "the gains file's, else seed")
-    p.add_argument("--seconds", type=positive_float, default=600.0,
-                   help="simulated time per robot (default: 600, as in the report)")
+    p.add_argument("--seconds", type=positive_float, default=config.REPORT_SECONDS,
+                   help=f"simulated time per robot (default: {config.REPORT_SECONDS:g}, as in "
+                        "the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="random seed for start poses and the controller's draws")
     p.add_argument("--sonar-noise-mm", type=non_negative_float,
@@ -245,8 +246,9 @@ def build_parser() -> Parser:
                       help="after the search, run the tuned and the seed gains in MobileSim "
                            "(--verify-starts per map, all at once) and write MobileSim's "
                            "ratios beside mjxbot's into the gains file")
-    tune.add_argument("--verify-seconds", type=positive_float, default=600.0,
-                      help="robot time per MobileSim run of --verify (default 600)")
+    tune.add_argument("--verify-seconds", type=positive_float, default=config.REPORT_SECONDS,
+                      help="robot time per MobileSim run of --verify (default "
+                           f"{config.REPORT_SECONDS:g})")
     tune.add_argument("--verify-starts", type=positive_int, default=3,
                       help="starts per map of --verify (default 3)")
     tune.add_argument("--verify-logs", metavar="DIR",
@@ -351,8 +353,9 @@ def build_parser() -> Parser:
                          "free space (default 3)")
     ms.add_argument("--repeats", type=positive_int, default=2,
                     help="runs per start, each with its own rand() seed (default 2)")
-    ms.add_argument("--seconds", type=positive_float, default=600.0,
-                    help="robot time per run (default 600, as in the report)")
+    ms.add_argument("--seconds", type=positive_float, default=config.REPORT_SECONDS,
+                    help=f"robot time per run (default {config.REPORT_SECONDS:g}, as in the "
+                         "report)")
     ms.add_argument("--robots", type=positive_int, default=32,
                     help="mjxbot robots per start for the prediction (default 32)")
     ms.add_argument("--seed", type=non_negative_int, default=0,
