@@ -22,7 +22,7 @@ value is the mean of its three channels, as ``map_server`` takes it; alpha only 
 ``scale`` mode). Row 0 of the image is its top.
 
 Unknown cells are walls by default (a robot cannot drive into what nobody has seen);
-`set_unknown` (the command line's ``--ros-unknown free``) makes them free. Outside the image
+`set_unknown`('free') makes them free. Outside the image
 is always a wall, so no robot leaves the map.
 
 The cells are resampled onto Stage's 20 mm grid (`mjxbot.raster`): every 20 mm cell that a

@@ -1,4 +1,4 @@
-"""Procedural rooms (``--maps random:N``): walls with kinks, cut corners and obstacles.
+"""Procedural rooms (the map spec ``random:N``): walls with kinks, cut corners and obstacles.
 
 Room ``i`` of seed ``s`` is always the same room. Each is a 6-12 m x 5-9 m room whose
 sides bend slightly (up to 6 deg) part way along, with up to two corners cut by angled

@@ -9,7 +9,7 @@ import dataclasses
 import jax
 
 from mjxbot import bench, config, engines, files, provenance, sim
-from mjxbot.cli.commands import physics_config
+from mjxbot.cli.common import physics_config
 from mjxbot.cli.flags import EXIT_OK
 from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import config, controllers, engines, files, gains, provenance, sim, tables
-from mjxbot.cli.commands import describe_gains, physics_config, resolve_gains
+from mjxbot.cli.common import describe_gains, physics_config, resolve_gains
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
 from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from mjxbot import config, controllers, gains, provenance, stats, tables
-from mjxbot.cli.commands import describe_gains
+from mjxbot.cli.common import describe_gains
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, describe
 from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps
