@@ -18,9 +18,9 @@ import argparse
 
 import numpy as np
 
-from mjxbot import evaluate, gains, sim, stats
-from mjxbot.commands import load_maps
+from mjxbot import config, evaluate, gains, sim, stats
 from mjxbot.controllers import SEED_GAINS
+from mjxbot.map_specs import load_maps
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -62,7 +62,7 @@ def coverage(data: dict, chunk: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("gains", help="a gains file (compared with the seed gains)")
-    parser.add_argument("--maps", default="map1,map2,map3")
+    parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     parser.add_argument("--robots", type=int, default=128, help="robots per map")
     parser.add_argument("--chunk", type=int, default=8, help="robots per map in a chunk")
     parser.add_argument("--seconds", type=float, default=600.0)

@@ -272,10 +272,11 @@ class Tuner:
         """Compiles the final comparison's programs by running one cycle of them."""
         evaluator, baseline = self._comparison_evaluators()
         if baseline is None:
-            evaluator.run(evaluate.gain_sets_of([SEED_GAINS, self.reference]), sim.PERIOD_S, 0)
+            evaluator.run(evaluate.gain_sets_of([SEED_GAINS, self.reference]),
+                          config.CONTROL_PERIOD_S, 0)
         else:
-            baseline.run(evaluate.gain_sets_of([SEED_GAINS]), sim.PERIOD_S, 0)
-            evaluator.run(evaluate.gain_sets_of([self.reference]), sim.PERIOD_S, 0)
+            baseline.run(evaluate.gain_sets_of([SEED_GAINS]), config.CONTROL_PERIOD_S, 0)
+            evaluator.run(evaluate.gain_sets_of([self.reference]), config.CONTROL_PERIOD_S, 0)
 
     def compare(self, tuned: dict[str, float],
                 progress: Callable[[int, int, float], None] | None = None,
