@@ -1,4 +1,4 @@
-"""What each ``mjxbot`` subcommand does, given its parsed arguments."""
+"""``mjxbot replay``, ``eval``, ``maps`` and ``export``, given their parsed arguments."""
 
 from __future__ import annotations
 
@@ -23,70 +23,15 @@ from mjxbot import (
     metrics,
     provenance,
     raster,
-    sim,
     stats,
     tables,
     units,
     world,
 )
-from mjxbot.config import PhysicsConfig
-from mjxbot.errors import EXIT_FAILURE, EXIT_OK, InputError
-
-
-def load_maps(spec: str, seed: int = 0) -> list[maps.Map]:
-    """Comma-separated built-in names, map files and ``random:N`` (rooms drawn from seed)."""
-    from mjxbot import rooms
-
-    names = [s.strip() for s in spec.split(",") if s.strip()]
-    if not names:
-        raise InputError("no maps given")
-    loaded = []
-    for name in names:
-        loaded += rooms.rooms(name, seed) if rooms.is_spec(name) else [maps.load_map(name)]
-    for m in loaded:
-        for note in m.notes:
-            warnings.warn(note, stacklevel=1)
-        world.geometry(m)  # checks the starts and the free space around them
-    seen = set()
-    for m in loaded:
-        if m.name in seen:
-            raise InputError(f"map '{m.name}' is given twice")
-        seen.add(m.name)
-    return loaded
-
-
-PHYSICS_OPTIONS = ("contact_slots",)
-
-
-def physics_config(args: argparse.Namespace) -> PhysicsConfig:
-    """The physics options given on the command line (the rest default), validated."""
-    physics = PhysicsConfig(**{k: getattr(args, k) for k in PHYSICS_OPTIONS
-                               if getattr(args, k) is not None})
-    physics.validate()
-    return physics
-
-
-def sim_config(args: argparse.Namespace, controller: str, start_mode: str) -> sim.SimConfig:
-    return sim.SimConfig(physics=physics_config(args), controller=controller,
-                         sonar_noise_mm=args.sonar_noise_mm, start_mode=start_mode)
-
-
-def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
-    """The gains given (default: the seed's for the seed controllers, else the chosen
-    controller's defaults) and the controller that runs them (default: the gains file's)."""
-    name = args.controller
-    spec = args.gains or ("seed" if name in (None, "seed", "fixed") else "defaults")
-    chosen = gains.resolve(spec, name)
-    name = name or chosen.controller
-    if controllers.get(name).names != controllers.get(chosen.controller).names:
-        raise InputError(f"holds gains for the {chosen.controller} controller, not for "
-                         f"{name}", spec)
-    return chosen, name
-
-
-def describe_gains(values: controllers.Params, controller: str) -> str:
-    return controllers.get(controller).describe(values)
-
+from mjxbot.cli.common import describe_gains, resolve_gains, sim_config
+from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK, name_flags
+from mjxbot.errors import InputError
+from mjxbot.map_specs import load_maps
 
 # --- replay ---------------------------------------------------------------------------------
 
@@ -163,11 +108,10 @@ def run_replay(args: argparse.Namespace) -> int:
         print(f"wrote {args.plot}")
     if args.json:
         files.write_json_atomic(args.json, {
-            "command": provenance.command_line(), "created": provenance.now(),
+            **provenance.stamp(), "command": provenance.command_line(),
             "map": m.name, "map_source": m.source, "controller": controller,
             "gains": chosen.gains, "seconds": args.seconds, "seed": args.seed,
-            "engine": runner.engine.name, "software": provenance.software_versions(),
-            "metrics": result})
+            "engine": runner.engine.name, "metrics": result})
         print(f"wrote {args.json}")
     if result["failure"]:
         sys.stderr.write(f"mjxbot replay: error: the robot failed at "
@@ -191,7 +135,7 @@ def _viewer(runner):
         if not viewer.is_running():
             raise KeyboardInterrupt
         viewer.sync()
-        clock["next"] += sim.PERIOD_S
+        clock["next"] += config.CONTROL_PERIOD_S
         time.sleep(max(0.0, clock["next"] - time.perf_counter()))
 
     return on_cycle
@@ -247,9 +191,7 @@ def run_eval(args: argparse.Namespace) -> int:
                       "raise it", stacklevel=1)
     if args.json:
         files.write_json_atomic(args.json, {
-            "command": provenance.command_line(), "created": provenance.now(),
-            "device": provenance.device_description(),
-            "software": provenance.software_versions(),
+            **provenance.stamp(), "command": provenance.command_line(),
             "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
                          "seed": args.seed, "starts": args.starts, "controller": controller,
                          "gains": chosen.gains,
@@ -295,7 +237,7 @@ def run_maps(args: argparse.Namespace) -> int:
                   f"{(y1 - y0) / 1000:.1f} m, {len(m.starts)} start(s))")
             continue
         info = world.summary(m, g)
-        print("\n".join(tables.map_description(m, info)))
+        print(name_flags("\n".join(tables.map_description(m, info))))
         if args.plot:
             from mjxbot import plots
 
