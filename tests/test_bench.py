@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from mjxbot import cli, config, provenance
+from mjxbot.errors import InputError
+from mjxbot.mobilesim import tools
 
 SHARDED = """
 import os
@@ -43,7 +45,7 @@ def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
     out, png = tmp_path / "bench.json", tmp_path / "bench.png"
     assert cli.main(["bench", "--robots", "1,6", "--seconds", "1", "--repeats", "1",
                      "--engine", "both", "--baseline-seconds", "2", "--json", str(out),
-                     "--plot", str(png)]) == 0
+                     "--plot", str(png), "--mobilesim-robots", "0"]) == 0
     record = json.loads(out.read_text())
     assert [(row["engine"], row["robots"]) for row in record["sweep"]] == [
         ("mjx", 1), ("mjx", 6), ("mujoco", 1), ("mujoco", 6)]
@@ -65,3 +67,29 @@ def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     printed = capsys.readouterr().out
     assert "baselines (same run):" in printed and "robot-cycles/s" in printed
+
+
+def test_bench_measures_mobilesim_where_present(tmp_path, capsys):
+    """Where ARIA and MobileSim are found, two robots keep real time and count as about
+    20 robot-cycles/s; where they are not, one line says so and the bench still runs."""
+    try:
+        tools.find()
+        present = True
+    except InputError as err:
+        if os.environ.get("MJXBOT_REQUIRE_MOBILESIM") == "1":
+            pytest.fail(f"MJXBOT_REQUIRE_MOBILESIM=1 but {err}")
+        present = False
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", "--robots", "2", "--engine", "mujoco", "--seconds", "1",
+                     "--repeats", "1", "--baseline-seconds", "0", "--mobilesim-robots", "2",
+                     "--mobilesim-seconds", "5", "--json", str(out)]) == 0
+    record = json.loads(out.read_text())["mobilesim"]
+    printed = capsys.readouterr().out
+    assert record["measured"] is present
+    if present:
+        (row,) = record["rows"]
+        assert row["real_time"] and row["failed_runs"] == 0 and row["pace_min"] <= 1.01
+        assert 15.0 < row["robot_cycles_per_s"] < 21.0
+        assert record["real_time_robots"] == 2 and "x MobileSim on the same machine" in printed
+    else:
+        assert "MobileSim baseline: not measured (ARIA not found" in printed

@@ -10,7 +10,7 @@ import jax
 
 from mjxbot import bench, config, engines, files, provenance, sim
 from mjxbot.cli.common import physics_config
-from mjxbot.cli.flags import EXIT_OK
+from mjxbot.cli.flags import EXIT_OK, describe
 from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps
 
@@ -32,6 +32,38 @@ def _line(label: str, row: dict) -> str:
     note = (f"  ({row['failed_robots']} of {row['robots']} robots failed)"
             if row.get("failed_robots") else "")
     return f"  {label:<34}{row['robot_cycles_per_s']:>14.3g} robot-cycles/s{note}"
+
+
+def _mobilesim_baseline(args: argparse.Namespace, sweep: list[dict]) -> dict:
+    """MobileSim's own throughput here (`mjxbot.mobilesim.throughput`), printed beside
+    the best of the sweep; where ARIA or MobileSim is missing, one line says so."""
+    from mjxbot.mobilesim import throughput, tools
+
+    counts = _int_list(args.mobilesim_robots, "--mobilesim-robots")
+    try:
+        toolchain = tools.find(args.aria, args.mobilesim)
+    except InputError as err:  # no ARIA or MobileSim here: the rest of the bench stands
+        print(f"MobileSim baseline: not measured ({describe(err, args)})", flush=True)
+        return {"measured": False, "why": describe(err, args)}
+    print(f"MobileSim baseline: {', '.join(map(str, counts))} robots at once, "
+          f"{args.mobilesim_seconds:g} s each, until real time is lost:", flush=True)
+    out = throughput.sweep(toolchain, counts, args.mobilesim_seconds)
+    for row in out["rows"]:
+        print(f"  {row['robots']:>4} robots: slowest at {100 * row['pace_min']:.1f} % of real "
+              f"time, {row['robot_cycles_per_s']:.3g} robot-cycles/s"
+              + ("" if row["real_time"] else "  (real time lost)")
+              + (f", {row['failed_runs']} run(s) failed" if row["failed_runs"] else ""),
+              flush=True)
+    best = max((row for row in sweep if "robot_cycles_per_s" in row),
+               key=lambda row: row["robot_cycles_per_s"], default=None)
+    if out["real_time_robots"] and best is not None:
+        out["mjxbot_ratio"] = best["robot_cycles_per_s"] / out["robot_cycles_per_s"]
+        print(f"  MobileSim keeps {out['real_time_robots']} robots in real time here"
+              + (" (the largest count tried)" if out["limited"] else "")
+              + f": {out['robot_cycles_per_s']:.3g} robot-cycles/s; mjxbot's best above "
+              f"({best['engine']}, {best['robots']} robots) is {out['mjxbot_ratio']:.0f} x "
+              "MobileSim on the same machine", flush=True)
+    return {"measured": True, **out}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
                       f"(expected: {row['expected']})", flush=True)
             else:
                 print(_line(row["variant"], row), flush=True)
+    if args.mobilesim_robots.strip() != "0":
+        result["mobilesim"] = _mobilesim_baseline(args, sweep)
     if args.json:
         files.write_json_atomic(args.json, result)
         print(f"wrote {args.json}")

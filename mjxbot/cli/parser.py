@@ -325,6 +325,18 @@ def build_parser() -> Parser:
                        help="also measure each setting's variant side by side")
     bench.add_argument("--variant-robots", type=positive_int,
                        help="batch size for the variants (default: 512 CPU, 32768 GPU)")
+    bench.add_argument("--mobilesim-robots", default="16,32,64,96,128",
+                       help="MobileSim's own throughput, where ARIA and MobileSim are here: "
+                            "these counts of robots run at once (one MobileSim each, the "
+                            "report's controller), in order, until one loses real time "
+                            "(default 16,32,64,96,128; 0: skip)")
+    bench.add_argument("--mobilesim-seconds", type=positive_float, default=30.0,
+                       help="real seconds each MobileSim batch runs (default 30)")
+    bench.add_argument("--aria", metavar="DIR",
+                       help="ARIA's folder (default: $ARIA, then /usr/local/Aria)")
+    bench.add_argument("--mobilesim", metavar="PATH",
+                       help="MobileSim's executable (default: $MOBILESIM/MobileSim, PATH, "
+                            "then /usr/local/MobileSim)")
     bench.add_argument("--json", metavar="PATH", help="write all numbers as JSON")
     bench.add_argument("--plot", metavar="PATH.png", help="plot throughput against robots")
     add_physics_options(bench)
