@@ -106,6 +106,11 @@ def ratio_block(title: str, entry: dict, labels: tuple[str, str],
     return lines
 
 
+# Below this many robots per map the final comparison's means can miss the rare wedged
+# robot (scripts/interval_coverage.py measured it with 128).
+FEW_ROBOTS = 128
+
+
 def tune_table(comparison: dict) -> str:
     """Seed gains against tuned gains: the objective's ratio with its interval and how
     the comparison was sized, then per map every metric's ratios (`ratio_block`)."""
@@ -124,6 +129,15 @@ def tune_table(comparison: dict) -> str:
     for name, entry in comparison["maps"].items():
         rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
                             ("seed_gains", "tuned"), ("seed", "tuned"))
+    if comparison["robots_per_map"] < FEW_ROBOTS:
+        stuck = sum(entry[label]["stuck_rate"]["k"] for entry in comparison["maps"].values()
+                    for label in ("seed_gains", "tuned"))
+        rows.append(
+            f"note: {stuck} of these robots got stuck. The seed controller wedges in 1-4 % "
+            "of 600 s runs on the built-in maps, with errors near 400 mm; "
+            f"{comparison['robots_per_map']} robots per map rarely show one, so the ratios "
+            "of means (settled rmse most) can be off by more than their intervals say; the "
+            "never-stuck ratios and the stuck rates hold (README: How sure the figures are)")
     return "\n".join(rows)
 
 

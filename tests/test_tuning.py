@@ -532,6 +532,8 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
     assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
     assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
+    assert "note: 0 of these robots got stuck" in text  # 40 robots a map can miss a wedge
+    assert "note:" not in tables.tune_table(comparison | {"robots_per_map": 256})
 
 
 def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains(
