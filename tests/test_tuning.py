@@ -316,7 +316,8 @@ def test_every_setting_has_the_flag_the_tune_command_takes(capsys):
         cli.main(["tune", "--help"])
     flags = set(re.findall(r"(--[a-z0-9-]+)", capsys.readouterr().out))
     args = cli.build_parser().parse_args(["tune"])
-    from tuning import command, settings
+    from mjxbot.cli import tune as command
+    from tuning import settings
 
     keys = set(command.given(args)) | {"maps", "start", "relative_error"}
     fields = {f.name for f in dataclasses.fields(settings.TuneSettings)} - {
@@ -553,6 +554,8 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
     assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
     assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
+    assert "note: 0 of these robots got stuck" in text  # 40 robots a map can miss a wedge
+    assert "note:" not in tables.tune_table(comparison | {"robots_per_map": 256})
 
 
 def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains(

@@ -24,10 +24,22 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot import controllers, evaluate, files, gains, metrics, provenance, sim, stats, world
+from mjxbot import (
+    config,
+    controllers,
+    evaluate,
+    files,
+    gains,
+    metrics,
+    provenance,
+    sim,
+    stats,
+    world,
+)
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
+from mjxbot.peoplebot import CONTROL_PERIOD_MS
 from mjxbot.raster import RES_M
 from tuning import objective as scoring
 from tuning import optimizers, space
@@ -220,7 +232,7 @@ class Tuner:
         self.state = self.optimizer.tell(population, fitness, asked)
         best = int(np.argmin(fitness))
         valid = fitness < scoring.WORST
-        cycles = round(self.settings.seconds / sim.PERIOD_S)
+        cycles = config.cycles(self.settings.seconds)
         robot_cycles = (len(population) + 2) * self.evaluator.n_robots * len(
             self.tune_maps) * cycles
         return {
@@ -288,10 +300,11 @@ class Tuner:
         """Compiles the final comparison's programs by running one cycle of them."""
         evaluator, baseline = self._comparison_evaluators()
         if baseline is None:
-            evaluator.run(evaluate.gain_sets_of([SEED_GAINS, self.reference]), sim.PERIOD_S, 0)
+            evaluator.run(evaluate.gain_sets_of([SEED_GAINS, self.reference]),
+                          config.CONTROL_PERIOD_S, 0)
         else:
-            baseline.run(evaluate.gain_sets_of([SEED_GAINS]), sim.PERIOD_S, 0)
-            evaluator.run(evaluate.gain_sets_of([self.reference]), sim.PERIOD_S, 0)
+            baseline.run(evaluate.gain_sets_of([SEED_GAINS]), config.CONTROL_PERIOD_S, 0)
+            evaluator.run(evaluate.gain_sets_of([self.reference]), config.CONTROL_PERIOD_S, 0)
 
     def compare(self, tuned: dict[str, float],
                 progress: Callable[[int, int, float], None] | None = None,
@@ -403,5 +416,5 @@ class Tuner:
             "history": result.history,
         }
         return gains.record(
-            result.tuned, s.controller, round(sim.PERIOD_S * 1000), tuning, comparison,
+            result.tuned, s.controller, CONTROL_PERIOD_MS, tuning, comparison,
             provenance.stamp(), self.commands[0], self.commands[1:])

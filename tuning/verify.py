@@ -1,4 +1,4 @@
-"""``mjxbot tune --verify``: the tuned gains and the seed gains in the real MobileSim,
+"""A tune's verification: the tuned gains and the seed gains in the real MobileSim,
 from the same starts, all runs at once, and MobileSim's ratios (tuned over seed) set
 beside the ratios of the tune's own final comparison in the gains file.
 
@@ -15,9 +15,6 @@ from pathlib import Path
 
 from mjxbot import gains, provenance, stats
 from mjxbot.maps import Map
-
-NOT_ASKED = {"verified": False,
-             "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
 
 
 def unavailable(reason: str) -> dict:
@@ -90,11 +87,11 @@ def describe(record: dict) -> list[str]:
         return [record["how"]]
     lines = [f"verified in MobileSim: {record['how']}",
              f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'mjxbot [95 %]':>26}"]
-    from mjxbot.tables import RATIO_LABELS
+    from mjxbot.tables import label
 
     for name, entry in record["maps"].items():
         for key, pair in entry["ratios"].items():
-            lines.append(f"{name:<8}{RATIO_LABELS.get(key, key):<22}"
+            lines.append(f"{name:<8}{label(key):<22}"
                          f"{stats.fmt_interval(pair['mobilesim']):>26}"
                          f"{stats.fmt_interval(pair['mjxbot']):>26}")
         ms = entry["stuck"]["mobilesim"]

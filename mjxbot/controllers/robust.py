@@ -20,6 +20,13 @@ FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions an
   both see one straight wall, their hits give its angle to the heading, and so the rate
   the reading changes at; ``angle_weight`` blends that rate (no lag, two rays) with the
   filtered one.
+- **A wall is followed once it is beside the robot.** The seed starts following when any
+  sonar of a side sector reads under 1 m, so a wall that begins ahead (a block's corner
+  seen by the oblique sonars) is "followed" at 0.8-1 m before the robot reaches it, and the
+  error of those cycles is geometry, not control. Here WANDER hands over to FOLLOW only
+  once the side sonar itself (+-90 deg) reads under ``entry_mm`` (5000: always, as the
+  seed). Its default, 650, is where 600 s runs on map1-3 measured the lowest rmse and
+  report-style RMSE (24 robots a map; 500 loses a tenth of the following).
 - **Capture without overshoot.** The proportional term sees the distance error clamped
   to +-``capture_mm``: a wall found 1 m away is approached at the rate where the
   derivative balances that clamped term (about ``p * capture_mm / d`` mm a cycle), not
@@ -38,7 +45,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import crand, units
+from mjxbot import crand
+from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.controllers import seed
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
@@ -56,7 +64,7 @@ from mjxbot.controllers.base import (
     read_sectors,
     where_tree,
 )
-from mjxbot.peoplebot import CONTROL_PERIOD_MS, SONAR_TABLE
+from mjxbot.peoplebot import SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
 ANGLE_RANGE_MM = 2000.0  # beyond this a sonar's hit is too uncertain for the wall's angle
@@ -76,6 +84,8 @@ PARAMETERS = (
               unit="deg: the largest heading change a cycle while following"),
     Parameter("angle_weight", 0.5, (0.0, 1.0), (0.0, 1.0), "linear",
               unit="share of the derivative taken from the wall's angle (two sonars)"),
+    Parameter("entry_mm", 650.0, (0.0, 5000.0), (500.0, 1500.0), "linear",
+              unit="mm: a wall is followed once the side sonar (+-90 deg) reads under this"),
     Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
               unit="stalled cycles in a row that start a recovery"),
     Parameter("backoff_ms", 1500.0, (0.0, 10000.0), (500.0, 4000.0), "linear",
@@ -143,7 +153,7 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     rate = jnp.where(primed, filtered - old, 0.0)
     slope, valid = wall_slope(obs.sonar_mm, side)
     # The wall's angle gives the rate the reading changes at, at full speed, with no lag.
-    along = fsm.full_speed_mm_s * units.ms_to_s(CONTROL_PERIOD_MS) * slope
+    along = fsm.full_speed_mm_s * CONTROL_PERIOD_S * slope
     rate = jnp.where(valid, params["angle_weight"] * along
                      + (1.0 - params["angle_weight"]) * rate, rate)
     error = setpoint - reading
@@ -209,8 +219,9 @@ class RobustController(Controller):
                                    state.recover_left),
             recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
+        beside = (obs.sonar_mm[0] <= params["entry_mm"], obs.sonar_mm[7] <= params["entry_mm"])
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
-                                       seed.wander_distance_squared(state, obs))
+                                       seed.wander_distance_squared(state, obs), beside)
         branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
         branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, readings, 1)
         branches[OBSTACLE_INFRONT] = seed.obstacle_in_front(fsm, state, obs, readings)
