@@ -130,9 +130,10 @@ def test_capture_is_limited_and_has_no_derivative_kick():
     readings = np.array([990, 980, 970, 960, 950, 940], np.float32)
     sonar = sonar_with(n=n)
     sonar[:, [0, 1, 2]] = readings[:, None]  # a wall on the left, 1 m away and nearing
-    # The filtered reading's derivative alone (angle_weight 0: no wall angle from sonars).
-    mode, _, turn = map(np.asarray, run(params(angle_weight=0.0), sonar, np.zeros(n, bool),
-                                        100 * np.arange(n)))
+    # The filtered reading's derivative alone (angle_weight 0: no wall angle from sonars),
+    # the wall followed from 1 m as the seed does (entry_mm 5000).
+    mode, _, turn = map(np.asarray, run(params(angle_weight=0.0, entry_mm=5000.0), sonar,
+                                        np.zeros(n, bool), 100 * np.arange(n)))
     assert mode[0] == FOLLOW_WALL_LEFT
     # First cycle of the wall: P on the clamped error only, no derivative of a jump
     # from 0 (the seed's kick would be d * 990 = 1980 deg).
@@ -141,6 +142,19 @@ def test_capture_is_limited_and_has_no_derivative_kick():
     assert abs(turn[-1]) < abs(turn[1])
     seed_turn = 0.2 * (500 - 990)  # the seed's P term alone with the same gain
     assert abs(turn[1]) < abs(seed_turn) / 3
+
+
+def test_a_wall_is_followed_once_the_side_sonar_sees_it():
+    n = 4
+    sonar = sonar_with(left=5000, n=n)
+    sonar[:, 1] = 900  # the 50 deg sonar sees a wall ahead; the side one (90 deg) does not
+    sonar[2:, 0] = 620  # until the robot is beside it
+    mode, _, _ = map(np.asarray, run(params(entry_mm=650.0), sonar, np.zeros(n, bool),
+                                     100 * np.arange(n)))
+    assert mode[0] == mode[1] == WANDER and mode[2] == FOLLOW_WALL_LEFT
+    seed_like, _, _ = map(np.asarray, run(params(entry_mm=5000.0), sonar, np.zeros(n, bool),
+                                          100 * np.arange(n)))
+    assert seed_like[0] == FOLLOW_WALL_LEFT  # as the seed: any left sonar under 1 m
 
 
 def test_an_obstacle_ahead_still_stops_the_robot():
