@@ -28,6 +28,7 @@ import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
 from mjxbot import controllers, evaluate, gains, maps, sim, tables
+from mjxbot.cli.flags import name_flags
 from mjxbot.errors import InputError, SettingError
 from mjxbot.mobilesim import compare, probe, runlog, session, tools
 
@@ -179,7 +180,7 @@ def _toolchain_or_skip() -> tools.Toolchain:
     except InputError as err:
         if os.environ.get("MJXBOT_REQUIRE_MOBILESIM") == "1":
             pytest.fail(f"MJXBOT_REQUIRE_MOBILESIM=1 but {err}")
-        pytest.skip(f"no MobileSim here ({err})")
+        pytest.skip(f"no MobileSim here ({name_flags(str(err))})")
 
 
 def _children(pid: int) -> set[int]:

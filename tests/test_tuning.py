@@ -24,6 +24,7 @@ from interrupts import MJXBOT_WITH_CTRL_C
 from toolcheck import program_or_skip
 
 from mjxbot import cli, controllers, files, gains
+from mjxbot.cli.flags import name_flags
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
@@ -580,7 +581,7 @@ def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
     try:
         tools.find()
     except InputError as err:
-        pytest.skip(f"no MobileSim here ({err})")
+        pytest.skip(f"no MobileSim here ({name_flags(str(err))})")
     out = tmp_path / "g.json"
     assert cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
                      "--verify-seconds", "30"]) == 0
