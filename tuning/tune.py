@@ -259,8 +259,9 @@ class Tuner:
         """Runs the generations still to do, checkpointing after each.
 
         Meanwhile a thread compiles the final comparison's programs (its batch has
-        another shape), which the generations, one core busy with the cycle, leave room
-        for: the comparison then starts at once."""
+        another shape), so that the comparison starts at once. On a 2-core CPU the two
+        compilations share the cores and the first generation takes longer: the default
+        tune measured 116 s against 119 s without the thread (README)."""
         saved = len(self.history)
         if self._warming is None and saved < self.settings.generations:
             pool = ThreadPoolExecutor(1, thread_name_prefix="compile-comparison")
