@@ -67,6 +67,8 @@ from mjxbot.controllers.base import (
 from mjxbot.peoplebot import SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
+SIDE_SONARS = (0, 7)  # +90 deg (left) and -90 deg (right)
+OBLIQUE_SONARS = (1, 6)  # +50 and -50 deg
 ANGLE_RANGE_MM = 2000.0  # beyond this a sonar's hit is too uncertain for the wall's angle
 TAN_60 = float(np.tan(np.deg2rad(60.0)))
 PARAMETERS = (
@@ -127,7 +129,7 @@ def wall_slope(sonar_mm, side: int):
     1 right), positive where the wall falls away ahead, from the hits of the side sonar
     (+-90 deg) and the oblique one (+-50 deg); and whether both see one straight wall:
     both under `ANGLE_RANGE_MM` and the wall within 60 deg of the heading."""
-    side_sonar, oblique = ((0, 1), (7, 6))[side]
+    side_sonar, oblique = SIDE_SONARS[side], OBLIQUE_SONARS[side]
     mirror = 1.0 if side == 0 else -1.0  # the right side, mirrored onto the left
     hits = []
     for k in (side_sonar, oblique):
@@ -219,7 +221,7 @@ class RobustController(Controller):
                                    state.recover_left),
             recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
-        beside = (obs.sonar_mm[0] <= params["entry_mm"], obs.sonar_mm[7] <= params["entry_mm"])
+        beside = tuple(obs.sonar_mm[k] <= params["entry_mm"] for k in SIDE_SONARS)
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
                                        seed.wander_distance_squared(state, obs), beside)
         branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
