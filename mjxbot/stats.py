@@ -13,9 +13,13 @@ too few distinct resamples; `paired_ratio_t` gives a delta-method interval with 
 t instead.
 
 Per-robot metrics have heavy tails: the few robots that wedge against a wall for good
-carry errors tens of times the others'. Beside every mean this module therefore gives the
-median and the mean over the robots that never got stuck, and the stuck rate with its
-Wilson score interval.
+carry errors tens of times the others', and a sample of 8 robots at a 1-4 % rate usually
+holds none, so no plain bootstrap of it can see them. The means' intervals therefore
+carry the stuck rate's uncertainty: each resample mixes its never-stuck robots' mean with
+its stuck robots' (or a stand-in's) at a stuck rate drawn from the Jeffreys posterior of
+the stuck count (`mixture_means`, `stuck_aware_ratio`). Beside every mean
+this module gives the median and the mean over the robots that never got stuck, and the
+stuck rate with its Wilson score interval.
 """
 
 from __future__ import annotations
@@ -122,6 +126,95 @@ def paired_ratio(reference: np.ndarray, other: np.ndarray, statistic: str = "mea
     return out
 
 
+def percentile_interval(samples: np.ndarray, level: float = LEVEL
+                        ) -> tuple[float | None, float | None]:
+    """The percentile interval of resampled values (the finite ones)."""
+    return _percentiles(np.asarray(samples, np.float64).ravel(), level)
+
+
+def stuck_rates(stuck: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
+    """Stuck rates at the quantiles ``uniforms`` of the Jeffreys posterior Beta(k + 1/2,
+    n - k + 1/2) for ``k`` stuck of ``n`` robots: mass above 0 even where none got stuck."""
+    from scipy.special import betaincinv
+
+    stuck = np.asarray(stuck, bool)
+    k, n = int(stuck.sum()), int(stuck.size)
+    return betaincinv(k + 0.5, n - k + 0.5, np.asarray(uniforms, np.float64))
+
+
+def rate_uniforms(count: int, seed: int = SEED, side: int = 0) -> np.ndarray:
+    """The uniforms `stuck_rates` takes for one side of a comparison, seeded: each side
+    its own, since whether one gain set wedges says little of whether another does."""
+    return np.random.default_rng([seed, count, 7, side]).random(count)
+
+
+def mixture_means(values: np.ndarray, stuck: np.ndarray, idx: np.ndarray,
+                  rates: np.ndarray, stand_in: float) -> np.ndarray:
+    """Resampled means of one gain set's robots as ``(1 - q) F + q S``: ``F`` the mean
+    of the never-stuck robots of each resample ``idx`` (count, n), ``q`` its draw of
+    ``rates`` (count,) and ``S`` the mean of its stuck robots, else of all the stuck
+    robots given, else ``stand_in``. A plain bootstrap cannot see stuck robots that a
+    small sample happens to miss (none of 8 is the usual case at a 1-4 % rate), yet one
+    of them moves a mean by tens of percent; the rate's posterior can. Non-finite values
+    are left out."""
+    x = np.asarray(values, np.float64).ravel()
+    stuck = np.asarray(stuck, bool).ravel()
+    finite = np.isfinite(x)
+    seen = finite & stuck
+    whole = float(x[seen].mean()) if seen.any() else float(stand_in)
+    xs, ss, fs = x[idx], stuck[idx], finite[idx]
+
+    def mean_where(mask):
+        count = mask.sum(axis=1)
+        total = np.where(mask, xs, 0.0).sum(axis=1)
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+    free, caught = mean_where(fs & ~ss), mean_where(fs & ss)
+    caught = np.where(np.isfinite(caught), caught, whole)
+    rates = np.asarray(rates, np.float64)
+    return np.where(np.isfinite(free), (1.0 - rates) * free + rates * caught, caught)
+
+
+def stuck_aware_ratio(reference: np.ndarray, other: np.ndarray,
+                      stuck_reference: np.ndarray, stuck_other: np.ndarray,
+                      wedged: float, count: int = RESAMPLES, seed: int = SEED,
+                      level: float = LEVEL) -> dict:
+    """mean(other) / mean(reference) over paired robots, with an interval that carries
+    the uncertainty of the stuck rates as well as that of the other robots: each
+    resample draws the robots jointly for both sides and each side's stuck rate from the
+    posterior of its stuck count (`stuck_rates`, `mixture_means`), the two
+    independently unless the sides are the same results (a gain set against itself: a
+    ratio of exactly 1). ``wedged``: the stand-in for a stuck robot's value
+    (`wedged_values`). The ratio is the plain ratio of the means."""
+    a, b = (np.asarray(v, np.float64).ravel() for v in (reference, other))
+    if a.shape != b.shape:
+        raise ValueError(f"paired values differ in length: {a.size} and {b.size}")
+    out = paired_ratio(a, b, "mean", count=0)
+    if out["ratio"] is None:
+        return out
+    idx = resamples(a.size, count, seed)
+    same = np.array_equal(a, b, equal_nan=True) and np.array_equal(stuck_reference,
+                                                                   stuck_other)
+    sides = [mixture_means(values, stuck, idx,
+                           stuck_rates(stuck, rate_uniforms(count, seed, 0 if same else g)),
+                           wedged)
+             for g, (values, stuck) in enumerate(((a, stuck_reference), (b, stuck_other)))]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out["low"], out["high"] = _percentiles(sides[1] / sides[0], level)
+    return out
+
+
+def wedged_values(values: np.ndarray, stuck: np.ndarray) -> float:
+    """A stand-in for a stuck robot's value of a metric where a side has none: the mean
+    over every stuck robot given (any gain set, any map), else the largest value seen."""
+    x = np.asarray(values, np.float64)
+    stuck = np.asarray(stuck, bool) & np.isfinite(x)
+    if stuck.any():
+        return float(x[stuck].mean())
+    finite = x[np.isfinite(x)]
+    return float(finite.max()) if finite.size else float("nan")
+
+
 def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVEL
                    ) -> dict:
     """mean(other) / mean(reference) over the pairs where both are finite, with a
@@ -180,16 +273,27 @@ def half_width(interval: dict) -> float | None:
     return (interval["high"] - interval["low"]) / 2.0 / abs(interval["ratio"])
 
 
-def mean_interval(values: np.ndarray, count: int = RESAMPLES, seed: int = SEED,
+def mean_interval(values: np.ndarray, stuck: np.ndarray | None = None,
+                  wedged: float | None = None, count: int = RESAMPLES, seed: int = SEED,
                   level: float = LEVEL) -> dict:
-    """Mean of the finite values with a percentile-bootstrap interval."""
+    """Mean of the finite values with a percentile-bootstrap interval; given ``stuck``,
+    one that carries the stuck rate's uncertainty too (`mixture_means`; ``wedged``: the
+    stuck robots' stand-in, by default `wedged_values` of these)."""
     x = np.asarray(values, np.float64).ravel()
-    x = x[np.isfinite(x)]
-    if x.size == 0:
+    finite = np.isfinite(x)
+    if not finite.any():
         return {"mean": None, "low": None, "high": None, "n": 0}
-    means = x[resamples(x.size, count, seed)].mean(axis=1)
+    if stuck is None:
+        means = x[finite][resamples(int(finite.sum()), count, seed)].mean(axis=1)
+    else:
+        stuck = np.asarray(stuck, bool).ravel()
+        idx = resamples(x.size, count, seed)
+        means = mixture_means(x, stuck, idx,
+                              stuck_rates(stuck, rate_uniforms(count, seed)),
+                              wedged_values(x, stuck) if wedged is None else wedged)
     low, high = _percentiles(means, level)
-    return {"mean": float(x.mean()), "low": low, "high": high, "n": int(x.size)}
+    return {"mean": float(x[finite].mean()), "low": low, "high": high,
+            "n": int(finite.sum())}
 
 
 def robust(values: np.ndarray, stuck: np.ndarray) -> dict:
@@ -208,11 +312,18 @@ def without_stuck(values: np.ndarray, stuck: np.ndarray) -> np.ndarray:
 
 
 def ratio_row(reference: np.ndarray, other: np.ndarray, stuck_reference: np.ndarray,
-              stuck_other: np.ndarray, count: int = RESAMPLES, seed: int = SEED) -> dict:
-    """One metric's ratio other/reference over paired robots: of the means, of the
-    medians and of the never-stuck means, each with its 95 % interval."""
+              stuck_other: np.ndarray, wedged: float | None = None,
+              count: int = RESAMPLES, seed: int = SEED) -> dict:
+    """One metric's ratio other/reference over paired robots: of the means (its interval
+    carrying the stuck rates', `stuck_aware_ratio`), of the medians and of the
+    never-stuck means, each with its 95 % interval. ``wedged`` defaults to these robots'
+    own stand-in (`wedged_values`)."""
+    if wedged is None:
+        wedged = wedged_values(np.stack([reference, other]),
+                               np.stack([stuck_reference, stuck_other]))
     return {
-        "mean": paired_ratio(reference, other, "mean", count, seed),
+        "mean": stuck_aware_ratio(reference, other, stuck_reference, stuck_other, wedged,
+                                  count, seed),
         "median": paired_ratio(reference, other, "median", count, seed),
         "moving_mean": paired_ratio(without_stuck(reference, stuck_reference),
                                     without_stuck(other, stuck_other), "mean", count, seed),
@@ -243,20 +354,23 @@ RATIO_METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm",
 
 
 def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tuned"),
-                 few: bool = False, count: int = RESAMPLES, seed: int = SEED) -> dict:
+                 few: bool = False, everything: dict | None = None,
+                 count: int = RESAMPLES, seed: int = SEED) -> dict:
     """Two gain sets on the same robots (or runs) of one map: per metric, the ratio
     second/first of the means, of the medians and of the never-stuck means, with 95 %
     intervals; per gain set, each metric's median and never-stuck mean and the stuck rate
     with its Wilson interval.
 
     ``per_robot`` holds arrays with leading axes (2, robots); robots that failed
-    numerically (``failure`` != 0) are left out. With ``few`` (a handful of MobileSim
-    runs) the intervals are `paired_ratio_t`'s and the medians' ratio has none.
+    numerically (``failure`` != 0) are left out. ``everything``: the same arrays over
+    the whole comparison (axes (2, ...), e.g. every map), whose stuck robots give the
+    stand-ins for stuck robots in the means' intervals (`stuck_aware_ratio`); by default
+    ``per_robot`` itself. With ``few`` (a handful of
+    MobileSim runs) the intervals are `paired_ratio_t`'s and the medians' ratio has none.
     """
-    failed = np.asarray(per_robot["failure"]) != 0 if "failure" in per_robot else None
-    stuck = np.asarray(per_robot["stuck"], bool)
-    if failed is not None:
-        stuck = stuck & ~failed
+    failed, stuck = _usable(per_robot)
+    everything = per_robot if everything is None else everything
+    all_failed, all_stuck = _usable(everything)
     out: dict = {"labels": list(labels), "ratios": {}}
     for g, label in enumerate(labels):
         keep = slice(None) if failed is None else ~failed[g]
@@ -264,9 +378,7 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
     for name in RATIO_METRICS:
         if name not in per_robot:
             continue
-        values = np.asarray(per_robot[name], np.float64)
-        if failed is not None:
-            values = np.where(failed, np.nan, values)
+        values = _without_failed(per_robot[name], failed)
         a, b = values
         for g, label in enumerate(labels):
             out[label]["robust"][name] = robust(values[g], stuck[g])
@@ -280,19 +392,39 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
                 "moving_mean": paired_ratio_t(without_stuck(a, stuck[0]),
                                               without_stuck(b, stuck[1]))}
         else:
-            out["ratios"][name] = ratio_row(a, b, stuck[0], stuck[1], count, seed)
+            wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck)
+            out["ratios"][name] = ratio_row(a, b, stuck[0], stuck[1], wedged, count, seed)
     return out
 
 
-def single_summary(per_robot: dict, count: int = RESAMPLES, seed: int = SEED) -> dict:
+def _usable(per_robot: dict) -> tuple[np.ndarray | None, np.ndarray]:
+    """Which robots failed numerically (None where not recorded), and which got stuck
+    (failed ones not)."""
+    failed = np.asarray(per_robot["failure"]) != 0 if "failure" in per_robot else None
+    stuck = np.asarray(per_robot["stuck"], bool)
+    return failed, stuck if failed is None else stuck & ~failed
+
+
+def _without_failed(values, failed) -> np.ndarray:
+    values = np.asarray(values, np.float64)
+    return values if failed is None else np.where(failed, np.nan, values)
+
+
+def single_summary(per_robot: dict, everything: dict | None = None,
+                   count: int = RESAMPLES, seed: int = SEED) -> dict:
     """One gain set on one map's robots (arrays with a leading robot axis): per metric of
-    `RATIO_METRICS`, the mean with its 95 % bootstrap interval, the median and the
-    never-stuck mean; the stuck rate with its Wilson interval. Failed robots left out."""
+    `RATIO_METRICS`, the mean with its 95 % interval (`mean_interval`, the stuck robots'
+    stand-in from ``everything``, the same arrays over every map, where given), the
+    median and the never-stuck mean; the stuck rate with its Wilson interval. Failed
+    robots left out."""
     failed = np.asarray(per_robot["failure"]) != 0
     stuck = np.asarray(per_robot["stuck"], bool)[~failed]
+    everything = per_robot if everything is None else everything
+    all_failed, all_stuck = _usable(everything)
     out: dict = {"stuck_rate": stuck_rate(stuck), "intervals": {}, "robust": {}}
     for name in RATIO_METRICS:
         values = np.asarray(per_robot[name], np.float64)[~failed]
-        out["intervals"][name] = mean_interval(values, count, seed)
+        wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck)
+        out["intervals"][name] = mean_interval(values, stuck, wedged, count, seed)
         out["robust"][name] = robust(values, stuck)
     return out

@@ -120,7 +120,8 @@ def tune_table(comparison: dict) -> str:
     rows = [f"final comparison: {comparison['robots_per_map']} robots per map "
             f"({comparison.get('chunks', 1)} chunk(s)), {comparison['seconds']:g} s "
             f"episodes, fresh seeds, the same for both gain sets; 95 % intervals: paired "
-            "bootstrap over robots",
+            "bootstrap over robots, the means' and the objective's with each gain set's "
+            "stuck rate drawn from its posterior",
             f"objective (lower is better): seed gains {objective['seed_gains']:.1f}, tuned "
             f"{objective['tuned']:.1f}; ratio {stats.fmt_interval(objective.get('ratio'))}"
             + (f" (+-{100 * width:.0f} %)" if width is not None else "")]
@@ -135,9 +136,10 @@ def tune_table(comparison: dict) -> str:
         rows.append(
             f"note: {stuck} of these robots got stuck. The seed controller wedges in 1-4 % "
             "of 600 s runs on the built-in maps, with errors near 400 mm; "
-            f"{comparison['robots_per_map']} robots per map rarely show one, so the ratios "
-            "of means (settled rmse most) can be off by more than their intervals say; the "
-            "never-stuck ratios and the stuck rates hold (README: How sure the figures are)")
+            f"{comparison['robots_per_map']} robots per map rarely show one, so the means' "
+            "intervals are wide: they carry the stuck robots these robots may have missed. "
+            "The never-stuck ratios say how the gains track, the stuck rates how often they "
+            "wedge (README: How sure the figures are)")
     return "\n".join(rows)
 
 

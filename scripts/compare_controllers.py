@@ -63,10 +63,12 @@ def summarize(entries, loaded, results: list[dict]) -> dict:
                    "metrics": {}}
             for name in METRICS:
                 values = np.asarray(res[name][i], np.float64)
+                wedged = stats.wedged_values(np.stack([base[name], res[name]]),
+                                             np.stack([base["stuck"], res["stuck"]]))
                 row["metrics"][name] = {
                     **stats.robust(values, res["stuck"][i]),
                     "ratio": stats.ratio_row(base[name][i], values, base["stuck"][i],
-                                             res["stuck"][i])}
+                                             res["stuck"][i], wedged)}
             rows.append(row)
         maps[m.name] = rows
     return maps

@@ -21,6 +21,8 @@ import numpy as np
 from mjxbot import config, evaluate, gains, sim, stats
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.map_specs import load_maps
+from tuning import objective
+from tuning.settings import DEFAULT_OBJECTIVE
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -45,10 +47,12 @@ def coverage(data: dict, chunk: int) -> dict:
     out = {}
     for name in METRICS:
         for m in range(n_maps):
-            every = stats.pair_summary({k: v[:, m] for k, v in data.items()})["ratios"][name]
+            every = stats.pair_summary({k: v[:, m] for k, v in data.items()},
+                                       everything=data)["ratios"][name]
             for c in range(n // chunk):
-                part = {k: v[:, m, c * chunk:(c + 1) * chunk] for k, v in data.items()}
-                rows = stats.pair_summary(part)["ratios"][name]
+                chunk_maps = {k: v[:, :, c * chunk:(c + 1) * chunk] for k, v in data.items()}
+                part = {k: v[:, m] for k, v in chunk_maps.items()}
+                rows = stats.pair_summary(part, everything=chunk_maps)["ratios"][name]
                 for statistic, row in rows.items():
                     truth = every[statistic]["ratio"]
                     if row["low"] is None or truth is None:
@@ -56,6 +60,17 @@ def coverage(data: dict, chunk: int) -> dict:
                     held, total, width = out.get((name, statistic), (0, 0, 0.0))
                     out[name, statistic] = (held + (row["low"] <= truth <= row["high"]),
                                             total + 1, width + stats.half_width(row))
+    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0)["ratio"]
+    held = total = 0
+    width = 0.0
+    for c in range(n // chunk):
+        part = {k: v[:, :, c * chunk:(c + 1) * chunk] for k, v in data.items()}
+        row = objective.ratio_interval(part, DEFAULT_OBJECTIVE, relative=True)
+        if row["low"] is None or truth is None:
+            continue
+        held, total = held + (row["low"] <= truth <= row["high"]), total + 1
+        width += stats.half_width(row)
+    out["objective (the tune's)", "ratio"] = (held, total, width)
     return out
 
 
@@ -67,9 +82,22 @@ def main() -> None:
     parser.add_argument("--chunk", type=int, default=8, help="robots per map in a chunk")
     parser.add_argument("--seconds", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=777)
+    parser.add_argument("--save", metavar="PATH.npz",
+                        help="also write the per-robot results, for --load")
+    parser.add_argument("--load", metavar="PATH.npz",
+                        help="take the per-robot results from an earlier --save "
+                             "instead of simulating (--robots is then theirs)")
     args = parser.parse_args()
     loaded = load_maps(args.maps)
-    data = per_robot(gains.load(args.gains), loaded, args.robots, args.seconds, args.seed)
+    if args.load:
+        with np.load(args.load) as saved:
+            data = dict(saved)
+        args.robots = data["stuck"].shape[2]
+    else:
+        data = per_robot(gains.load(args.gains), loaded, args.robots, args.seconds,
+                         args.seed)
+    if args.save:
+        np.savez_compressed(args.save, **{k: np.asarray(v) for k, v in data.items()})
     for m, name in enumerate(loaded):
         print(f"{name.name}: stuck {int(data['stuck'][0, m].sum())} (seed gains) and "
               f"{int(data['stuck'][1, m].sum())} of {args.robots}")

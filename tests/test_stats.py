@@ -104,3 +104,56 @@ def test_robust_companions():
     assert row["mean"]["ratio"] == pytest.approx(0.5)
     assert row["moving_mean"]["ratio"] == pytest.approx(0.5)
     assert stats.fmt_interval(row["mean"]).startswith("0.50 [")
+
+
+def _wedging(rng, n, rate):
+    """Independent stuck robots near 400 mm beside free ones of means 30 and 12 mm."""
+    stuck = rng.random((2, n)) < rate
+    free = np.stack([30.0 + 5.0 * rng.standard_normal(n), 12.0 + 2.0 * rng.standard_normal(n)])
+    return np.where(stuck, 390.0 + 10.0 * rng.random((2, n)), free), stuck
+
+
+def test_the_stuck_aware_interval_holds_where_a_small_sample_misses_the_stuck_robots():
+    rate = 0.03
+    truth = ((1 - rate) * 12.0 + rate * 395.0) / ((1 - rate) * 30.0 + rate * 395.0)
+    rng = np.random.default_rng(5)
+    plain = aware = 0
+    draws = 150
+    for _ in range(draws):
+        values, stuck = _wedging(rng, 8, rate)
+        p = stats.paired_ratio(values[0], values[1], count=500)
+        a = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0,
+                                    count=500)
+        plain += p["low"] <= truth <= p["high"]
+        aware += a["low"] <= truth <= a["high"]
+        assert a["ratio"] == pytest.approx(p["ratio"])  # the same point estimate
+    assert plain / draws < 0.8  # most samples of 8 hold no stuck robot
+    assert aware / draws >= 0.9
+
+
+def test_the_stuck_aware_interval_is_no_wider_than_needed_where_stuck_robots_are_seen():
+    values, stuck = _wedging(np.random.default_rng(6), 4000, 0.02)
+    p = stats.paired_ratio(values[0], values[1])
+    a = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0)
+    assert stats.half_width(a) < 1.3 * stats.half_width(p)
+
+
+def test_identical_sides_give_exactly_one_and_an_unseen_stuck_rate_keeps_its_mass():
+    values, stuck = _wedging(np.random.default_rng(7), 8, 0.0)
+    same = stats.stuck_aware_ratio(values[0], values[0], stuck[0], stuck[0], 395.0)
+    assert same["low"] == pytest.approx(1.0) and same["high"] == pytest.approx(1.0)
+    rates = stats.stuck_rates(np.zeros(8, bool), stats.rate_uniforms(4000))
+    assert np.median(rates) < 0.05 and np.quantile(rates, 0.975) > 0.15  # none of 8
+    assert stats.wedged_values(np.array([10.0, 20.0, 400.0]),
+                               np.array([False, False, True])) == 400.0
+    assert stats.wedged_values(np.array([10.0, 20.0]), np.zeros(2, bool)) == 20.0
+
+
+def test_the_stuck_aware_interval_holds_its_ratio_where_one_side_wedges_often():
+    rng = np.random.default_rng(8)
+    values, _ = _wedging(rng, 256, 0.0)
+    stuck = np.stack([rng.random(256) < 0.2, np.zeros(256, bool)])
+    values[0] = np.where(stuck[0], 395.0, values[0])
+    r = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0)
+    assert r["low"] <= r["ratio"] <= r["high"]
+    assert stats.half_width(r) < 0.35  # the other side's unseen stuck rate widens it upwards

@@ -547,13 +547,16 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     entry["ratios"] = summary["ratios"]
     comparison = {"robots_per_map": 40, "chunks": 5, "seconds": 600.0,
                   "objective": {"seed_gains": 300.0, "tuned": 75.0,
-                                "ratio": summary["ratios"]["rmse_mm"]["mean"],
+                                "ratio": summary["ratios"]["rmse_mm"]["moving_mean"],
                                 "half_width": 0.0},
                   "sized_by": {"reason": "the target"}, "maps": {"map1": entry}}
     text = tables.tune_table(comparison)
     assert "ratio 0.25 [0.25, 0.25] (+-0 %)" in text
     row = next(line for line in text.splitlines() if line.strip().startswith("rmse mm"))
-    assert row.count("0.25 [0.25, 0.25]") == 3  # means, medians, never-stuck means
+    assert row.count("0.25 [0.25, 0.25]") == 2  # medians, never-stuck means
+    # The means' interval also carries the stuck rate none of these 40 robots showed.
+    mean = summary["ratios"]["rmse_mm"]["mean"]
+    assert mean["low"] < 0.25 < mean["high"] and stats.half_width(mean) > 0.05
     assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
     assert "note: 0 of these robots got stuck" in text  # 40 robots a map can miss a wedge
     assert "note:" not in tables.tune_table(comparison | {"robots_per_map": 256})

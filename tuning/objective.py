@@ -65,6 +65,52 @@ class Weights(NamedTuple):
     oscillation_mm_per_deg_s: float = 0.0
 
 
+def map_means(per_robot: dict, error_metric: str) -> dict[str, np.ndarray]:
+    """The per-map means the objective is made of, (candidates, maps) each: every error
+    metric of ``error_metric`` over the robots that have a value (one that never followed
+    has none), and over all robots the follow fraction, stalls, stuck robots, the
+    shortfall below the required clearance and the RMS heading rate."""
+    derived = {"clearance_shortfall_mm": np.maximum(
+        0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))}
+    out = {}
+    for name in (*error_terms(error_metric), *MEAN_FIELDS):
+        values = derived[name] if name in derived else np.asarray(per_robot[name],
+                                                                    np.float64)
+        finite = np.isfinite(values)
+        counts = finite.sum(axis=2)
+        out[name] = np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=2)
+                             / np.maximum(counts, 1), np.nan)
+    return out
+
+
+# Fields averaged over all robots of a map (`map_means`) besides the error metrics.
+MEAN_FIELDS = ("follow_fraction", "collisions", "stuck", "clearance_shortfall_mm",
+               "heading_rate_rms_deg_s")
+
+
+def objective_terms(means: dict[str, np.ndarray], reference: int, error_metric: str,
+                    weights: Weights = Weights(), relative: bool = False
+                    ) -> dict[str, np.ndarray]:
+    """The objective's terms from `map_means`' per-map means, whose last two axes are
+    (candidate, map) (any axes before them are kept, e.g. bootstrap resamples)."""
+    errors = [means[metric] for metric in error_terms(error_metric)]
+    if relative:
+        errors = [100.0 * e / e[..., reference:reference + 1, :] for e in errors]
+    follow = means["follow_fraction"]
+    shortfall = np.maximum(0.0, weights.coverage_floor * follow[..., reference:reference + 1, :]
+                           - follow)
+    return {
+        "error": sum(e.mean(axis=-1) for e in errors),
+        "collision": weights.collision_mm * means["collisions"].mean(axis=-1),
+        "stuck": weights.stuck_mm * means["stuck"].mean(axis=-1),
+        "clearance": weights.clearance_mm_per_mm
+        * means["clearance_shortfall_mm"].mean(axis=-1),
+        "coverage": weights.coverage_mm_per_percent * 100.0 * shortfall.mean(axis=-1),
+        "oscillation": weights.oscillation_mm_per_deg_s
+        * means["heading_rate_rms_deg_s"].mean(axis=-1),
+    }
+
+
 def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
           weights: Weights = Weights(), relative: bool = False) -> dict:
     """The objective and its terms for each candidate.
@@ -72,41 +118,20 @@ def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
     ``per_robot`` holds arrays with axes (candidate, map, robot, ...); candidate
     ``reference`` is the seed gains, run on the same seeds. With ``relative``, each map's
     error (each metric of ``error_metric``) counts as a percentage of the reference's on
-    that map, so every map weighs the same and the seed gains score 100 per metric.
-    Returns arrays of shape (candidates,) under ``objective`` and each term's name.
+    that map, so every map and metric weighs the same and the seed gains score 100 per
+    metric. Returns arrays of shape (candidates,) under ``objective`` and each term's
+    name. Every map is taken to hold the same number of robots.
     """
     n = np.asarray(per_robot["failure"]).shape[0]
 
     def per_candidate(name):
         return np.asarray(per_robot[name], np.float64).reshape(n, -1)
 
-    def map_means(name):
-        """(candidates, maps): mean over the robots that have a value (one that never
-        followed has none)."""
-        values = np.asarray(per_robot[name], np.float64)
-        finite = np.isfinite(values)
-        counts = finite.sum(axis=2)
-        return np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=2)
-                        / np.maximum(counts, 1), np.nan)
-
     failed = (per_candidate("failure") != 0).any(axis=1)
-    errors = [map_means(metric) for metric in error_terms(error_metric)]
-    if relative:
-        errors = [100.0 * e / e[reference] for e in errors]
-    error = sum(e.mean(axis=1) for e in errors)
-    follow = map_means("follow_fraction")
-    shortfall = np.maximum(0.0, weights.coverage_floor * follow[reference] - follow)
-    terms = {
-        "error": error,
-        "collision": weights.collision_mm * per_candidate("collisions").mean(axis=1),
-        "stuck": weights.stuck_mm * per_candidate("stuck").mean(axis=1),
-        "clearance": weights.clearance_mm_per_mm * np.maximum(
-            0.0, CLEARANCE_REQUIRED_MM - per_candidate("min_clearance_mm")).mean(axis=1),
-        "coverage": weights.coverage_mm_per_percent * 100.0 * shortfall.mean(axis=1),
-        "oscillation": weights.oscillation_mm_per_deg_s
-        * per_candidate("heading_rate_rms_deg_s").mean(axis=1),
-    }
-    rmse = map_means("rmse_mm")
+    means = map_means(per_robot, error_metric)
+    terms = objective_terms(means, reference, error_metric, weights, relative)
+    rmse = means["rmse_mm"] if "rmse_mm" in means else map_means(per_robot, "rmse_mm")[
+        "rmse_mm"]
     followed = np.isfinite(rmse).sum(axis=1)
     total = sum(terms.values())
     bad = failed | ~np.isfinite(total)
@@ -128,19 +153,40 @@ def score_inputs(spec: str) -> tuple[str, ...]:
 def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weights(),
                    relative: bool = False, count: int = 1000) -> dict:
     """The objective of gain set 1 over that of gain set 0 (the reference), both run on
-    the same robots, with a 95 % interval from a paired bootstrap over robots within
-    each map (`mjxbot.stats.stratified_ratio`). ``per_robot``: axes (2, map, robot)."""
+    the same robots, with a 95 % interval that carries the stuck rates' uncertainty.
+
+    Each resample draws robots within each map, jointly for both gain sets, and each gain
+    set's stuck rate on the map from the Jeffreys posterior of its stuck count there
+    (`mjxbot.stats.stuck_rates`); every per-map mean of the objective is then the mixture
+    of its never-stuck robots' mean and its stuck robots' at that rate
+    (`mjxbot.stats.mixture_means`), so that stuck robots a small sample happens to miss
+    still widen the interval. ``per_robot``: axes
+    (2, map, robot)."""
     from mjxbot import stats
 
-    names = score_inputs(error_metric)
-    arrays = {k: np.asarray(per_robot[k]) for k in names}
-    groups = [{k: np.moveaxis(v[:, m], 1, 0) for k, v in arrays.items()}
-              for m in range(arrays["failure"].shape[1])]
-
-    def ratio(sample: list[dict]) -> float:
-        joined = {k: np.stack([np.moveaxis(g[k], 0, 1) for g in sample], axis=1)
-                  for k in names}
-        j = score(joined, 0, error_metric, weights, relative)["objective"]
-        return float(j[1] / j[0]) if (j < WORST).all() and j[0] > 0 else float("nan")
-
-    return stats.stratified_ratio(groups, ratio, count)
+    out = {"ratio": None, "low": None, "high": None,
+           "n": int(np.asarray(per_robot["stuck"])[0].size)}
+    j = score(per_robot, 0, error_metric, weights, relative)["objective"]
+    if not ((j < WORST).all() and j[0] > 0):
+        return out
+    out["ratio"] = float(j[1] / j[0])
+    stuck = np.asarray(per_robot["stuck"], bool)
+    n_maps, n = stuck.shape[1:3]
+    idx = [stats.resamples(n, count, stats.SEED + m) for m in range(n_maps)]
+    rates = [[stats.stuck_rates(stuck[g, m], stats.rate_uniforms(count, stats.SEED + m, g))
+              for m in range(n_maps)] for g in range(2)]
+    derived = {"clearance_shortfall_mm": np.maximum(
+        0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))}
+    means = {}
+    for name in (*error_terms(error_metric), *MEAN_FIELDS):
+        values = derived[name] if name in derived else np.asarray(per_robot[name],
+                                                                    np.float64)
+        stand_in = stats.wedged_values(values, stuck)
+        means[name] = np.stack([np.stack([
+            stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in)
+            for m in range(n_maps)], axis=-1) for g in range(2)], axis=1)
+    total = sum(objective_terms(means, 0, error_metric, weights, relative).values())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = total[:, 1] / total[:, 0]
+    out["low"], out["high"] = stats.percentile_interval(ratios)
+    return out

@@ -375,7 +375,7 @@ class Tuner:
             per_map[m.name] = {
                 c.name: metrics.summarize({k: v[c] for k, v in pair.items()})
                 for c in Compared}
-            summary = stats.pair_summary(pair)
+            summary = stats.pair_summary(pair, everything=per_robot)
             for c in Compared:
                 per_map[m.name][c.name] |= summary[c.name]
             per_map[m.name]["ratios"] = summary["ratios"]
@@ -397,7 +397,9 @@ class Tuner:
                              "elapsed_s": time.perf_counter() - began},
                 "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
                                            "(resampled within each map, jointly for both "
-                                           "gain sets)",
+                                           "gain sets); for the means and the objective, "
+                                           "each gain set's stuck rate drawn from its "
+                                           "Jeffreys posterior over every map",
                                "stuck_rate": "95 % Wilson score interval"},
                 "maps": per_map, "failures": failures,
                 "run_s": run_s, "compile_s": compile_s}

@@ -174,9 +174,11 @@ def run_eval(args: argparse.Namespace) -> int:
     bar.close()
     elapsed = evaluator.run_s
     summaries = {}
+    every_map = {k: v[0] for k, v in per_robot.items()}
     for i, m in enumerate(loaded):
         summaries[m.name] = metrics.summarize({k: v[0, i] for k, v in per_robot.items()})
-        summaries[m.name] |= stats.single_summary({k: v[0, i] for k, v in per_robot.items()})
+        summaries[m.name] |= stats.single_summary({k: v[i] for k, v in every_map.items()},
+                                                  every_map)
     print(tables.eval_table(summaries))
     print(tables.eval_intervals_table(summaries))
     print(f"{n * cycles:.3g} robot-cycles in {elapsed:.1f} s ({n * cycles / elapsed:.3g} "

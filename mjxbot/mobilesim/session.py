@@ -245,7 +245,7 @@ def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None
             entry["mobilesim"] = stats.pair_summary(stacked, labels, few=True)
         if predicted is not None:
             entry["mjxbot"] = stats.pair_summary({k: v[:, i] for k, v in predicted.items()},
-                                                 labels)
+                                                 labels, everything=predicted)
             entry["robots"] = int(np.shape(predicted["failure"])[2])
         out[m.name] = entry
     return out
