@@ -261,7 +261,7 @@ class Tuner:
         Meanwhile a thread compiles the final comparison's programs (its batch has
         another shape), so that the comparison starts at once. On a 2-core CPU the two
         compilations share the cores and the first generation takes longer: the default
-        tune measured 116 s against 119 s without the thread (README)."""
+        tune measured 116 s against 119 s without the thread."""
         saved = len(self.history)
         if self._warming is None and saved < self.settings.generations:
             pool = ThreadPoolExecutor(1, thread_name_prefix="compile-comparison")
