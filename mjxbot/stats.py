@@ -365,8 +365,8 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
     numerically (``failure`` != 0) are left out. ``everything``: the same arrays over
     the whole comparison (axes (2, ...), e.g. every map), whose stuck robots give the
     stand-ins for stuck robots in the means' intervals (`stuck_aware_ratio`); by default
-    ``per_robot`` itself. With ``few`` (a handful of
-    MobileSim runs) the intervals are `paired_ratio_t`'s and the medians' ratio has none.
+    ``per_robot`` itself. With ``few`` (a handful of MobileSim runs) the intervals are
+    `paired_ratio_t`'s and the medians' ratio has none.
     """
     failed, stuck = _usable(per_robot)
     everything = per_robot if everything is None else everything

@@ -597,3 +597,19 @@ def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
     assert rmse["mobilesim"]["ratio"] > 0 and rmse["mjxbot"]["ratio"] > 0
     logs = sorted(p.name for p in (tmp_path / "g-mobilesim" / "seed").glob("*.log"))
     assert logs == ["map2-s0-r0.log", "map2-s1-r0.log", "map2-s2-r0.log"]
+
+
+def test_the_objective_interval_carries_the_stuck_penalty_where_no_robot_got_stuck():
+    rng = np.random.default_rng(0)
+    shape = (2, 3, 8)
+    data = {name: rng.random(shape) * 50 + 10 for name in objective.error_terms(
+        "rmse_mm+settled_rmse_mm+seed_rmse_mm")}
+    data |= {"failure": np.zeros(shape, int), "stuck": np.zeros(shape, bool),
+             "follow_fraction": np.full(shape, 0.8), "collisions": np.zeros(shape),
+             "min_clearance_mm": np.full(shape, 200.0),
+             "heading_rate_rms_deg_s": np.zeros(shape)}
+    interval = objective.ratio_interval(data, "rmse_mm+settled_rmse_mm+seed_rmse_mm",
+                                        relative=True)
+    # 0 stuck of 24 per gain set leaves a stuck rate of several % possible, at 2000 each
+    # against an objective of about 300.
+    assert interval["low"] < 0.8 * interval["ratio"] and interval["high"] > 1.3 * interval["ratio"]

@@ -181,7 +181,8 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     for name in (*error_terms(error_metric), *MEAN_FIELDS):
         values = derived[name] if name in derived else np.asarray(per_robot[name],
                                                                     np.float64)
-        stand_in = stats.wedged_values(values, stuck)
+        # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
+        stand_in = 1.0 if name == "stuck" else stats.wedged_values(values, stuck)
         means[name] = np.stack([np.stack([
             stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in)
             for m in range(n_maps)], axis=-1) for g in range(2)], axis=1)
