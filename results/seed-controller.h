@@ -3,7 +3,7 @@
 //   controller: seed
 //   units: degrees of heading change per 100 ms cycle per mm (as in the seed)
 //   tuned with: mjxbot tune --verify --out results/seed-controller.json
-//   created: 2026-12-17T14:25:44+00:00
+//   created: 2026-12-17T14:48:25+00:00
 //
 // Use in the seed's source (wanderAndAvoid.cpp): include this header, and in FSM::FSM()
 // replace "pGain = 0.02; iGain = 0; dGain = 2;" with "mjxbotApplyTunedGains();", or set
