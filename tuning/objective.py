@@ -65,22 +65,32 @@ class Weights(NamedTuple):
     oscillation_mm_per_deg_s: float = 0.0
 
 
+def objective_fields(per_robot: dict, error_metric: str) -> dict[str, np.ndarray]:
+    """The per-robot values the objective averages: every error metric of
+    ``error_metric``, the follow fraction, stalls, stuck robots, the shortfall below the
+    required clearance and the RMS heading rate (axes as ``per_robot``'s)."""
+    fields = {name: np.asarray(per_robot[name], np.float64)
+              for name in (*error_terms(error_metric), *MEAN_FIELDS)
+              if name != "clearance_shortfall_mm"}
+    fields["clearance_shortfall_mm"] = np.maximum(
+        0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))
+    return fields
+
+
 def map_means(per_robot: dict, error_metric: str) -> dict[str, np.ndarray]:
-    """The per-map means the objective is made of, (candidates, maps) each: every error
-    metric of ``error_metric`` over the robots that have a value (one that never followed
-    has none), and over all robots the follow fraction, stalls, stuck robots, the
-    shortfall below the required clearance and the RMS heading rate."""
-    derived = {"clearance_shortfall_mm": np.maximum(
-        0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))}
-    out = {}
-    for name in (*error_terms(error_metric), *MEAN_FIELDS):
-        values = derived[name] if name in derived else np.asarray(per_robot[name],
-                                                                    np.float64)
-        finite = np.isfinite(values)
-        counts = finite.sum(axis=2)
-        out[name] = np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=2)
-                             / np.maximum(counts, 1), np.nan)
-    return out
+    """The per-map means the objective is made of (`objective_fields`), (candidates,
+    maps) each: an error metric over the robots that have a value (one that never
+    followed has none), the rest over all robots."""
+    return {name: _map_mean(values)
+            for name, values in objective_fields(per_robot, error_metric).items()}
+
+
+def _map_mean(values: np.ndarray) -> np.ndarray:
+    """(candidates, maps): the mean over the robots (axis 2) with a finite value."""
+    finite = np.isfinite(values)
+    counts = finite.sum(axis=2)
+    return np.where(counts > 0, np.where(finite, values, 0.0).sum(axis=2)
+                    / np.maximum(counts, 1), np.nan)
 
 
 # Fields averaged over all robots of a map (`map_means`) besides the error metrics.
@@ -130,8 +140,7 @@ def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
     failed = (per_candidate("failure") != 0).any(axis=1)
     means = map_means(per_robot, error_metric)
     terms = objective_terms(means, reference, error_metric, weights, relative)
-    rmse = means["rmse_mm"] if "rmse_mm" in means else map_means(per_robot, "rmse_mm")[
-        "rmse_mm"]
+    rmse = _map_mean(np.asarray(per_robot["rmse_mm"], np.float64))
     followed = np.isfinite(rmse).sum(axis=1)
     total = sum(terms.values())
     bad = failed | ~np.isfinite(total)
@@ -175,12 +184,8 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     idx = [stats.resamples(n, count, stats.SEED + m) for m in range(n_maps)]
     rates = [[stats.stuck_rates(stuck[g, m], stats.rate_uniforms(count, stats.SEED + m, g))
               for m in range(n_maps)] for g in range(2)]
-    derived = {"clearance_shortfall_mm": np.maximum(
-        0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))}
     means = {}
-    for name in (*error_terms(error_metric), *MEAN_FIELDS):
-        values = derived[name] if name in derived else np.asarray(per_robot[name],
-                                                                    np.float64)
+    for name, values in objective_fields(per_robot, error_metric).items():
         # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
         stand_in = 1.0 if name == "stuck" else stats.wedged_values(values, stuck)
         means[name] = np.stack([np.stack([
