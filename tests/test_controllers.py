@@ -166,6 +166,17 @@ def test_an_obstacle_ahead_still_stops_the_robot():
     assert WANDER not in mode[:2]
 
 
+def test_a_following_robot_turns_a_corner_at_corner_mm():
+    n = 2
+    sonar = sonar_with(left=520, n=n)  # a wall beside on the left: followed
+    sonar[1, [3, 4]] = 1000  # then a wall ahead at 1 m (the +-10 deg sonars)
+    for corner, expected in ((1100.0, OBSTACLE_INFRONT), (950.0, FOLLOW_WALL_LEFT)):
+        mode, speed, _ = map(np.asarray, run(params(corner_mm=corner), sonar,
+                                             np.zeros(n, bool), 100 * np.arange(n)))
+        assert mode[0] == FOLLOW_WALL_LEFT and mode[1] == expected
+        assert speed[1] == (0 if expected == OBSTACLE_INFRONT else 500)
+
+
 # --- parameters out: the gains file and the C++ header ---------------------------------------
 
 def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):

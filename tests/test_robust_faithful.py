@@ -43,7 +43,7 @@ TOLERANCE = {"delta_heading": 1e-2, "filtered_left": 1e-2, "filtered_right": 1e-
 MIN_COUNT = 300
 OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "capture_mm": 90.0, "max_turn_deg": 12.0, "angle_weight": 0.6, "entry_mm": 800.0,
-         "stall_cycles": 3.0,
+         "corner_mm": 850.0, "stall_cycles": 3.0,
          "backoff_ms": 800.0,
          "backoff_speed_mm_s": 150.0, "recover_turn_deg": 45.0}
 

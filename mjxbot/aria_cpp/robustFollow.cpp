@@ -52,10 +52,6 @@ bool RobustFSM::wallSlope(int side, double *slope) const {
            fabs(dy) < tan(60 * DEG) * dx;
 }
 
-namespace {
-
-}  // namespace
-
 RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     pGain = 0.2;
     iGain = 0.0;
@@ -66,6 +62,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     maxTurnDeg = 30.0;
     angleWeight = 0.5;
     entryMm = 650.0;
+    cornerMm = 1000.0;
     stallCycles = 5.0;
     backoffMs = 1500.0;
     backoffSpeedMmS = 200.0;
@@ -80,6 +77,7 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     maxTurnDeg = MJXBOT_MAX_TURN_DEG;
     angleWeight = MJXBOT_ANGLE_WEIGHT;
     entryMm = MJXBOT_ENTRY_MM;
+    cornerMm = MJXBOT_CORNER_MM;
     stallCycles = MJXBOT_STALL_CYCLES;
     backoffMs = MJXBOT_BACKOFF_MS;
     backoffSpeedMmS = MJXBOT_BACKOFF_SPEED_MM_S;
@@ -111,7 +109,7 @@ bool RobustFSM::setParameter(const char *name, double value) {
         {"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_max", &iMax},
         {"smoothing", &smoothing}, {"capture_mm", &captureMm},
         {"max_turn_deg", &maxTurnDeg}, {"angle_weight", &angleWeight},
-        {"entry_mm", &entryMm}, {"stall_cycles", &stallCycles},
+        {"entry_mm", &entryMm}, {"corner_mm", &cornerMm}, {"stall_cycles", &stallCycles},
         {"backoff_ms", &backoffMs}, {"backoff_speed_mm_s", &backoffSpeedMmS},
         {"recover_turn_deg", &recoverTurnDeg},
     };
@@ -126,10 +124,11 @@ bool RobustFSM::setParameter(const char *name, double value) {
 
 void RobustFSM::printParameters(FILE *out) const {
     fprintf(out, "p=%.17g i=%.17g d=%.17g i_max=%.17g smoothing=%.17g capture_mm=%.17g "
-                 "max_turn_deg=%.17g angle_weight=%.17g entry_mm=%.17g stall_cycles=%.17g "
-                 "backoff_ms=%.17g backoff_speed_mm_s=%.17g recover_turn_deg=%.17g",
+                 "max_turn_deg=%.17g angle_weight=%.17g entry_mm=%.17g corner_mm=%.17g "
+                 "stall_cycles=%.17g backoff_ms=%.17g backoff_speed_mm_s=%.17g "
+                 "recover_turn_deg=%.17g",
             pGain, iGain, dGain, iMax, smoothing, captureMm, maxTurnDeg, angleWeight,
-            entryMm, stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
+            entryMm, cornerMm, stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
 }
 
 // The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
@@ -233,7 +232,8 @@ ArActionDesired *RobustFSM::fire(ArActionDesired) {
             restartWander();
             wanderDistance = robustRandomBetween(500, 1500);
         }
-        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
+        // A wall ahead: stop and turn where the next wall will be at the setpoint.
+        if (frontSonar < cornerMm) {
             currentState = OBSTACLE_INFRONT;
             speed = 0;
             deltaHeading = 0;

@@ -36,6 +36,7 @@ public:
     double maxTurnDeg;  // max_turn_deg: the heading change while following is clamped
     double angleWeight;  // angle_weight: share of the derivative from the wall's angle
     double entryMm;  // entry_mm: a wall is followed once the side sonar reads under this
+    double cornerMm;  // corner_mm: a following robot stops to turn once the front reads under this
     double stallCycles;  // stall_cycles: stalled cycles in a row that start a recovery
     double backoffMs;  // backoff_ms: how long a recovery lasts
     double backoffSpeedMmS;  // backoff_speed_mm_s: reverse speed while recovering

@@ -27,6 +27,14 @@ FOLLOW_WALL_RIGHT, OBSTACLE_INFRONT, TURN_RANDOMLY, with the same transitions an
   once the side sonar itself (+-90 deg) reads under ``entry_mm`` (5000: always, as the
   seed). Its default, 650, is where 600 s runs on map1-3 measured the lowest rmse and
   report-style RMSE (24 robots a map; 500 loses a tenth of the following).
+- **Corners turned at the setpoint.** The seed stops and turns on the spot once the front
+  (+-20 deg) reads under 1100 mm, from WANDER and from FOLLOW alike; a robot following a
+  wall at 0.5 m then meets the next wall 630-690 mm beside it and captures it again, and
+  that error counts. Here FOLLOW stops once the front reads under ``corner_mm``: where the
+  robot comes to rest sets how far the next wall is after the turn (at full speed about
+  ``corner_mm`` less 450 mm; 1000 puts it at the setpoint: 16 robots a map x 600 s on
+  map1-3 measured rmse 0.13-0.19x the seed's there against 0.40-0.69x at 1100). WANDER
+  keeps the seed's 1100.
 - **Capture without overshoot.** The proportional term sees the distance error clamped
   to +-``capture_mm``: a wall found 1 m away is approached at the rate where the
   derivative balances that clamped term (about ``p * capture_mm / d`` mm a cycle), not
@@ -88,6 +96,9 @@ PARAMETERS = (
               unit="share of the derivative taken from the wall's angle (two sonars)"),
     Parameter("entry_mm", 650.0, (0.0, 5000.0), (500.0, 1500.0), "linear",
               unit="mm: a wall is followed once the side sonar (+-90 deg) reads under this"),
+    Parameter("corner_mm", 1000.0, (0.0, 5000.0), (700.0, 1300.0), "linear",
+              unit="mm: a following robot stops to turn once the front (+-20 deg) reads "
+                   "under this"),
     Parameter("stall_cycles", 5.0, (1.0, 100.0), (3.0, 15.0), "linear",
               unit="stalled cycles in a row that start a recovery"),
     Parameter("backoff_ms", 1500.0, (0.0, 10000.0), (500.0, 4000.0), "linear",
@@ -171,7 +182,7 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
         pid=PidState(pid.filtered.at[side].set(filtered), pid.i_state.at[side].set(i_state),
                      pid.primed.at[side].set(True)))
     return seed.lose_wall_or_block(fsm, state, following, obs, draws, readings,
-                                   reading < 2.0 * setpoint)
+                                   reading < 2.0 * setpoint, params["corner_mm"])
 
 
 def _recover(params: Params, state: RobustState, obs: Observation):

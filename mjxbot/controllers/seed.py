@@ -129,14 +129,19 @@ def restart_wander(state, obs: Observation, new_distance=None):
 
 def obstacle_ahead(params: FsmParams, readings: Readings):
     """``frontSonar < OBSTACLE_DISTANCE + 1000``."""
-    return readings.front < params.obstacle_distance_mm + params.obstacle_lookahead_mm
+    return readings.front < blocked_mm(params)
+
+
+def blocked_mm(params: FsmParams):
+    """The front reading under which the seed stops and turns: ``OBSTACLE_DISTANCE + 1000``."""
+    return params.obstacle_distance_mm + params.obstacle_lookahead_mm
 
 
 def lose_wall_or_block(params: FsmParams, state, following, obs: Observation,
-                       draws: Draws, readings: Readings, near_wall):
+                       draws: Draws, readings: Readings, near_wall, front_limit_mm=None):
     """The end of a FOLLOW branch: ``following`` while the wall is near, else back to
-    WANDER with a new wander distance; and OBSTACLE_INFRONT, stopped, if the front is
-    blocked."""
+    WANDER with a new wander distance; and OBSTACLE_INFRONT, stopped, if the front reads
+    under ``front_limit_mm`` (default: the seed's `blocked_mm`)."""
     dtype = state.delta_heading_deg.dtype
     new_distance = random_between(draws.first, params.wander_min_mm, params.wander_max_mm)
     lost_wall = restart_wander(
@@ -146,7 +151,8 @@ def lose_wall_or_block(params: FsmParams, state, following, obs: Observation,
         mode=jnp.int32(OBSTACLE_INFRONT), speed_mm_s=jnp.int32(0),
         delta_heading_deg=jnp.zeros((), dtype),
         obstacle_left=readings.left < readings.right)
-    return where_tree(obstacle_ahead(params, readings), blocked, state)
+    limit = blocked_mm(params) if front_limit_mm is None else front_limit_mm
+    return where_tree(readings.front < limit, blocked, state)
 
 
 def _follow(gains, params, state, obs, draws, readings, side, variant):
