@@ -173,7 +173,7 @@ def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int,
     over = ("every run, as all on one side got stuck" if rows and rows[0]["over"] == "all"
             else "those not stuck")
     head = (f"{name}: {simulator} {runs} run(s), mjxbot {robots} robot(s), means over {over}; "
-            f"'!!': differs by more than max(15 %, 1.5 sd of {simulator}'s runs), "
+            f"'!!': differs by more than max(15 %, 1.5 sd of {simulator}'s runs, 2 se), "
             "or a stuck count unlikely at mjxbot's rate")
     lines = [head, f"  {'metric':<24}{simulator:>18}{'mjxbot':>18}{'mjxbot/sim':>11}"]
     for row in rows:

@@ -286,6 +286,19 @@ def test_comparison_leaves_stuck_runs_out_of_the_means_and_tests_their_count():
     assert {r["metric"]: r for r in compare.compare(many, close)}["stuck"]["flagged"]
 
 
+def test_a_mean_that_a_few_robots_carry_is_not_flagged_against_zero():
+    ms = _per_run(6, 60.0, np.zeros(6, bool))
+    ms["time_in_state_s"][:, -1] = 0.0  # no MobileSim run recovered
+    mj = _per_run(96, 60.0, np.zeros(96, bool))
+    mj["time_in_state_s"][:, -1] = 0.0
+    mj["time_in_state_s"][0, -1] = 40.0  # one robot of 96 did, for 40 s
+    recover = f"time_{controllers.STATE_NAMES[-1]}_s"
+    row = {r["metric"]: r for r in compare.compare(ms, mj)}[recover]
+    assert row["tolerance"] > row["difference"] > 0 and not row["flagged"]
+    mj["time_in_state_s"][:48, -1] = 40.0  # half of them did: that is a difference
+    assert {r["metric"]: r for r in compare.compare(ms, mj)}[recover]["flagged"]
+
+
 def test_comparison_where_every_run_got_stuck_is_over_all_runs():
     ms = _per_run(6, 60.0, np.ones(6, bool))
     mj = _per_run(48, 63.0, np.arange(48) % 2 == 0)

@@ -132,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
             "starts": {m.name: s.tolist() for m, s in zip(loaded, plan.starts)},
             "runs": session.per_run_json(plan, runs, statuses, scores),
             "tolerance": {"relative": compare.RELATIVE_TOLERANCE,
-                          "mobilesim_sd": compare.SD_TOLERANCE},
+                          "mobilesim_sd": compare.SD_TOLERANCE,
+                          "standard_error": compare.SE_TOLERANCE},
             "maps": per_map, "ratios": ratios,
             "baseline_runs": None if not args.baseline else session.per_run_json(
                 plans[1], *done[1][:2], baseline_scores)})

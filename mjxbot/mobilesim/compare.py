@@ -2,7 +2,10 @@
 differences that exceed what MobileSim's own run-to-run spread allows.
 
 A metric is flagged where |mjxbot - MobileSim| > max(15 % of MobileSim's mean, 1.5 x the
-standard deviation of MobileSim's runs). Means are over runs (MobileSim) and over robots
+standard deviation of MobileSim's runs, 2 standard errors of the difference of the two
+means): the last keeps a mean that a few of mjxbot's robots carry (one robot's 40 s of
+recovery among 96 that had none), or one of a few MobileSim runs, from being flagged
+where the other side's zero is as likely a draw. Means are over runs (MobileSim) and over robots
 (mjxbot) that never got stuck: a stuck run is a failed run, whose errors say nothing about
 tracking and would swamp the means; it is counted under ``stuck runs`` instead. There the
 question is whether MobileSim's count of stuck runs is a likely draw from mjxbot's rate:
@@ -22,6 +25,7 @@ from mjxbot import controllers, tables
 
 RELATIVE_TOLERANCE = 0.15
 SD_TOLERANCE = 1.5
+SE_TOLERANCE = 2.0
 COMPARED = (
     *((name, tables.label(name)) for name in (
         "rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
@@ -88,7 +92,9 @@ def compare(mobilesim: dict, predicted: dict) -> list[dict]:
                 row.update(difference=difference, tolerance=None,
                            p_count=min(low, high), flagged=bool(flagged))
             else:
-                tolerance = max(RELATIVE_TOLERANCE * abs(a["mean"]), SD_TOLERANCE * a["sd"])
+                se = math.sqrt(a["sd"] ** 2 / a["n"] + b["sd"] ** 2 / b["n"])
+                tolerance = max(RELATIVE_TOLERANCE * abs(a["mean"]), SD_TOLERANCE * a["sd"],
+                                SE_TOLERANCE * se)
                 row.update(difference=difference, tolerance=tolerance,
                            flagged=bool(abs(difference) > tolerance))
         rows.append(row)
