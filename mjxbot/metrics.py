@@ -11,7 +11,9 @@ contiguous follow cycles on one side.
   each reduced to its mean sonar range, RMSE of those means against the setpoint;
 - ``true_rmse_mm``: like ``rmse_mm`` with the true distance from the side transducer
   (sonar 0 or 7) to the nearest wall surface;
-- ``follow_fraction``: share of cycles that started in a FOLLOW state;
+- ``follow_fraction``: share of cycles that started in a FOLLOW state, leaving out the
+  stretches in which the robot was stuck (see ``stuck``): a robot pinned against a wall
+  in a FOLLOW state is not following it (``time_in_state_s`` still counts those cycles);
 - ``collisions``: robot-wall contact events (cycles in contact after cycles free);
 - ``min_clearance_mm``: smallest gap between the footprint and any solid, leaving out the
   cycles before the robot first gets `RELEASE_MM` farther from the walls than it started
@@ -89,6 +91,8 @@ class Accumulator(NamedTuple):
     still_pose: jnp.ndarray  # (3,) where the current motionless stretch began (mm, deg)
     still_cycles: jnp.ndarray  # int32: cycles since then
     stuck_cycles: jnp.ndarray  # int32: cycles beyond STUCK_CYCLES of such stretches
+    still_follow: jnp.ndarray  # int32: cycles in a FOLLOW state in the current stretch
+    stuck_follow: jnp.ndarray  # int32: cycles in a FOLLOW state in stuck stretches
     left_map_cycle: jnp.ndarray  # int32: the cycle it first was outside the map, -1 never
 
 
@@ -103,6 +107,7 @@ def init() -> Accumulator:
         failure=i0, failure_cycle=jnp.int32(-1), start_clearance_mm=jnp.float32(jnp.nan),
         released=jnp.bool_(False), stalled_cycles=i0,
         still_pose=jnp.full(3, jnp.nan, jnp.float32), still_cycles=i0, stuck_cycles=i0,
+        still_follow=i0, stuck_follow=i0,
         left_map_cycle=jnp.int32(-1))
 
 
@@ -167,6 +172,12 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     shift = jnp.hypot(rec.pose[0] - acc.still_pose[0], rec.pose[1] - acc.still_pose[1])
     moved = first | (shift > STILL_MM) | (turned > STILL_DEG)
     still_cycles = jnp.where(moved, 0, acc.still_cycles + 1)
+    in_follow = live & (side >= 0)
+    still_follow = jnp.where(moved, 0, acc.still_follow) + in_follow
+    # A stretch that becomes stuck takes back all its FOLLOW cycles, then each later one.
+    stuck_follow = acc.stuck_follow + jnp.select(
+        [still_cycles == STUCK_CYCLES, still_cycles > STUCK_CYCLES],
+        [still_follow, in_follow.astype(jnp.int32)], 0)
     return acc._replace(
         cycles=acc.cycles + live,
         state_cycles=acc.state_cycles + live * (jnp.arange(acc.state_cycles.shape[-1])
@@ -188,6 +199,8 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
         still_pose=jnp.where(live & moved, rec.pose.astype(f), acc.still_pose),
         still_cycles=jnp.where(live, still_cycles, acc.still_cycles),
         stuck_cycles=acc.stuck_cycles + (live & (still_cycles >= STUCK_CYCLES)),
+        still_follow=jnp.where(live, still_follow, acc.still_follow),
+        stuck_follow=jnp.where(live, stuck_follow, acc.stuck_follow),
         turn_rate_sq=acc.turn_rate_sq + jnp.where(live, rec.turn_rate_deg_s**2, f(0)),
         overflow_cycles=acc.overflow_cycles + (live & rec.overflow),
         failure=jnp.where(new_failure, rec.failure, acc.failure),
@@ -213,7 +226,7 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
         "settled_rmse_mm": rms(acc.settled_sq, acc.settled_n),
         "seed_rmse_mm": rms(acc.seed_sq, acc.seed_n),
         "true_rmse_mm": rms(acc.true_sq, acc.follow_n),
-        "follow_fraction": follow_cycles / cycles,
+        "follow_fraction": (follow_cycles - acc.stuck_follow) / cycles,
         "collisions": acc.collisions,
         # A robot that never got farther from the walls, nor closer: its start's gap.
         "min_clearance_mm": jnp.where(jnp.isinf(acc.min_clearance_mm),

@@ -105,6 +105,11 @@ def test_stalls_and_a_stuck_robot(update):
     out = run(update, going + wedged)
     assert out["stalled_fraction"] == pytest.approx(130 / 150)
     assert out["stuck"] and out["stuck_time_s"] == pytest.approx(3.0)  # 130 - 100 cycles
+    # Pinned in FOLLOW_WALL_RIGHT is not following: the whole stuck stretch is left out.
+    assert out["follow_fraction"] == pytest.approx(20 / 150)
+    assert out["time_in_state_s"][controllers.FOLLOW_WALL_RIGHT] == pytest.approx(15.0)
+    paused = run(update, going + wedged[:60] + going)  # 6 s still: not stuck
+    assert not paused["stuck"] and paused["follow_fraction"] == pytest.approx(1.0)
     turning = [record(controllers.OBSTACLE_INFRONT, pose=(1000.0, 0.0, 6.0 * k))
                for k in range(130)]
     assert not run(update, going + turning)["stuck"]  # turning in place is motion
