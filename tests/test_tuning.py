@@ -25,6 +25,7 @@ from toolcheck import program_or_skip
 
 from mjxbot import cli, controllers, files, gains
 from mjxbot.cli.flags import name_flags
+from mjxbot.errors import SettingError
 from tuning import objective, optimizers, space
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
@@ -613,3 +614,22 @@ def test_the_objective_interval_carries_the_stuck_penalty_where_no_robot_got_stu
     # 0 stuck of 24 per gain set leaves a stuck rate of several % possible, at 2000 each
     # against an objective of about 300.
     assert interval["low"] < 0.8 * interval["ratio"] and interval["high"] > 1.3 * interval["ratio"]
+
+
+def test_rungs_set_each_generations_episode_length(tmp_path, capsys):
+    from tuning import settings
+
+    given = settings.from_given({"rungs": "10x3,30x2"}, "cpu")
+    assert given.generations == 5 and given.seconds == 30.0
+    assert [given.episode_seconds(g) for g in range(7)] == [10, 10, 10, 30, 30, 30, 30]
+    assert settings.from_given({}, "cpu").episode_seconds(3) == 30.0  # no rungs: --seconds
+    for bad in ("10x", "ax3", "10x0", "0.05x2"):
+        with pytest.raises(SettingError) as refused:
+            settings.from_given({"rungs": bad}, "cpu")
+        assert refused.value.field == "rungs"
+    assert cli.main(["tune", *TINY, "--rungs", "6x2,12x1", "--out",
+                     str(tmp_path / "r.json")]) == 0
+    record = json.loads((tmp_path / "r.json").read_text())
+    assert [g["seconds"] for g in record["tuning"]["history"]] == [6.0, 6.0, 12.0]
+    assert record["tuning"]["rungs"] == "6x2,12x1"
+    assert "rungs 6x2,12x1" in capsys.readouterr().out

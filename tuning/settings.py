@@ -56,6 +56,20 @@ class TuneSettings:
     eval_time: float = SCALES["cpu"]["eval_time"]
     physics: PhysicsConfig = PhysicsConfig()
     start: dict[str, float] | None = None  # where the search starts (None: the defaults)
+    # Episode lengths by generation, "SECONDSxGENERATIONS,...", e.g. "10x10,30x4,60x2"
+    # (short episodes to explore, long ones to decide); the last length holds for any
+    # generation beyond. "": every generation at ``seconds``.
+    rungs: str = ""
+
+    def episode_seconds(self, generation: int) -> float:
+        """The episode length of a generation (0-based)."""
+        lengths = rung_lengths(self.rungs)
+        if not lengths:
+            return self.seconds
+        return lengths[min(generation, len(lengths) - 1)]
+
+    def describe_episodes(self) -> str:
+        return f"rungs {self.rungs} (s x generations)" if self.rungs else f"{self.seconds:g} s"
 
     @property
     def start_values(self) -> dict[str, float]:
@@ -69,6 +83,12 @@ class TuneSettings:
         for name in ("robots", "generations", "population", "eval_robots", "grid_offsets"):
             if getattr(self, name) < 1:
                 raise SettingError(name, f"must be at least 1, got {getattr(self, name)}")
+        try:
+            lengths = rung_lengths(self.rungs)
+        except ValueError as err:
+            raise SettingError("rungs", str(err)) from None
+        for seconds in lengths:
+            config.cycles(seconds, "rungs")
         config.cycles(self.seconds, "seconds")
         config.cycles(self.eval_seconds, "eval_seconds")
         if self.optimizer not in OPTIMIZERS:
@@ -111,6 +131,21 @@ class TuneSettings:
         return cls(**data)
 
 
+def rung_lengths(rungs: str) -> list[float]:
+    """``"10x10,30x4"`` -> each generation's episode length (s); ValueError if malformed."""
+    lengths: list[float] = []
+    for part in filter(None, (p.strip() for p in rungs.split(","))):
+        seconds, x, count = part.partition("x")
+        try:
+            seconds_value, count_value = float(seconds), int(count)
+        except ValueError:
+            raise ValueError(f"'{part}' is not SECONDSxGENERATIONS (e.g. 10x10)") from None
+        if not (x and seconds_value > 0 and count_value > 0):
+            raise ValueError(f"'{part}' needs seconds and generations above 0")
+        lengths += [seconds_value] * count_value
+    return lengths
+
+
 def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
     """Settings from the values a user gave (missing or None: the scale's default, else
     `TuneSettings`' own); ``weights.NAME`` and ``physics.NAME`` keys set those parts.
@@ -125,6 +160,13 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
     physics = PhysicsConfig(**{k.split(".", 1)[1]: v for k, v in given.items()
                                if k.startswith("physics.")})
     plain = {k: v for k, v in given.items() if "." not in k}
+    if plain.get("rungs"):  # their own total and last length (validate() names a bad one)
+        try:
+            lengths = rung_lengths(plain["rungs"])
+        except ValueError:
+            lengths = []
+        if lengths:
+            sized["generations"], sized["seconds"] = len(lengths), lengths[-1]
     values = {"maps": config.DEFAULT_MAPS, "optimizer": optimizer, **sized, **plain}
     settings = TuneSettings(**values | {"maps": tuple(values["maps"]), "weights": weights,
                                         "physics": physics})

@@ -218,7 +218,8 @@ class Tuner:
         gain_sets = {name: np.append(v, self.reference[name])  # in `Lineup` order
                      for name, v in candidates.items()}
         seed = generation_seed(self.settings.seed, index)
-        per_robot = self.evaluator.run(gain_sets, self.settings.seconds, seed)
+        seconds = self.settings.episode_seconds(index)
+        per_robot = self.evaluator.run(gain_sets, seconds, seed)
         reference_follow = float(np.mean(per_robot["follow_fraction"][at.reference]))
         scores = scoring.score(per_robot, at.reference, self.settings.objective,
                                self.settings.weights, self.settings.relative_error)
@@ -232,11 +233,11 @@ class Tuner:
         self.state = self.optimizer.tell(population, fitness, asked)
         best = int(np.argmin(fitness))
         valid = fitness < scoring.WORST
-        cycles = config.cycles(self.settings.seconds)
+        cycles = config.cycles(seconds)
         robot_cycles = (len(population) + 2) * self.evaluator.n_robots * len(
             self.tune_maps) * cycles
         return {
-            "generation": index, "seed": seed,
+            "generation": index, "seed": seed, "seconds": seconds,
             "best": float(fitness[best]),
             "mean": float(fitness[valid].mean()) if valid.any() else scoring.WORST,
             "median": float(np.median(fitness)),

@@ -22,7 +22,8 @@ EXIT_INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM after saving a checkpoint
 # "physics.NAME" are parts of the tuning settings).
 SETTING_FLAGS = {
     "maps": "--maps", "robots": "--robots", "generations": "--generations",
-    "seconds": "--seconds", "optimizer": "--optimizer", "population": "--population",
+    "seconds": "--seconds", "rungs": "--rungs", "optimizer": "--optimizer",
+    "population": "--population",
     "seed": "--seed", "controller": "--controller", "objective": "--objective",
     "relative_error": "--error-scale", "grid_offsets": "--grid-offsets",
     "eval_robots": "--eval-robots", "eval_seconds": "--eval-seconds",

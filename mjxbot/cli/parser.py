@@ -141,6 +141,9 @@ def tune_help() -> dict[str, str]:
         "robots": "robots per map and candidate",
         "generations": "generations to run",
         "seconds": "simulated seconds per robot in a generation",
+        "rungs": "episode lengths by generation instead of --seconds, e.g. 10x10,30x4,60x2: "
+                 "10 generations of 10 s, 4 of 30 s, then 60 s (short episodes to explore, "
+                 "long ones to decide); --generations defaults to their total",
         "optimizer": "evolution strategy (default), CMA-ES, or P x D grid",
         "population": "candidates per generation (grid: points per axis)",
         "seed": f"random seed (default {d['seed']})",
@@ -219,6 +222,7 @@ def build_parser() -> Parser:
     tune.add_argument("--robots", type=positive_int, help=HELP["robots"])
     tune.add_argument("--generations", type=positive_int, help=HELP["generations"])
     tune.add_argument("--seconds", type=positive_float, help=HELP["seconds"])
+    tune.add_argument("--rungs", metavar="SxG[,SxG]", help=HELP["rungs"])
     tune.add_argument("--optimizer", choices=tune_settings.OPTIMIZERS, help=HELP["optimizer"])
     tune.add_argument("--population", type=positive_int, help=HELP["population"])
     tune.add_argument("--seed", type=non_negative_int, help=HELP["seed"])

@@ -26,7 +26,7 @@ PHYSICS = ("contact_slots",)
 # The verification record of a tune run without --verify.
 NOT_ASKED = {"verified": False,
              "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
-PLAIN = ("robots", "generations", "seconds", "optimizer", "population", "seed",
+PLAIN = ("robots", "generations", "seconds", "rungs", "optimizer", "population", "seed",
          "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
          "eval_target", "eval_time")
 
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
                 else tuner.space.describe())
     print(f"tune: {settings.optimizer} over {searched} of the "
           f"{settings.controller} controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
-          f"{settings.robots} robots x {settings.seconds:g} s per generation, "
+          f"{settings.robots} robots x {settings.describe_episodes()} per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
           f"{provenance.device_description()}", flush=True)
 
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     bar.close()
     names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
     title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
-             f"{settings.robots} robots/map, {settings.seconds:g} s, seed {settings.seed}")
+             f"{settings.robots} robots/map, {settings.describe_episodes()}, seed {settings.seed}")
     reference = ("seed gains" if settings.controller in ("seed", "fixed")
                  else f"{settings.controller} defaults")
     unit = (f"sum over metrics of % of the {reference}' error"
