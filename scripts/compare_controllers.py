@@ -7,8 +7,10 @@ never stuck) and each entry's stuck rate (Wilson interval).
     python scripts/compare_controllers.py --maps map1,map2,map3 --robots 64 --seconds 600 \\
         seed:seed results/seed-controller.json results/robust-controller.json --json out.json
 
-The first entry is the baseline (by default the report's controller with its gains).
-Entries of one controller run in one batch; each controller compiles once.
+``fixed:results/seed-controller.json`` runs a gains file on another controller with the
+same parameters. The first entry is the baseline (by default the report's controller
+with its gains). Entries of one controller run in one batch; each controller compiles
+once.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import sys
 
 import numpy as np
 
-from mjxbot import config, evaluate, files, gains, provenance, sim, stats
+from mjxbot import config, controllers, evaluate, files, gains, provenance, sim, stats
 from mjxbot.map_specs import load_maps
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
@@ -29,11 +31,17 @@ LABELS = {"rmse_mm": "rmse", "settled_rmse_mm": "settled", "seed_rmse_mm": "repo
 
 
 def resolve(entry: str) -> tuple[str, gains.GainsFile]:
-    """``CONTROLLER:seed|defaults`` or a gains file; (label, gains)."""
-    if ":" in entry and not entry.endswith(".json"):
-        name, spec = entry.split(":", 1)
-        return entry, gains.resolve(spec, name)
-    return entry, gains.load(entry)
+    """``CONTROLLER:seed|defaults|FILE`` (a gains file run on another controller with the
+    same parameters, e.g. ``fixed:results/seed-controller.json``) or a gains file;
+    (label, gains)."""
+    name, sep, spec = entry.partition(":")
+    if not (sep and name in controllers.names()):
+        return entry, gains.load(entry)
+    chosen = gains.resolve(spec, name)
+    if controllers.get(name).names != controllers.get(chosen.controller).names:
+        raise gains.InputError(f"holds gains for the {chosen.controller} controller, not "
+                               f"for {name}", spec)
+    return entry, chosen._replace(controller=name)
 
 
 def evaluate_all(entries, loaded, robots: int, seconds: float, seed: int) -> list[dict]:
@@ -93,7 +101,7 @@ def print_table(maps: dict, robots: int, seconds: float) -> None:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("entries", nargs="+", metavar="ENTRY",
-                        help="a gains file, or CONTROLLER:seed|defaults")
+                        help="a gains file, or CONTROLLER:seed|defaults|FILE")
     parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     parser.add_argument("--robots", type=int, default=64)
     parser.add_argument("--seconds", type=float, default=600.0)

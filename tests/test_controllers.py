@@ -231,3 +231,19 @@ def test_robust_frees_robots_that_the_seed_leaves_wedged_on_pillars():
     assert out["robust"]["stuck"].sum() == 0
     assert out["robust"]["time_in_state_s"][..., RECOVER].sum() > 0  # by recovering
     assert out["robust"]["stalled_fraction"].mean() < out["seed"]["stalled_fraction"].mean() / 4
+
+
+def test_compare_controllers_runs_a_gains_file_on_a_controller_with_its_parameters():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "compare_controllers", ROOT / "scripts" / "compare_controllers.py")
+    compare = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(compare)
+    shipped = str(ROOT / "results" / "seed-controller.json")
+    label, fixed = compare.resolve(f"fixed:{shipped}")
+    assert label == f"fixed:{shipped}"
+    assert fixed.controller == "fixed" and fixed.gains == gains.load(shipped).gains
+    assert compare.resolve(shipped)[1].controller == "seed"
+    with pytest.raises(InputError, match="not for robust"):
+        compare.resolve(f"robust:{shipped}")
