@@ -50,6 +50,14 @@ def resolve(spec: str, controller: str | None = None) -> GainsFile:
     return load(spec)
 
 
+def check_controller(chosen: GainsFile, name: str, source: str | Path) -> None:
+    """Refuses to run ``chosen`` on controller ``name`` unless it takes the same
+    parameters (the seed's gains run on ``fixed``; not on ``robust``)."""
+    if controllers.get(name).names != controllers.get(chosen.controller).names:
+        raise InputError(f"holds gains for the {chosen.controller} controller, not for "
+                         f"{name}", source)
+
+
 def load(path: str | Path) -> GainsFile:
     """Reads and validates a gains file; any problem raises a one-line `InputError`."""
     path = Path(path)

@@ -38,9 +38,7 @@ def resolve(entry: str) -> tuple[str, gains.GainsFile]:
     if not (sep and name in controllers.names()):
         return entry, gains.load(entry)
     chosen = gains.resolve(spec, name)
-    if controllers.get(name).names != controllers.get(chosen.controller).names:
-        raise gains.InputError(f"holds gains for the {chosen.controller} controller, not "
-                               f"for {name}", spec)
+    gains.check_controller(chosen, name, spec)
     return entry, chosen._replace(controller=name)
 
 

@@ -59,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     schedules = args.schedules.split(";")
     seeds = [int(s) for s in args.seeds.split(",")]
     maps = load_maps(",".join(config.DEFAULT_MAPS), 0)
-    search(schedules[0].split(",")[0].split("x")[0] + "x1", seeds[0], maps)  # compiles
+    first = tune_settings.rung_lengths(schedules[0])[0]
+    search(f"{first:g}x1", seeds[0], maps)  # compiles
     found = []
     for text in schedules:
         for seed in seeds:

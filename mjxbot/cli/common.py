@@ -6,7 +6,6 @@ import argparse
 
 from mjxbot import controllers, gains, sim
 from mjxbot.config import PhysicsConfig
-from mjxbot.errors import InputError
 
 PHYSICS_OPTIONS = ("contact_slots",)
 
@@ -31,9 +30,7 @@ def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
     spec = args.gains or ("seed" if name in (None, "seed", "fixed") else "defaults")
     chosen = gains.resolve(spec, name)
     name = name or chosen.controller
-    if controllers.get(name).names != controllers.get(chosen.controller).names:
-        raise InputError(f"holds gains for the {chosen.controller} controller, not for "
-                         f"{name}", spec)
+    gains.check_controller(chosen, name, spec)
     return chosen, name
 
 
