@@ -8,9 +8,9 @@ those robots, so the robot-to-robot spread they share (a hard start, an unlucky 
 cancels in the ratio instead of widening it. With several maps the robots are resampled
 within each map (stratified), as the batch drew them. The interval is the percentile
 interval of the resampled ratios; resampling is seeded, so the same data give the same
-interval. For a handful of pairs (a MobileSim check: three starts per map) a bootstrap has
+interval. For a handful of pairs (a MobileSim check: a few starts per map) a bootstrap has
 too few distinct resamples; `paired_ratio_t` gives a delta-method interval with Student's
-t instead.
+t instead, and the wider interval where a rerun's ratio would fall.
 
 Per-robot metrics have heavy tails: the few robots that wedge against a wall for good
 carry errors tens of times the others', and a sample of 8 robots at a 1-4 % rate usually
@@ -219,7 +219,13 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
                    ) -> dict:
     """mean(other) / mean(reference) over the pairs where both are finite, with a
     delta-method interval and Student's t on n - 1 degrees of freedom (for a few pairs,
-    where a bootstrap has too few distinct resamples). With one pair, no interval."""
+    where a bootstrap has too few distinct resamples). With one pair, or where every
+    ``other`` is 0, no interval.
+
+    ``rerun`` is where the ratio of a second check of as many pairs would fall: a
+    prediction interval, sqrt(2) times as wide, since that check's ratio carries its own
+    sampling error as well as this one's. Compare a fresh run's ratio with ``rerun``;
+    ``low`` and ``high`` bound the ratio of the means themselves."""
     from scipy import stats as scipy_stats
 
     a, b = (np.asarray(v, np.float64).ravel() for v in (reference, other))
@@ -230,15 +236,22 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
         return out
     ratio = b.mean() / a.mean()
     out["ratio"] = float(ratio)
-    if a.size < 2:
-        return out
+    if a.size < 2 or not b.any():
+        return out  # all zeros (no stall in any run, say) leave the spread unknown, not 0
     residual = b - ratio * a  # the ratio's linearisation
     se = residual.std(ddof=1) / (math.sqrt(a.size) * abs(a.mean()))
-    half = float(scipy_stats.t.ppf(0.5 + level / 2.0, a.size - 1)) * se
-    low = ratio - half
-    if (a >= 0).all() and (b >= 0).all():
-        low = max(low, 0.0)  # a ratio of non-negative means is not negative
-    out["low"], out["high"] = float(low), float(ratio + half)
+    t = float(scipy_stats.t.ppf(0.5 + level / 2.0, a.size - 1))
+    non_negative = bool((a >= 0).all() and (b >= 0).all())
+
+    def bounds(half: float) -> tuple[float, float]:
+        low = ratio - half
+        if non_negative:
+            low = max(low, 0.0)  # a ratio of non-negative means is not negative
+        return float(low), float(ratio + half)
+
+    out["low"], out["high"] = bounds(t * se)
+    low, high = bounds(t * se * math.sqrt(2.0))
+    out["rerun"] = {"low": low, "high": high, "pairs": int(a.size)}
     return out
 
 

@@ -10,6 +10,10 @@ ratio over all the robots.
 A calibrated 95 % interval holds the all-robot ratio in about 95 % of the chunks (less the
 all-robot ratio's own noise). The seeds are not the tune's: its generations and final
 comparison draw theirs from other streams.
+
+It also checks the intervals the tune printed for this gains file (its ``evaluation``
+record): for each map, metric and statistic, and the objective, whether the ratio over
+all the fresh robots lies within them.
 """
 
 from __future__ import annotations
@@ -74,6 +78,29 @@ def coverage(data: dict, chunk: int) -> dict:
     return out
 
 
+def printed_held(record: dict, data: dict, map_names: list[str]) -> list[tuple]:
+    """The tune's printed intervals (a gains file's ``evaluation``) against the ratios
+    over all of ``data``'s robots: (where, printed interval, all-robot ratio, held)."""
+    out = []
+    evaluation = record.get("evaluation") or {}
+    for m, name in enumerate(map_names):
+        printed = evaluation.get("maps", {}).get(name, {}).get("ratios", {})
+        every = stats.pair_summary({k: v[:, m] for k, v in data.items()},
+                                   everything=data)["ratios"]
+        for metric in METRICS:
+            for statistic, row in printed.get(metric, {}).items():
+                truth = every[metric][statistic]["ratio"]
+                if row.get("low") is None or truth is None:
+                    continue
+                out.append((f"{name} {metric} {statistic}", row, truth,
+                            row["low"] <= truth <= row["high"]))
+    row = (evaluation.get("objective") or {}).get("ratio")
+    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0)["ratio"]
+    if row and row.get("low") is not None and truth is not None:
+        out.append(("objective (the tune's)", row, truth, row["low"] <= truth <= row["high"]))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("gains", help="a gains file (compared with the seed gains)")
@@ -106,6 +133,14 @@ def main() -> None:
     for (name, statistic), (held, total, width) in coverage(data, args.chunk).items():
         print(f"  {name:16} {statistic:12} {held:4d} of {total:<4d} "
               f"({100 * held / total:3.0f} %), mean half-width {100 * width / total:.0f} %")
+    checks = printed_held(gains.load(args.gains).record, data, [m.name for m in loaded])
+    if checks:
+        print(f"the intervals {args.gains} records (its tune's final comparison) against "
+              f"the ratios over all {args.robots} robots per map:")
+        for where, row, truth, held in checks:
+            print(f"  {where:36} {stats.fmt_interval(row):>20}  all: {truth:.2f}"
+                  f"{'' if held else '  (outside)'}")
+        print(f"  {sum(c[3] for c in checks)} of {len(checks)} hold")
 
 
 if __name__ == "__main__":

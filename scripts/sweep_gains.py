@@ -8,12 +8,16 @@ report-style RMSE are at most ``--settled`` and ``--report`` times, its rmse at 
 ``--rmse`` times, its follow fraction at least ``--follow`` times, and no robot got
 stuck. The ranking is the sweep's own: the three error ratios (rmse, settled,
 report-style) to the seed gains', each over the robots that never got stuck, summed over
-metrics and maps (the seed gains score 3 per map). Tune's objective
-(`tuning.objective.score`) differs: it averages its errors over every robot with a value,
-stuck or not, and charges each stuck robot a penalty. ``--out`` writes the best
-candidate as a gains file.
+metrics and maps (the seed gains score 3 per map). Beside it stands the tune's default
+objective (`tuning.objective.score`), which averages its errors over every robot with a
+value, stuck or not, and charges each stuck robot a penalty; ``--rank tune`` ranks by
+it. ``--out`` writes the best candidate as a gains file. ``--include FILE`` adds the
+gains of a gains file (a tune's answer, say) to the same batch and says how far it lies
+from the best of the grid by either measure.
 
     python scripts/sweep_gains.py --robots 32 --seconds 600 --json sweep.json --out gains.json
+    python scripts/sweep_gains.py --include results/seed-controller.json --i '' --clamp '' \
+        --json grid.json
 
 On a GPU the whole default grid (about 400 gain sets x 3 maps x 32 robots) is one
 batch; on a CPU use fewer robots or a smaller grid (``--p 0.1,0.2 --d 2``).
@@ -29,7 +33,9 @@ import time
 import numpy as np
 
 from mjxbot import config, controllers, evaluate, files, gains, provenance, sim
+from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps
+from tuning import objective, settings
 
 ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -95,12 +101,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", type=float, default=0.25)
     parser.add_argument("--rmse", type=float, default=0.8)
     parser.add_argument("--follow", type=float, default=0.95)
+    parser.add_argument("--include", action="append", default=[], metavar="FILE",
+                        help="a gains file of the seed controller run beside the grid")
+    parser.add_argument("--rank", choices=("moving", "tune"), default="moving",
+                        help="rank by the sweep's never-stuck ratios or the tune's "
+                             "default objective")
     parser.add_argument("--json", required=True)
     parser.add_argument("--out", help="write the best candidate as a gains file")
     args = parser.parse_args(argv)
     maps = load_maps(args.maps)
     candidate_gains = candidates(_floats(args.p), _floats(args.d), _floats(args.i),
                                  _floats(args.clamp))
+    try:
+        included = [gains.load(path) for path in args.include]
+        for path, chosen in zip(args.include, included):
+            gains.check_controller(chosen, "seed", path)
+    except InputError as err:
+        print(f"sweep_gains.py: {err}", file=sys.stderr)
+        return 2
+    grid_size = len(candidate_gains)
+    candidate_gains += [chosen.gains for chosen in included]
     ev = evaluate.Evaluator(maps, sim.SimConfig(), args.robots, args.engine)
     print(f"{len(candidate_gains)} gain sets x {len(maps)} maps x {args.robots} robots x "
           f"{args.seconds:g} s on {provenance.device_description()}", flush=True)
@@ -113,10 +133,14 @@ def main(argv: list[str] | None = None) -> int:
 
     per_robot = ev.run(evaluate.gain_sets_of(candidate_gains), args.seconds, args.seed,
                        progress)
+    # The tune's default objective (seed gains = 300), on the same robots.
+    tune_objective = objective.score(per_robot, 0, settings.DEFAULT_OBJECTIVE,
+                                     objective.Weights(), relative=True)["objective"]
     rows = []
     for g, gain in enumerate(candidate_gains):
         row = {"gains": {k: float(v) for k, v in gain.items()},
-               "maps": {}}
+               "source": args.include[g - grid_size] if g >= grid_size else "grid",
+               "tune_objective": float(tune_objective[g]), "maps": {}}
         for k, m in enumerate(maps):
             summary = map_summary(per_robot, g, k)
             row["maps"][m.name] = summary | judge(summary, map_summary(per_robot, 0, k), args)
@@ -129,26 +153,46 @@ def main(argv: list[str] | None = None) -> int:
             row["objective"] = float("inf")
         row["passes"] = all(r["passes"] for r in row["maps"].values())
         rows.append(row)
-    ranked = sorted(rows[1:], key=lambda r: r["objective"])
+    key = "objective" if args.rank == "moving" else "tune_objective"
+    ranked = sorted(rows[1:grid_size], key=lambda r: r[key])
+    against = [placement(row, ranked) for row in rows[grid_size:]]
     files.write_json_atomic(args.json, {
         **provenance.stamp(), "command": provenance.command_line(),
         "settings": vars(args), "robots_total": n,
         "wall_s": time.perf_counter() - began, "compile_s": ev.compile_s,
-        "run_s": ev.run_s, "seed_gains": rows[0], "ranked": ranked})
+        "run_s": ev.run_s, "seed_gains": rows[0], "ranked": ranked,
+        "included": against})
     print(f"ran in {ev.run_s:.0f} s (+{ev.compile_s:.0f} s compile); "
           f"{sum(r['passes'] for r in ranked)} of {len(ranked)} pass on every map")
-    for r in ranked[:15]:
+    for r in ranked[:15] + [a["row"] for a in against]:
         g = r["gains"]
         cells = "  ".join(
             f"{name}: r{v['ratios']['rmse_mm']:.2f} s{v['ratios']['settled_rmse_mm']:.2f} "
             f"e{v['ratios']['seed_rmse_mm']:.2f} f{v['ratios']['follow_fraction']:.2f} "
             f"st{v['stuck']:.2f}" for name, v in r["maps"].items())
-        print(f"P={g['p']:<5g} I={g['i']:<6g} D={g['d']:<4g} clamp={g['i_max']:<6g} "
-              f"objective {r['objective']:.2f} {'PASS' if r['passes'] else '    '}  {cells}")
+        print(f"P={g['p']:<5.4g} I={g['i']:<6.2g} D={g['d']:<5.4g} clamp={g['i_max']:<6g} "
+              f"objective {r['objective']:.2f} tune {r['tune_objective']:.1f} "
+              f"{'PASS' if r['passes'] else '    '}  {cells}  {r['source']}")
+    for a in against:
+        print(f"{a['row']['source']}: "
+              + "; ".join(f"{what} {v['value']:.3f} against the grid's best {v['best']:.3f} "
+                          f"({100 * (v['value'] / v['best'] - 1):+.1f} %)"
+                          for what, v in a["measures"].items()))
     if args.out:
         write_best(args.out, ranked[0], rows[0], vars(args))
         print(f"wrote {args.out}: the best by the objective")
     return 0
+
+
+def placement(row: dict, grid: list[dict]) -> dict:
+    """An included gain set against the grid: by each measure, its value and the best of
+    the grid."""
+    measures = {}
+    for what, key in (("never-stuck error ratios", "objective"),
+                      ("tune objective", "tune_objective")):
+        best = min(r[key] for r in grid)
+        measures[what] = {"value": row[key], "best": best}
+    return {"row": row, "measures": measures}
 
 
 def write_best(path: str, best: dict, seed: dict, settings: dict) -> None:

@@ -56,6 +56,27 @@ def test_the_t_interval_covers_a_known_ratio_with_three_pairs():
     assert 0.9 <= hits / 400 <= 0.995
     assert stats.paired_ratio_t([4.0], [2.0]) == {"ratio": 0.5, "low": None, "high": None,
                                                    "n": 1}
+    # No stall in any run of one side: a ratio of 0, but no interval claiming certainty.
+    assert stats.paired_ratio_t([1.0, 0.0, 2.0], [0.0, 0.0, 0.0])["low"] is None
+
+
+def test_the_rerun_interval_holds_a_second_checks_ratio():
+    # Two checks of the same size from one population: the first's confidence interval
+    # holds the second's ratio too rarely (each ratio has its own error), its rerun
+    # interval about 95 % of the time.
+    rng = np.random.default_rng(5)
+    held_ci = held_rerun = 0
+    trials = 600
+    for _ in range(trials):
+        a = rng.normal(40.0, 8.0, (2, 6))
+        b = 0.4 * a + rng.normal(0.0, 4.0, (2, 6))
+        first = stats.paired_ratio_t(a[0], b[0])
+        second = b[1].mean() / a[1].mean()
+        held_ci += first["low"] <= second <= first["high"]
+        held_rerun += first["rerun"]["low"] <= second <= first["rerun"]["high"]
+        assert first["rerun"]["pairs"] == 6
+    assert held_ci / trials < 0.9
+    assert 0.91 <= held_rerun / trials <= 0.99
 
 
 def test_wilson_interval_on_known_counts():

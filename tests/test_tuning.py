@@ -524,12 +524,20 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
     sweep = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(sweep)
     out, table = tmp_path / "best.json", tmp_path / "sweep.json"
-    # the seed and two candidates x map2 x 4 robots: the 12-robot batch of this file
-    assert sweep.main(["--maps", "map2", "--robots", "4", "--seconds", "20", "--p", "0.1",
-                       "--d", "1,3", "--i", "", "--clamp", "", "--json", str(table),
-                       "--out", str(out)]) == 0
-    ranked = json.loads(table.read_text())["ranked"]
+    shipped = os.path.join(os.path.dirname(__file__), "..", "results", "seed-controller.json")
+    # the seed, two candidates and the shipped gains x map2 x 3 robots: the 12-robot batch
+    # of this file
+    assert sweep.main(["--maps", "map2", "--robots", "3", "--seconds", "20", "--p", "0.1",
+                       "--d", "1,3", "--i", "", "--clamp", "", "--include", shipped,
+                       "--json", str(table), "--out", str(out)]) == 0
+    written = json.loads(table.read_text())
+    ranked = written["ranked"]
     assert len(ranked) == 2 and ranked[0]["objective"] <= ranked[1]["objective"]
+    [included] = written["included"]
+    assert included["row"]["gains"]["p"] == pytest.approx(gains.load(shipped).gains["p"])
+    tune = included["measures"]["tune objective"]
+    assert tune["value"] == included["row"]["tune_objective"]
+    assert tune["best"] == min(r["tune_objective"] for r in ranked)
     best = gains.load(out)
     assert best.gains["p"] == pytest.approx(0.1) and best.gains["d"] == ranked[0]["gains"]["d"]
     assert best.record["tuning"]["method"] == "sweep"
@@ -588,7 +596,7 @@ def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
         pytest.skip(f"no MobileSim here ({name_flags(str(err))})")
     out = tmp_path / "g.json"
     assert cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
-                     "--verify-seconds", "30"]) == 0
+                     "--verify-seconds", "30", "--verify-starts", "3"]) == 0
     verification = gains.load(out).record["verification"]
     assert verification["verified"] is True and "MobileSim" in verification["how"]
     entry = verification["maps"]["map2"]
@@ -596,6 +604,8 @@ def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
     assert entry["stuck"]["mobilesim"]["tuned"]["n"] == 3
     rmse = entry["ratios"]["rmse_mm"]
     assert rmse["mobilesim"]["ratio"] > 0 and rmse["mjxbot"]["ratio"] > 0
+    rerun = rmse["mobilesim"]["rerun"]
+    assert rerun["low"] <= rmse["mobilesim"]["low"] and rerun["high"] > rmse["mobilesim"]["high"]
     logs = sorted(p.name for p in (tmp_path / "g-mobilesim" / "seed").glob("*.log"))
     assert logs == ["map2-s0-r0.log", "map2-s1-r0.log", "map2-s2-r0.log"]
 

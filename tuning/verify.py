@@ -4,8 +4,11 @@ beside the ratios of the tune's own final comparison in the gains file.
 
 Each map gets ``starts`` start poses (the map's own, then poses drawn from its free
 space) and one run per start and gain set, seeded alike, so the runs pair up by start.
-With three pairs per map a bootstrap has too few distinct resamples; MobileSim's
-intervals are the delta-method ones with Student's t (`mjxbot.stats.paired_ratio_t`).
+With a few pairs per map a bootstrap has too few distinct resamples; MobileSim's
+intervals are the delta-method ones with Student's t (`mjxbot.stats.paired_ratio_t`):
+one for the ratio of MobileSim's means, and a prediction interval for the ratio that a
+second check of as many runs would give (its ``rerun``), which is what a fresh check is
+compared with.
 """
 
 from __future__ import annotations
@@ -70,7 +73,8 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
         "how": (f"the tuned and the seed gains in MobileSim, {n_maps} map(s) x {starts} "
                 f"start(s) x {seconds:g} s, all {2 * n_maps * starts} runs at once; ratios "
                 "tuned over seed paired by start, 95 % intervals by Student's t over the "
-                "pairs (MobileSim) beside the final comparison's paired bootstrap "
+                "pairs (MobileSim: of its ratio, and as 'rerun' where a check of as many "
+                "pairs would fall) beside the final comparison's paired bootstrap "
                 "(mjxbot)" + (f"; {len(failed)} run(s) failed" if failed else "")),
         "created": provenance.now(),
         "toolchain": {"aria": str(toolchain.aria), "mobilesim": str(toolchain.mobilesim)},
@@ -86,13 +90,15 @@ def describe(record: dict) -> list[str]:
     if not record["verified"] and "maps" not in record:
         return [record["how"]]
     lines = [f"verified in MobileSim: {record['how']}",
-             f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'mjxbot [95 %]':>26}"]
+             f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'a rerun [95 %]':>18}"
+             f"{'mjxbot [95 %]':>26}"]
     from mjxbot.tables import label
 
     for name, entry in record["maps"].items():
         for key, pair in entry["ratios"].items():
             lines.append(f"{name:<8}{label(key):<22}"
                          f"{stats.fmt_interval(pair['mobilesim']):>26}"
+                         f"{_fmt_rerun(pair['mobilesim']):>18}"
                          f"{stats.fmt_interval(pair['mjxbot']):>26}")
         ms = entry["stuck"]["mobilesim"]
         if ms:
@@ -101,3 +107,8 @@ def describe(record: dict) -> list[str]:
                          f"{ms['tuned']['n']}")
     return lines
 
+
+
+def _fmt_rerun(interval: dict | None) -> str:
+    rerun = (interval or {}).get("rerun")
+    return "-" if not rerun else f"[{rerun['low']:.2f}, {rerun['high']:.2f}]"

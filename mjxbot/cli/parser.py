@@ -253,8 +253,9 @@ def build_parser() -> Parser:
     tune.add_argument("--verify-seconds", type=positive_float, default=config.REPORT_SECONDS,
                       help="robot time per MobileSim run of --verify (default "
                            f"{config.REPORT_SECONDS:g})")
-    tune.add_argument("--verify-starts", type=positive_int, default=3,
-                      help="starts per map of --verify (default 3)")
+    tune.add_argument("--verify-starts", type=positive_int, default=8,
+                      help="starts per map of --verify (default 8: the map's own, then "
+                           "drawn from free space)")
     tune.add_argument("--verify-logs", metavar="DIR",
                       help="where --verify's MobileSim logs go (default: beside --out)")
     tune.add_argument("--aria", metavar="DIR",
