@@ -219,8 +219,9 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
                    ) -> dict:
     """mean(other) / mean(reference) over the pairs where both are finite, with a
     delta-method interval and Student's t on n - 1 degrees of freedom (for a few pairs,
-    where a bootstrap has too few distinct resamples). With one pair, or where every
-    ``other`` is 0, no interval.
+    where a bootstrap has too few distinct resamples). With one pair, or where the pairs
+    are exactly proportional though they vary (rare events: all of one side 0), no
+    interval.
 
     ``rerun`` is where the ratio of a second check of as many pairs would fall: a
     prediction interval, sqrt(2) times as wide, since that check's ratio carries its own
@@ -236,10 +237,15 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
         return out
     ratio = b.mean() / a.mean()
     out["ratio"] = float(ratio)
-    if a.size < 2 or not b.any():
-        return out  # all zeros (no stall in any run, say) leave the spread unknown, not 0
+    if a.size < 2:
+        return out
     residual = b - ratio * a  # the ratio's linearisation
     se = residual.std(ddof=1) / (math.sqrt(a.size) * abs(a.mean()))
+    if se == 0.0 and np.ptp(a) > 0.0:
+        # Exactly proportional pairs that vary, as counts of rare events give (no stall
+        # in any run of one side, or in all but one run of both): the spread is unknown,
+        # not zero.
+        return out
     t = float(scipy_stats.t.ppf(0.5 + level / 2.0, a.size - 1))
     non_negative = bool((a >= 0).all() and (b >= 0).all())
 

@@ -56,8 +56,12 @@ def test_the_t_interval_covers_a_known_ratio_with_three_pairs():
     assert 0.9 <= hits / 400 <= 0.995
     assert stats.paired_ratio_t([4.0], [2.0]) == {"ratio": 0.5, "low": None, "high": None,
                                                    "n": 1}
-    # No stall in any run of one side: a ratio of 0, but no interval claiming certainty.
+    # Rare events (no stall in any run of one side; one stall, in the same run, on both):
+    # a ratio, but no interval claiming certainty.
     assert stats.paired_ratio_t([1.0, 0.0, 2.0], [0.0, 0.0, 0.0])["low"] is None
+    one = stats.paired_ratio_t([0.0, 0.0, 3.0], [0.0, 0.0, 3.0])
+    assert one["ratio"] == 1.0 and one["low"] is None
+    assert stats.paired_ratio_t([2.0, 2.0], [1.0, 1.0])["low"] == 0.5  # constant: exact
 
 
 def test_the_rerun_interval_holds_a_second_checks_ratio():

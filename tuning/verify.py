@@ -85,28 +85,31 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
 
 
 def describe(record: dict) -> list[str]:
-    """The verification, for the terminal: per map and metric MobileSim's ratio beside
-    mjxbot's, each with its interval."""
+    """The verification, for the terminal: per map and metric MobileSim's ratio of the
+    means (its interval, and where a rerun would fall), its ratio over the runs never
+    stuck, and mjxbot's ratio of the means, each with its interval."""
     if not record["verified"] and "maps" not in record:
         return [record["how"]]
     lines = [f"verified in MobileSim: {record['how']}",
-             f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>26}{'a rerun [95 %]':>18}"
-             f"{'mjxbot [95 %]':>26}"]
+             f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>24}{'a rerun [95 %]':>16}"
+             f"{'never stuck [95 %]':>24}{'mjxbot [95 %]':>24}"]
     from mjxbot.tables import label
 
     for name, entry in record["maps"].items():
+        summary = (entry.get("mobilesim") or {}).get("ratios", {})
         for key, pair in entry["ratios"].items():
+            moving = summary.get(key, {}).get("moving_mean")
             lines.append(f"{name:<8}{label(key):<22}"
-                         f"{stats.fmt_interval(pair['mobilesim']):>26}"
-                         f"{_fmt_rerun(pair['mobilesim']):>18}"
-                         f"{stats.fmt_interval(pair['mjxbot']):>26}")
+                         f"{stats.fmt_interval(pair['mobilesim']):>24}"
+                         f"{_fmt_rerun(pair['mobilesim']):>16}"
+                         f"{stats.fmt_interval(moving):>24}"
+                         f"{stats.fmt_interval(pair['mjxbot']):>24}")
         ms = entry["stuck"]["mobilesim"]
         if ms:
             lines.append(f"{name:<8}{'stuck runs':<22}seed {ms['seed_gains']['k']} of "
                          f"{ms['seed_gains']['n']}, tuned {ms['tuned']['k']} of "
                          f"{ms['tuned']['n']}")
     return lines
-
 
 
 def _fmt_rerun(interval: dict | None) -> str:
