@@ -249,6 +249,25 @@ def test_tuning_gives_the_same_gains_for_the_same_command_and_seed(tuned, tmp_pa
     assert json.loads(other.read_text())["gains"] != json.loads(tuned.read_text())["gains"]
 
 
+def test_the_answer_averages_the_estimates_of_the_last_third(tuned, tmp_path):
+    record = json.loads(tuned.read_text())
+    assert record["tuning"]["answer"]["averaged_generations"] == []  # 3: the final alone
+    assert record["gains"] == record["tuning"]["answer"]["final_estimate"]
+    out = tmp_path / "four.json"
+    assert cli.main(["tune", *TINY, "--generations", "4", "--seed", "5",
+                     "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    answer = record["tuning"]["answer"]
+    assert answer["averaged_generations"] == [3] and "generations 3-3" in answer["rule"]
+    searched = space.Space(controllers.get("seed"))
+    points = [searched.encode(record["tuning"]["history"][3]["estimate_gains"]),
+              searched.encode(answer["final_estimate"])]
+    expected = space.as_list(searched.decode(np.mean(points, axis=0)[None],
+                                             controllers.SEED_GAINS))[0]
+    assert record["gains"] == pytest.approx(expected, rel=1e-6)
+    assert record["gains"] != answer["final_estimate"]
+
+
 def test_each_generation_scores_the_seed_gains_beside_the_candidates(tuned):
     history = json.loads(tuned.read_text())["tuning"]["history"]
     for record in history:

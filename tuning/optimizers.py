@@ -59,6 +59,9 @@ class Optimizer(abc.ABC):
     trips of its state and its settings (``dim`` is each optimiser's field)."""
 
     dim: int
+    # Whether the tune's answer averages the estimates of the last generations: for an
+    # optimiser whose estimate is a mean that noisy fitness keeps moving (ES, CMA-ES).
+    averages = False
 
     @abc.abstractmethod
     def init(self, x0: np.ndarray) -> Any:
@@ -109,6 +112,7 @@ _CODE = {"setting": False}
 
 @dataclasses.dataclass(frozen=True)
 class EvolutionStrategy(Optimizer):
+    averages = True
     pairs: int = 8
     sigma: float = 0.08
     sigma_decay: float = 0.97
@@ -164,6 +168,7 @@ class CMAState(NamedTuple):
 
 @dataclasses.dataclass(frozen=True)
 class CMAES(Optimizer):
+    averages = True
     population: int = 16
     sigma: float = 0.15
     name: str = "cmaes"

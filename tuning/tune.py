@@ -6,7 +6,10 @@ reference (the controller's default parameters: for the seed controller, the see
 on the same fresh seeds (start poses, rand() seeds, sonar noise), so candidates are
 compared fairly and the reference gives the error scale and the coverage reference. The
 final comparison sets the tuned parameters beside the report's controller with the seed
-gains, on the same seeds. Seeds depend only on the
+gains, on the same seeds. For ES and CMA-ES the tuned parameters are the mean, in the
+search space, of the estimates over the last third of the generations (Polyak-Ruppert
+averaging): each generation's fitness is noisy, so the last estimate alone carries the
+last few steps' noise. Seeds depend only on the
 run's seed and the generation number, so a resumed run continues exactly as an
 uninterrupted one would. With ``grid_offsets`` > 1 every map is tuned on as it is and
 shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's cells.
@@ -119,6 +122,10 @@ def make_optimizer(settings: TuneSettings, searched: space.Space):
                                             f"{settings.controller} controller does not tune")
         axes = (searched.index("p"), searched.index("d"))
     return optimizers.make(settings.optimizer, settings.population, searched.dim, axes)
+
+
+# The answer of an optimiser that `averages`: the last third of the generations.
+AVERAGED_SHARE = 3
 
 
 class Lineup(NamedTuple):
@@ -280,8 +287,21 @@ class Tuner:
             raise Interrupted(self.checkpoint, saved) from None
         return TuneResult(self.tuned_gains(), self.history, self.landscape)
 
+    def averaged_generations(self) -> list[int]:
+        """The generations whose estimates (at their start) the answer averages, with
+        the final estimate: the last third, for an optimiser that `averages`."""
+        if not self.optimizer.averages:
+            return []
+        count = -(-len(self.history) // AVERAGED_SHARE)
+        return [r["generation"] for r in self.history[len(self.history) - count + 1:]]
+
     def tuned_gains(self) -> dict[str, float]:
-        return space.as_list(self.space.decode(self.optimizer.estimate(self.state)[None],
+        """The answer: the final estimate, or its mean with the last generations' (in
+        the search space; `averaged_generations`)."""
+        points = [self.space.encode(r["estimate_gains"]) for r in self.history
+                  if r["generation"] in self.averaged_generations()]
+        points.append(self.optimizer.estimate(self.state))
+        return space.as_list(self.space.decode(np.mean(points, axis=0)[None],
                                                self.settings.start_values))[0]
 
     # --- the final comparison ----------------------------------------------------------
@@ -405,6 +425,16 @@ class Tuner:
                 "maps": per_map, "failures": failures,
                 "run_s": run_s, "compile_s": compile_s}
 
+    def answer(self) -> dict:
+        """How the tuned parameters were formed from the search."""
+        final = space.as_list(self.space.decode(self.optimizer.estimate(self.state)[None],
+                                                self.settings.start_values))[0]
+        averaged = self.averaged_generations()
+        rule = ("the optimiser's final estimate" if not averaged else
+                f"the mean in the search space of the estimates at the start of "
+                f"generations {averaged[0]}-{averaged[-1]} and the final estimate")
+        return {"rule": rule, "averaged_generations": averaged, "final_estimate": final}
+
     def gains_file(self, result: TuneResult, comparison: dict) -> dict:
         """The gains file's content for the tuned gains (see `mjxbot.gains.record`)."""
         s = self.settings
@@ -416,6 +446,7 @@ class Tuner:
             "generation_seeds": [r["seed"] for r in result.history],
             "optimizer_settings": self.optimizer.settings(),
             "search_bounds": self.space.bounds(),
+            "answer": self.answer(),
             "reference": self.reference,
             "history": result.history,
         }
