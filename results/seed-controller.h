@@ -3,7 +3,7 @@
 //   controller: seed
 //   units: degrees of heading change per 100 ms cycle per mm (as in the seed)
 //   tuned with: mjxbot tune --verify --out results/seed-controller.json
-//   created: 2026-12-18T14:27:32+00:00
+//   created: 2026-12-18T16:55:06+00:00
 //
 // Use in the seed's source (wanderAndAvoid.cpp): include this header, and in FSM::FSM()
 // replace "pGain = 0.02; iGain = 0; dGain = 2;" with "mjxbotApplyTunedGains();", or set
@@ -11,9 +11,9 @@
 #ifndef MJXBOT_TUNED_GAINS_H
 #define MJXBOT_TUNED_GAINS_H
 
-const double MJXBOT_P_GAIN = 0.14506834743144012;
-const double MJXBOT_I_GAIN = 6.271841073628092e-06;
-const double MJXBOT_D_GAIN = 1.6638220388127423;
+const double MJXBOT_P_GAIN = 0.16805266726756676;
+const double MJXBOT_I_GAIN = 6.368088788885737e-06;
+const double MJXBOT_D_GAIN = 1.8684600468655237;
 const double MJXBOT_I_MIN = -1.0;  // integrator clamp (the seed leaves it at 0)
 const double MJXBOT_I_MAX = 1.0;
 
