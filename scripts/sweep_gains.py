@@ -179,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
                           f"({100 * (v['value'] / v['best'] - 1):+.1f} %)"
                           for what, v in a["measures"].items()))
     if args.out:
-        write_best(args.out, ranked[0], rows[0], vars(args))
-        print(f"wrote {args.out}: the best by the objective")
+        write_best(args.out, ranked[0], rows[0], vars(args), key)
+        print(f"wrote {args.out}: the best by the "
+              f"{'ranking' if key == 'objective' else 'tune objective'}")
     return 0
 
 
@@ -195,12 +196,16 @@ def placement(row: dict, grid: list[dict]) -> dict:
     return {"row": row, "measures": measures}
 
 
-def write_best(path: str, best: dict, seed: dict, settings: dict) -> None:
-    """The best candidate as a gains file, its sweep and its figures recorded."""
-    tuning = {"method": "sweep", "settings": settings,
-              "objective": "sum over maps of rmse, settled and report-style rmse in "
-                           "ratio to the seed gains', over robots never stuck",
-              "best_objective": best["objective"], "seed_objective": seed["objective"]}
+RANKINGS = {"objective": "sum over maps of rmse, settled and report-style rmse in ratio to "
+                         "the seed gains', over robots never stuck",
+            "tune_objective": "the tune's default objective (seed gains 300)"}
+
+
+def write_best(path: str, best: dict, seed: dict, settings: dict,
+               key: str = "objective") -> None:
+    """The best candidate by ``key`` as a gains file, its sweep and its figures recorded."""
+    tuning = {"method": "sweep", "settings": settings, "objective": RANKINGS[key],
+              "best_objective": best[key], "seed_objective": seed[key]}
     gains.write(path, gains.record(
         best["gains"], "seed", config.CONTROL_PERIOD_MS,
         tuning, {"maps": best["maps"], "seed_gains": seed["maps"]}, provenance.stamp(),

@@ -298,8 +298,9 @@ class Tuner:
     def tuned_gains(self) -> dict[str, float]:
         """The answer: the final estimate, or its mean with the last generations' (in
         the search space; `averaged_generations`)."""
+        averaged = self.averaged_generations()
         points = [self.space.encode(r["estimate_gains"]) for r in self.history
-                  if r["generation"] in self.averaged_generations()]
+                  if r["generation"] in averaged]
         points.append(self.optimizer.estimate(self.state))
         return space.as_list(self.space.decode(np.mean(points, axis=0)[None],
                                                self.settings.start_values))[0]
