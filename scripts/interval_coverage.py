@@ -44,15 +44,22 @@ def per_robot(chosen: gains.GainsFile, loaded, robots: int, seconds: float, seed
     return {k: np.concatenate([base[k], ours[k]]) for k in base}
 
 
-def coverage(data: dict, chunk: int) -> dict:
-    """Per (metric, statistic): chunks whose interval holds the all-robot ratio, chunks
-    with an interval, and the intervals' mean half-width."""
+def all_robot_ratios(data: dict) -> list[dict]:
+    """Per map, each metric's ratios over all the robots (`stats.pair_summary`)."""
+    return [stats.pair_summary({k: v[:, m] for k, v in data.items()},
+                               everything=data)["ratios"]
+            for m in range(data["stuck"].shape[1])]
+
+
+def coverage(data: dict, chunk: int, every_map: list[dict]) -> dict:
+    """Per (metric, statistic): chunks whose interval holds the all-robot ratio
+    (``every_map``: `all_robot_ratios`), chunks with an interval, and the intervals'
+    mean half-width."""
     n_maps, n = data["stuck"].shape[1:3]
     out = {}
     for name in METRICS:
         for m in range(n_maps):
-            every = stats.pair_summary({k: v[:, m] for k, v in data.items()},
-                                       everything=data)["ratios"][name]
+            every = every_map[m][name]
             for c in range(n // chunk):
                 chunk_maps = {k: v[:, :, c * chunk:(c + 1) * chunk] for k, v in data.items()}
                 part = {k: v[:, m] for k, v in chunk_maps.items()}
@@ -78,15 +85,15 @@ def coverage(data: dict, chunk: int) -> dict:
     return out
 
 
-def printed_held(record: dict, data: dict, map_names: list[str]) -> list[tuple]:
+def printed_held(record: dict, data: dict, map_names: list[str], every_map: list[dict]
+                 ) -> list[tuple]:
     """The tune's printed intervals (a gains file's ``evaluation``) against the ratios
-    over all of ``data``'s robots: (where, printed interval, all-robot ratio, held)."""
+    over all of ``data``'s robots (``every_map``: `all_robot_ratios`): (where, printed
+    interval, all-robot ratio, held)."""
     out = []
     evaluation = record.get("evaluation") or {}
-    for m, name in enumerate(map_names):
+    for name, every in zip(map_names, every_map):
         printed = evaluation.get("maps", {}).get(name, {}).get("ratios", {})
-        every = stats.pair_summary({k: v[:, m] for k, v in data.items()},
-                                   everything=data)["ratios"]
         for metric in METRICS:
             for statistic, row in printed.get(metric, {}).items():
                 truth = every[metric][statistic]["ratio"]
@@ -130,10 +137,13 @@ def main() -> None:
               f"{int(data['stuck'][1, m].sum())} of {args.robots}")
     print(f"chunks of {args.chunk} robots per map; 95 % intervals holding the ratio over "
           f"all {args.robots}:")
-    for (name, statistic), (held, total, width) in coverage(data, args.chunk).items():
+    every_map = all_robot_ratios(data)
+    for (name, statistic), (held, total, width) in coverage(data, args.chunk,
+                                                            every_map).items():
         print(f"  {name:16} {statistic:12} {held:4d} of {total:<4d} "
               f"({100 * held / total:3.0f} %), mean half-width {100 * width / total:.0f} %")
-    checks = printed_held(gains.load(args.gains).record, data, [m.name for m in loaded])
+    checks = printed_held(gains.load(args.gains).record, data, [m.name for m in loaded],
+                          every_map)
     if checks:
         print(f"the intervals {args.gains} records (its tune's final comparison) against "
               f"the ratios over all {args.robots} robots per map:")

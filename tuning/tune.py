@@ -302,8 +302,11 @@ class Tuner:
         points = [self.space.encode(r["estimate_gains"]) for r in self.history
                   if r["generation"] in averaged]
         points.append(self.optimizer.estimate(self.state))
-        return space.as_list(self.space.decode(np.mean(points, axis=0)[None],
-                                               self.settings.start_values))[0]
+        return self._gains_at(np.mean(points, axis=0))
+
+    def _gains_at(self, x: np.ndarray) -> dict[str, float]:
+        """The controller's parameters at one point (dim,) of the search space."""
+        return space.as_list(self.space.decode(x[None], self.settings.start_values))[0]
 
     # --- the final comparison ----------------------------------------------------------
 
@@ -428,8 +431,7 @@ class Tuner:
 
     def answer(self) -> dict:
         """How the tuned parameters were formed from the search."""
-        final = space.as_list(self.space.decode(self.optimizer.estimate(self.state)[None],
-                                                self.settings.start_values))[0]
+        final = self._gains_at(self.optimizer.estimate(self.state))
         averaged = self.averaged_generations()
         rule = ("the optimiser's final estimate" if not averaged else
                 f"the mean in the search space of the estimates at the start of "
