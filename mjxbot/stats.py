@@ -7,10 +7,11 @@ their per-robot results come in pairs. A ratio of means is then bootstrapped ove
 those robots, so the robot-to-robot spread they share (a hard start, an unlucky draw)
 cancels in the ratio instead of widening it. With several maps the robots are resampled
 within each map (stratified), as the batch drew them. The interval is the percentile
-interval of the resampled ratios; resampling is seeded, so the same data give the same
-interval. For a handful of pairs (a MobileSim check: a few starts per map) a bootstrap has
-too few distinct resamples; `paired_ratio_t` gives a delta-method interval with Student's
-t instead, and the wider interval where a rerun's ratio would fall.
+interval of the resampled ratios, for a mean read at a wider level (`expanded_level`: a
+bootstrap of 8 robots is otherwise too narrow); resampling is seeded, so the same data
+give the same interval. For a handful of pairs (a MobileSim check: a few starts per map) a
+bootstrap has too few distinct resamples; `paired_ratio_t` gives a delta-method interval
+with Student's t instead, and the wider interval where a rerun's ratio would fall.
 
 Per-robot metrics have heavy tails: the few robots that wedge against a wall for good
 carry errors tens of times the others', and a sample of 8 robots at a 1-4 % rate usually
@@ -85,6 +86,27 @@ def _none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
+def small_sample_spread(n: int, level: float = LEVEL) -> float:
+    """How much wider than a bootstrap's the spread of a mean over ``n`` values is, at
+    ``level``: resampled means spread by sqrt((n - 1) / n) of the standard error and with
+    normal tails, where Student's t on n - 1 degrees of freedom describes the mean of a
+    small sample. sqrt(n / (n - 1)) t / z (Hesterberg's expanded percentile interval):
+    1.29 for 8 robots, 1.01 for 128."""
+    from scipy import stats as scipy_stats
+
+    if n < 2:
+        return 1.0
+    t = float(scipy_stats.t.ppf(0.5 + level / 2.0, n - 1))
+    return math.sqrt(n / (n - 1)) * t / _z(level)
+
+
+def expanded_level(level: float, n: int) -> float:
+    """The level at which to read a bootstrap's percentiles so that a mean over ``n``
+    values gets the coverage ``level`` asks for (`small_sample_spread`): 0.989 for 8
+    robots at 0.95, 0.953 for 128."""
+    return 2.0 * NormalDist().cdf(_z(level) * small_sample_spread(n, level)) - 1.0
+
+
 def _percentiles(samples: np.ndarray, level: float) -> tuple[float | None, float | None]:
     samples = samples[np.isfinite(samples)]
     if samples.size == 0:
@@ -101,7 +123,8 @@ def resamples(n: int, count: int, seed: int = SEED) -> np.ndarray:
 def paired_ratio(reference: np.ndarray, other: np.ndarray, statistic: str = "mean",
                  count: int = RESAMPLES, seed: int = SEED, level: float = LEVEL) -> dict:
     """statistic(other) / statistic(reference) over paired robots, with a paired
-    percentile-bootstrap interval.
+    percentile-bootstrap interval (for means, read at the `expanded_level` of the
+    pairs).
 
     ``reference[j]`` and ``other[j]`` are robot ``j``'s values under the two gain sets;
     non-finite values (a robot with no value for a metric, or left out, e.g. as stuck)
@@ -122,13 +145,16 @@ def paired_ratio(reference: np.ndarray, other: np.ndarray, statistic: str = "mea
     idx = resamples(a.size, count, seed)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratios = f(b[idx], -1) / f(a[idx], -1)
+    if statistic == "mean":
+        level = expanded_level(level, int(min(np.isfinite(a).sum(), np.isfinite(b).sum())))
     out["low"], out["high"] = _percentiles(ratios, level)
     return out
 
 
 def percentile_interval(samples: np.ndarray, level: float = LEVEL
                         ) -> tuple[float | None, float | None]:
-    """The percentile interval of resampled values (the finite ones)."""
+    """The percentile interval of resampled values (the finite ones), read at ``level``
+    (`expanded_level` gives the one for means over a small sample)."""
     return _percentiles(np.asarray(samples, np.float64).ravel(), level)
 
 
@@ -149,14 +175,15 @@ def rate_uniforms(count: int, seed: int = SEED, side: int = 0) -> np.ndarray:
 
 
 def mixture_means(values: np.ndarray, stuck: np.ndarray, idx: np.ndarray,
-                  rates: np.ndarray, stand_in: float) -> np.ndarray:
+                  rates: np.ndarray, stand_in: float, spread: float = 1.0) -> np.ndarray:
     """Resampled means of one gain set's robots as ``(1 - q) F + q S``: ``F`` the mean
     of the never-stuck robots of each resample ``idx`` (count, n), ``q`` its draw of
     ``rates`` (count,) and ``S`` the mean of its stuck robots, else of all the stuck
     robots given, else ``stand_in``. A plain bootstrap cannot see stuck robots that a
     small sample happens to miss (none of 8 is the usual case at a 1-4 % rate), yet one
-    of them moves a mean by tens of percent; the rate's posterior can. Non-finite values
-    are left out."""
+    of them moves a mean by tens of percent; the rate's posterior can. ``spread``
+    widens each ``F`` about the never-stuck robots' mean (`small_sample_spread`: a
+    bootstrap of a few robots is too narrow). Non-finite values are left out."""
     x = np.asarray(values, np.float64).ravel()
     stuck = np.asarray(stuck, bool).ravel()
     finite = np.isfinite(x)
@@ -170,6 +197,9 @@ def mixture_means(values: np.ndarray, stuck: np.ndarray, idx: np.ndarray,
         return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
     free, caught = mean_where(fs & ~ss), mean_where(fs & ss)
+    if spread != 1.0 and (finite & ~stuck).any():
+        centre = x[finite & ~stuck].mean()
+        free = centre + spread * (free - centre)
     caught = np.where(np.isfinite(caught), caught, whole)
     rates = np.asarray(rates, np.float64)
     return np.where(np.isfinite(free), (1.0 - rates) * free + rates * caught, caught)
@@ -197,7 +227,7 @@ def stuck_aware_ratio(reference: np.ndarray, other: np.ndarray,
                                                                    stuck_other)
     sides = [mixture_means(values, stuck, idx,
                            stuck_rates(stuck, rate_uniforms(count, seed, 0 if same else g)),
-                           wedged)
+                           wedged, small_sample_spread(a.size, level))
              for g, (values, stuck) in enumerate(((a, stuck_reference), (b, stuck_other)))]
     with np.errstate(divide="ignore", invalid="ignore"):
         out["low"], out["high"] = _percentiles(sides[1] / sides[0], level)
@@ -261,30 +291,6 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
     return out
 
 
-def stratified_ratio(groups: list[dict[str, np.ndarray]],
-                     ratio: Callable[[list[dict[str, np.ndarray]]], float],
-                     count: int = 1000, seed: int = SEED, level: float = LEVEL) -> dict:
-    """A ratio computed from several groups of paired robots (one group per map), with
-    a percentile-bootstrap interval resampling robots within each group.
-
-    Each group maps names to arrays whose first axis is the robot (both gain sets' values
-    of a robot on that axis' entry, so resampling keeps the pairs); ``ratio(groups)``
-    computes the ratio from such groups.
-    """
-    out = {"ratio": None, "low": None, "high": None,
-           "n": int(sum(len(next(iter(g.values()))) for g in groups))}
-    value = ratio(groups)
-    if not np.isfinite(value):
-        return out
-    out["ratio"] = float(value)
-    draws = [resamples(len(next(iter(g.values()))), count, seed + k)
-             for k, g in enumerate(groups)]
-    ratios = np.array([ratio([{name: v[d[b]] for name, v in g.items()}
-                              for g, d in zip(groups, draws)]) for b in range(count)])
-    out["low"], out["high"] = _percentiles(ratios, level)
-    return out
-
-
 def half_width(interval: dict) -> float | None:
     """An interval's half-width relative to its ratio (0.05: +-5 %)."""
     if interval["low"] is None or not interval["ratio"]:
@@ -295,21 +301,24 @@ def half_width(interval: dict) -> float | None:
 def mean_interval(values: np.ndarray, stuck: np.ndarray | None = None,
                   wedged: float | None = None, count: int = RESAMPLES, seed: int = SEED,
                   level: float = LEVEL) -> dict:
-    """Mean of the finite values with a percentile-bootstrap interval; given ``stuck``,
-    one that carries the stuck rate's uncertainty too (`mixture_means`; ``wedged``: the
-    stuck robots' stand-in, by default `wedged_values` of these)."""
+    """Mean of the finite values with a percentile-bootstrap interval (at the
+    `expanded_level`); given ``stuck``, one that carries the stuck rate's uncertainty
+    too (`mixture_means`; ``wedged``: the stuck robots' stand-in, by default
+    `wedged_values` of these)."""
     x = np.asarray(values, np.float64).ravel()
     finite = np.isfinite(x)
     if not finite.any():
         return {"mean": None, "low": None, "high": None, "n": 0}
     if stuck is None:
         means = x[finite][resamples(int(finite.sum()), count, seed)].mean(axis=1)
+        level = expanded_level(level, int(finite.sum()))
     else:
         stuck = np.asarray(stuck, bool).ravel()
         idx = resamples(x.size, count, seed)
         means = mixture_means(x, stuck, idx,
                               stuck_rates(stuck, rate_uniforms(count, seed)),
-                              wedged_values(x, stuck) if wedged is None else wedged)
+                              wedged_values(x, stuck) if wedged is None else wedged,
+                              small_sample_spread(x.size, level))
     low, high = _percentiles(means, level)
     return {"mean": float(x[finite].mean()), "low": low, "high": high,
             "n": int(finite.sum())}

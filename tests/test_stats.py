@@ -103,20 +103,30 @@ def test_wilson_covers_a_known_rate():
     assert 0.92 <= coverage <= 0.99
 
 
-def test_stratified_ratio_resamples_within_groups():
-    rng = np.random.default_rng(5)
-    groups = []
-    for scale in (10.0, 100.0):
-        a, b = _pairs(rng, 32, 0.6)
-        groups.append({"v": np.stack([scale * a, scale * b], axis=1)})
-
-    def ratio(gs):  # mean over groups of each group's ratio of means
-        return float(np.mean([g["v"][:, 1].mean() / g["v"][:, 0].mean() for g in gs]))
-
-    r = stats.stratified_ratio(groups, ratio, count=300)
-    assert r["low"] < r["ratio"] < r["high"] and r["n"] == 64
-    assert r["low"] < 0.6 < r["high"]
-    assert stats.half_width(r) == pytest.approx((r["high"] - r["low"]) / 2 / r["ratio"])
+def test_the_expanded_percentile_interval_holds_for_a_sample_of_eight():
+    # Without wedged robots, a mean over 8 robots: the plain percentile interval is too
+    # narrow (the bootstrap's spread is sqrt(7/8) of the standard error, with normal
+    # tails); read at the expanded level it holds nearer 95 % of the time (a ratio's skew
+    # keeps it a little short).
+    assert stats.expanded_level(0.95, 8) == pytest.approx(0.9886, abs=1e-3)
+    assert stats.expanded_level(0.95, 128) == pytest.approx(0.953, abs=1e-3)
+    assert stats.expanded_level(0.95, 1) == 0.95
+    rng = np.random.default_rng(9)
+    plain = expanded = 0
+    draws = 400
+    for _ in range(draws):
+        difficulty = rng.lognormal(3.0, 0.6, 8)
+        a = difficulty * rng.gamma(4.0, 1 / 4.0, 8)
+        b = 0.5 * difficulty * rng.gamma(4.0, 1 / 4.0, 8)
+        r = stats.paired_ratio(a, b, count=1000)
+        idx = stats.resamples(8, 1000)
+        low, high = stats.percentile_interval(b[idx].mean(1) / a[idx].mean(1))
+        plain += low <= 0.5 <= high
+        expanded += r["low"] <= 0.5 <= r["high"]
+    assert plain / draws < 0.88  # 0.845 with these draws
+    assert 0.9 <= expanded / draws <= 0.99 and expanded - plain >= 0.05 * draws  # 0.915
+    half = stats.half_width(r)
+    assert half == pytest.approx((r["high"] - r["low"]) / 2 / r["ratio"])
 
 
 def test_robust_companions():

@@ -167,9 +167,9 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     Each resample draws robots within each map, jointly for both gain sets, and each gain
     set's stuck rate on the map from the Jeffreys posterior of its stuck count there
     (`mjxbot.stats.stuck_rates`); every per-map mean of the objective is then the mixture
-    of its never-stuck robots' mean and its stuck robots' at that rate
-    (`mjxbot.stats.mixture_means`), so that stuck robots a small sample happens to miss
-    still widen the interval. ``per_robot``: axes
+    of its never-stuck robots' mean (its spread widened for a small sample) and its stuck
+    robots' at that rate (`mjxbot.stats.mixture_means`), so that stuck robots a small
+    sample happens to miss still widen the interval. ``per_robot``: axes
     (2, map, robot)."""
     from mjxbot import stats
 
@@ -189,7 +189,8 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
         # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
         stand_in = 1.0 if name == "stuck" else stats.wedged_values(values, stuck)
         means[name] = np.stack([np.stack([
-            stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in)
+            stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in,
+                                stats.small_sample_spread(n))
             for m in range(n_maps)], axis=-1) for g in range(2)], axis=1)
     total = sum(objective_terms(means, 0, error_metric, weights, relative).values())
     with np.errstate(divide="ignore", invalid="ignore"):
