@@ -181,9 +181,10 @@ def mixture_means(values: np.ndarray, stuck: np.ndarray, idx: np.ndarray,
     ``rates`` (count,) and ``S`` the mean of its stuck robots, else of all the stuck
     robots given, else ``stand_in``. A plain bootstrap cannot see stuck robots that a
     small sample happens to miss (none of 8 is the usual case at a 1-4 % rate), yet one
-    of them moves a mean by tens of percent; the rate's posterior can. ``spread``
-    widens each ``F`` about the never-stuck robots' mean (`small_sample_spread`: a
-    bootstrap of a few robots is too narrow). Non-finite values are left out."""
+    of them moves a mean by tens of percent; the rate's posterior can. Where the
+    never-stuck values are all non-negative (every metric here), ``spread`` widens each
+    ``F`` about their mean on a log scale (`small_sample_spread`: a bootstrap of a few
+    robots is too narrow). Non-finite values are left out."""
     x = np.asarray(values, np.float64).ravel()
     stuck = np.asarray(stuck, bool).ravel()
     finite = np.isfinite(x)
@@ -197,9 +198,14 @@ def mixture_means(values: np.ndarray, stuck: np.ndarray, idx: np.ndarray,
         return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
     free, caught = mean_where(fs & ~ss), mean_where(fs & ss)
-    if spread != 1.0 and (finite & ~stuck).any():
-        centre = x[finite & ~stuck].mean()
-        free = centre + spread * (free - centre)
+    free_values = x[finite & ~stuck]
+    if spread != 1.0 and free_values.size and (free_values >= 0.0).all():
+        # On a log scale, so that a mean of non-negative values stays non-negative (a
+        # linear stretch of counts that are mostly 0 crosses 0).
+        centre = free_values.mean()
+        if centre > 0.0:
+            with np.errstate(divide="ignore"):
+                free = centre * np.exp(spread * np.log(free / centre))
     caught = np.where(np.isfinite(caught), caught, whole)
     rates = np.asarray(rates, np.float64)
     return np.where(np.isfinite(free), (1.0 - rates) * free + rates * caught, caught)

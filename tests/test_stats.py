@@ -129,6 +129,18 @@ def test_the_expanded_percentile_interval_holds_for_a_sample_of_eight():
     assert half == pytest.approx((r["high"] - r["low"]) / 2 / r["ratio"])
 
 
+def test_a_widened_interval_of_rare_counts_stays_non_negative():
+    # Stalls: mostly 0 per robot. Widening the resampled means for 8 robots must not
+    # carry a ratio of non-negative means below 0.
+    a = np.array([0.0, 0, 0, 1, 0, 0, 0, 0])
+    b = np.array([0.0, 1, 0, 1, 0, 0, 1, 0])
+    none = np.zeros(8, bool)
+    r = stats.stuck_aware_ratio(a, b, none, none, 1.0)
+    assert r["ratio"] == 3.0 and 0.0 <= r["low"] < 3.0 < r["high"]
+    widened = stats.mean_interval(b, none)
+    assert 0.0 <= widened["low"] < widened["mean"] < widened["high"]
+
+
 def test_robust_companions():
     values = np.array([10.0, 12.0, 11.0, 900.0])
     stuck = np.array([False, False, False, True])

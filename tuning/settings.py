@@ -160,11 +160,11 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
     physics = PhysicsConfig(**{k.split(".", 1)[1]: v for k, v in given.items()
                                if k.startswith("physics.")})
     plain = {k: v for k, v in given.items() if "." not in k}
-    if plain.get("rungs"):  # their own total and last length (validate() names a bad one)
+    if plain.get("rungs"):  # their own total and last length
         try:
             lengths = rung_lengths(plain["rungs"])
-        except ValueError:
-            lengths = []
+        except ValueError as err:
+            raise SettingError("rungs", str(err)) from None
         if lengths:
             sized["generations"], sized["seconds"] = len(lengths), lengths[-1]
     values = {"maps": config.DEFAULT_MAPS, "optimizer": optimizer, **sized, **plain}
