@@ -422,9 +422,10 @@ class Tuner:
                              "elapsed_s": time.perf_counter() - began},
                 "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
                                            "(resampled within each map, jointly for both "
-                                           "gain sets); for the means and the objective, "
-                                           "each gain set's stuck rate drawn from its "
-                                           "Jeffreys posterior over every map",
+                                           "gain sets), widened for a small sample "
+                                           "(expanded percentiles); for the means and the "
+                                           "objective, each gain set's stuck rate on each "
+                                           "map drawn from its Jeffreys posterior",
                                "stuck_rate": "95 % Wilson score interval"},
                 "maps": per_map, "failures": failures,
                 "run_s": run_s, "compile_s": compile_s}
