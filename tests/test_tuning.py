@@ -615,18 +615,20 @@ def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
         pytest.skip(f"no MobileSim here ({name_flags(str(err))})")
     out = tmp_path / "g.json"
     assert cli.main(["tune", *TINY, "--generations", "1", "--out", str(out), "--verify",
-                     "--verify-seconds", "30", "--verify-starts", "3"]) == 0
+                     "--verify-seconds", "30", "--verify-starts", "2",
+                     "--verify-repeats", "2"]) == 0
     verification = gains.load(out).record["verification"]
     assert verification["verified"] is True and "MobileSim" in verification["how"]
     entry = verification["maps"]["map2"]
-    assert entry["pairs"] == 3 and len(verification["starts"]["map2"]) == 3
-    assert entry["stuck"]["mobilesim"]["tuned"]["n"] == 3
+    assert entry["pairs"] == 4 and len(verification["starts"]["map2"]) == 2
+    assert verification["repeats_per_start"] == 2
+    assert entry["stuck"]["mobilesim"]["tuned"]["n"] == 4
     rmse = entry["ratios"]["rmse_mm"]
     assert rmse["mobilesim"]["ratio"] > 0 and rmse["mjxbot"]["ratio"] > 0
     rerun = rmse["mobilesim"]["rerun"]
     assert rerun["low"] <= rmse["mobilesim"]["low"] and rerun["high"] > rmse["mobilesim"]["high"]
     logs = sorted(p.name for p in (tmp_path / "g-mobilesim" / "seed").glob("*.log"))
-    assert logs == ["map2-s0-r0.log", "map2-s1-r0.log", "map2-s2-r0.log"]
+    assert logs == ["map2-s0-r0.log", "map2-s0-r1.log", "map2-s1-r0.log", "map2-s1-r1.log"]
 
 
 def test_the_objective_interval_carries_the_stuck_penalty_where_no_robot_got_stuck():

@@ -3,7 +3,10 @@ from the same starts, all runs at once, and MobileSim's ratios (tuned over seed)
 beside the ratios of the tune's own final comparison in the gains file.
 
 Each map gets ``starts`` start poses (the map's own, then poses drawn from its free
-space) and one run per start and gain set, seeded alike, so the runs pair up by start.
+space) and ``repeats`` runs per start and gain set, each with its own rand() seed, the
+same for both gain sets, so the runs pair up by start and repeat. The defaults (the
+map's three starts, two repeats) are `mjxbot mobilesim`'s, so that a check a user runs
+later with that command's defaults is a rerun of this one.
 With a few pairs per map a bootstrap has too few distinct resamples; MobileSim's
 intervals are the delta-method ones with Student's t (`mjxbot.stats.paired_ratio_t`):
 one for the ratio of MobileSim's means, and a prediction interval for the ratio that a
@@ -27,7 +30,7 @@ def unavailable(reason: str) -> dict:
 
 def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dict,
            seconds: float, starts: int, seed: int, logs: Path, aria: str | None = None,
-           mobilesim: str | None = None,
+           mobilesim: str | None = None, repeats: int = 2,
            progress: Callable[[float, float], None] | None = None) -> dict:
     """Runs the chosen and the seed gains in MobileSim and returns the gains file's
     ``verification`` record. A missing ARIA, MobileSim, Xvfb or g++ raises `InputError`
@@ -37,8 +40,8 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
     toolchain = tools.find(aria, mobilesim)
     plan = session.Plan(maps=maps, starts=[session.choose_starts(m, starts, seed)
                                            for m in maps],
-                        repeats=1, seconds=seconds, chosen=chosen, gains_label=label)
-    baseline = session.Plan(maps=maps, starts=plan.starts, repeats=1, seconds=seconds,
+                        repeats=repeats, seconds=seconds, chosen=chosen, gains_label=label)
+    baseline = session.Plan(maps=maps, starts=plan.starts, repeats=repeats, seconds=seconds,
                             chosen=gains.resolve("seed"), gains_label="seed")
     done = session.run_plans([plan, baseline], toolchain, [logs / "tuned", logs / "seed"],
                              reuse=False, progress=progress)
@@ -71,14 +74,16 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
     return {
         "verified": not failed,
         "how": (f"the tuned and the seed gains in MobileSim, {n_maps} map(s) x {starts} "
-                f"start(s) x {seconds:g} s, all {2 * n_maps * starts} runs at once; ratios "
-                "tuned over seed paired by start, 95 % intervals by Student's t over the "
+                f"start(s) x {repeats} repeat(s) x {seconds:g} s, all "
+                f"{2 * n_maps * starts * repeats} runs at once; ratios tuned over seed "
+                "paired by start and repeat, 95 % intervals by Student's t over the "
                 "pairs (MobileSim: of its ratio, and as 'rerun' where a check of as many "
                 "pairs would fall) beside the final comparison's paired bootstrap "
                 "(mjxbot)" + (f"; {len(failed)} run(s) failed" if failed else "")),
         "created": provenance.now(),
         "toolchain": {"aria": str(toolchain.aria), "mobilesim": str(toolchain.mobilesim)},
-        "seconds": seconds, "starts_per_map": starts, "seed": seed,
+        "seconds": seconds, "starts_per_map": starts, "repeats_per_start": repeats,
+        "seed": seed,
         "starts": {m.name: s.tolist() for m, s in zip(maps, plan.starts)},
         "logs": str(logs), "failed_runs": failed, "maps": per_map,
     }

@@ -248,14 +248,17 @@ def build_parser() -> Parser:
     tune.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
     tune.add_argument("--verify", action="store_true",
                       help="after the search, run the tuned and the seed gains in MobileSim "
-                           "(--verify-starts per map, all at once) and write MobileSim's "
-                           "ratios beside mjxbot's into the gains file")
+                           "(--verify-starts x --verify-repeats per map, all at once) and "
+                           "write MobileSim's ratios beside mjxbot's into the gains file")
     tune.add_argument("--verify-seconds", type=positive_float, default=config.REPORT_SECONDS,
                       help="robot time per MobileSim run of --verify (default "
                            f"{config.REPORT_SECONDS:g})")
-    tune.add_argument("--verify-starts", type=positive_int, default=8,
-                      help="starts per map of --verify (default 8: the map's own, then "
-                           "drawn from free space)")
+    tune.add_argument("--verify-starts", type=positive_int, default=3,
+                      help="starts per map of --verify: the map's first N, then poses "
+                           "drawn from free space (default 3, as mjxbot mobilesim)")
+    tune.add_argument("--verify-repeats", type=positive_int, default=2,
+                      help="runs per start of --verify, each with its own rand() seed "
+                           "(default 2, as mjxbot mobilesim)")
     tune.add_argument("--verify-logs", metavar="DIR",
                       help="where --verify's MobileSim logs go (default: beside --out)")
     tune.add_argument("--aria", metavar="DIR",

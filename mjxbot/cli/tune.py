@@ -188,9 +188,10 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
                                     "to run in MobileSim")
         sys.stderr.write(f"mjxbot tune: {record['how']}\n")
         return record
-    runs = 2 * len(loaded) * args.verify_starts
+    runs = 2 * len(loaded) * args.verify_starts * args.verify_repeats
     print(f"verify: {runs} MobileSim runs of {args.verify_seconds:g} s at once (the tuned "
-          f"and the seed gains, {args.verify_starts} start(s) per map; real time); logs "
+          f"and the seed gains, {args.verify_starts} start(s) x {args.verify_repeats} "
+          "repeat(s) per map; real time); logs "
           f"in {logs}", flush=True)
     bar = tqdm(total=round(runs * args.verify_seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
@@ -198,8 +199,8 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
     try:
         record = verify.verify(chosen, str(out), loaded, comparison, args.verify_seconds,
                                args.verify_starts, settings.seed, logs, args.aria,
-                               args.mobilesim,
-                               lambda done, total: bar.update(round(done) - bar.n))
+                               args.mobilesim, repeats=args.verify_repeats,
+                               progress=lambda done, total: bar.update(round(done) - bar.n))
     except InputError as err:
         bar.close()
         record = verify.unavailable(describe(err, args))
