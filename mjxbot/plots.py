@@ -184,7 +184,7 @@ def learning_curve(path: str | Path, history: list[dict], title: str,
     ratio.set_title(title, fontsize=10)
     if np.isfinite(reference).any():
         absolute.set_yscale("log")
-    absolute.set_ylabel(f"objective ({unit})")
+    absolute.set_ylabel(f"objective\n({unit})")
     absolute.grid(True, which="both", alpha=0.3)
     follow.plot(gen, [h["estimate_follow_fraction"] for h in history], "-o", markersize=3,
                 label="estimate")

@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
              f"{settings.robots} robots/map, {settings.describe_episodes()}, seed {settings.seed}")
     reference = ("seed gains" if settings.controller in ("seed", "fixed")
                  else f"{settings.controller} defaults")
-    unit = (f"sum over metrics of % of the {reference}' error"
+    unit = (f"sum of % of the {reference}' errors"
             if settings.relative_error else "mm")
     plots.learning_curve(plot, result.history, title, unit, reference)
     print(f"wrote {plot}")
