@@ -27,7 +27,7 @@ DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # named here (population: "grid_population" for the grid) take their defaults from here.
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
-            "eval_robots": 16, "grid_population": 10, "eval_time": 20.0},
+            "eval_robots": 12, "grid_population": 10, "eval_time": 20.0},
     "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
             "eval_robots": 256, "grid_population": 32, "eval_time": 600.0},
 }
