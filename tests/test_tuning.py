@@ -26,7 +26,7 @@ from toolcheck import program_or_skip
 from mjxbot import cli, controllers, files, gains
 from mjxbot.cli.flags import name_flags
 from mjxbot.errors import SettingError
-from tuning import objective, optimizers, space
+from tuning import objective, optimizers, space, verify
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
         "--eval-robots", "6", "--eval-seconds", "20", "--eval-time", "0", "--scale", "cpu"]
@@ -603,6 +603,19 @@ def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains
     assert record["verification"]["verified"] is False
     assert "no ARIA there" in record["verification"]["how"]
     assert record["evaluation"]["objective"]["ratio"]["ratio"] is not None
+
+
+def test_verify_says_where_no_mobilesim_run_got_stuck():
+    def entry(k):
+        sides = {"seed_gains": {"k": k, "n": 6}, "tuned": {"k": 0, "n": 6}}
+        return {"ratios": {}, "stuck": {"mobilesim": sides, "mjxbot": None}, "mobilesim": None}
+
+    record = {"verified": True, "how": "two maps", "maps": {"map1": entry(0), "map2": entry(1)}}
+    lines = verify.describe(record)
+    assert "map2    stuck runs            seed 1 of 6, tuned 0 of 6" in lines
+    assert lines[-1].startswith("note: no MobileSim run got stuck on map1.")
+    record["maps"]["map1"] = entry(2)
+    assert not verify.describe(record)[-1].startswith("note:")
 
 
 def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):

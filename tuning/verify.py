@@ -114,6 +114,15 @@ def describe(record: dict) -> list[str]:
             lines.append(f"{name:<8}{'stuck runs':<22}seed {ms['seed_gains']['k']} of "
                          f"{ms['seed_gains']['n']}, tuned {ms['tuned']['k']} of "
                          f"{ms['tuned']['n']}")
+    unseen = [name for name, entry in record["maps"].items()
+              if entry["stuck"]["mobilesim"]
+              and not any(side["k"] for side in entry["stuck"]["mobilesim"].values())]
+    if unseen:
+        lines.append(f"note: no MobileSim run got stuck on {', '.join(unseen)}. Runs wedge "
+                     "now and then (the seed gains in a few % of them), and one stuck run "
+                     "moves a map's means several-fold, which Student's t over these pairs "
+                     "cannot foresee: a rerun in which one wedges may fall outside the "
+                     "means' intervals; its never-stuck ratios should not")
     return lines
 
 
