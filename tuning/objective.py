@@ -184,13 +184,14 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     idx = [stats.resamples(n, count, stats.SEED + m) for m in range(n_maps)]
     rates = [[stats.stuck_rates(stuck[g, m], stats.rate_uniforms(count, stats.SEED + m, g))
               for m in range(n_maps)] for g in range(2)]
+    spread = stats.small_sample_spread(n)
     means = {}
     for name, values in objective_fields(per_robot, error_metric).items():
         # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
         stand_in = 1.0 if name == "stuck" else stats.wedged_values(values, stuck)
         means[name] = np.stack([np.stack([
             stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in,
-                                stats.small_sample_spread(n))
+                                spread)
             for m in range(n_maps)], axis=-1) for g in range(2)], axis=1)
     total = sum(objective_terms(means, 0, error_metric, weights, relative).values())
     with np.errstate(divide="ignore", invalid="ignore"):
