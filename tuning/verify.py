@@ -100,6 +100,7 @@ def describe(record: dict) -> list[str]:
              f"{'never stuck [95 %]':>24}{'mjxbot [95 %]':>24}"]
     from mjxbot.tables import label
 
+    unseen = []  # maps where no MobileSim run got stuck
     for name, entry in record["maps"].items():
         summary = (entry.get("mobilesim") or {}).get("ratios", {})
         for key, pair in entry["ratios"].items():
@@ -114,9 +115,8 @@ def describe(record: dict) -> list[str]:
             lines.append(f"{name:<8}{'stuck runs':<22}seed {ms['seed_gains']['k']} of "
                          f"{ms['seed_gains']['n']}, tuned {ms['tuned']['k']} of "
                          f"{ms['tuned']['n']}")
-    unseen = [name for name, entry in record["maps"].items()
-              if entry["stuck"]["mobilesim"]
-              and not any(side["k"] for side in entry["stuck"]["mobilesim"].values())]
+            if not any(side["k"] for side in ms.values()):
+                unseen.append(name)
     if unseen:
         lines.append(f"note: no MobileSim run got stuck on {', '.join(unseen)}. Runs wedge "
                      "now and then (the seed gains in a few % of them), and one stuck run "
