@@ -240,15 +240,35 @@ def stuck_aware_ratio(reference: np.ndarray, other: np.ndarray,
     return out
 
 
-def wedged_values(values: np.ndarray, stuck: np.ndarray) -> float:
+# Metrics whose worst value is the smallest: a stuck robot spends no time following.
+LOWER_IS_WORSE = frozenset({"follow_fraction"})
+
+
+def wedged_values(values: np.ndarray, stuck: np.ndarray, fallback: float | None = None,
+                  lower_is_worse: bool = False) -> float:
     """A stand-in for a stuck robot's value of a metric where a side has none: the mean
-    over every stuck robot given (any gain set, any map), else the largest value seen."""
+    over every stuck robot given (any gain set, any map), else ``fallback`` (e.g.
+    mjxbot's stuck robots' for MobileSim runs), else the worst value seen (the largest,
+    or the smallest with ``lower_is_worse``)."""
     x = np.asarray(values, np.float64)
     stuck = np.asarray(stuck, bool) & np.isfinite(x)
     if stuck.any():
         return float(x[stuck].mean())
+    if fallback is not None and np.isfinite(fallback):
+        return float(fallback)
     finite = x[np.isfinite(x)]
-    return float(finite.max()) if finite.size else float("nan")
+    if not finite.size:
+        return float("nan")
+    return float(finite.min() if lower_is_worse else finite.max())
+
+
+def stand_ins(per_robot: dict) -> dict[str, float]:
+    """`wedged_values` of each of `RATIO_METRICS` over arrays of any shape (failed
+    robots left out): what a stuck robot's values look like, for checks that saw none."""
+    failed, stuck = _usable(per_robot)
+    return {name: _none(wedged_values(_without_failed(per_robot[name], failed), stuck,
+                                      lower_is_worse=name in LOWER_IS_WORSE))
+            for name in RATIO_METRICS if name in per_robot}
 
 
 def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVEL
@@ -293,6 +313,80 @@ def paired_ratio_t(reference: np.ndarray, other: np.ndarray, level: float = LEVE
 
     out["low"], out["high"] = bounds(t * se)
     low, high = bounds(t * se * math.sqrt(2.0))
+    out["rerun"] = {"low": low, "high": high, "pairs": int(a.size)}
+    return out
+
+
+def stuck_aware_ratio_t(reference: np.ndarray, other: np.ndarray,
+                        stuck_reference: np.ndarray, stuck_other: np.ndarray,
+                        wedged: float, pooled: tuple[np.ndarray, np.ndarray] | None = None,
+                        count: int = 20 * RESAMPLES, seed: int = SEED,
+                        level: float = LEVEL) -> dict:
+    """mean(other) / mean(reference) over a few paired runs, with intervals that carry
+    the chance of stuck runs as well as the spread of the others (`paired_ratio_t` is
+    the never-stuck part alone).
+
+    A mean over six runs moves several-fold with one stuck run, and six runs seldom
+    hold one, so a t interval over them cannot foresee it. Here each side's mean is
+    ``(1 - q) F + q S``: ``F`` its never-stuck runs' mean, ``S`` its stuck runs' mean
+    (else ``wedged``) and ``q`` the stuck rate, drawn from the Jeffreys posterior of
+    the stuck count, each side independently: in half the draws of these runs' count, in
+    the other half of ``pooled``'s (each side's stuck flags over the whole check, every
+    map), since a few runs per map cannot tell whether the maps' rates differ. The
+    never-stuck ratio ``F_other / F_reference`` varies as `paired_ratio_t`'s
+    linearisation over the pairs where neither got stuck, and ``F_reference`` on a log
+    scale with its own t draw. ``low`` and ``high`` bound the
+    ratio of the true means; ``rerun`` is where a second check of as many runs would
+    fall: its never-stuck means off by sqrt(2) as much and its own stuck counts drawn,
+    binomially, at the posterior's rates. Without an interval where `paired_ratio_t` has
+    none over the never-stuck pairs, or where a side's never-stuck mean is 0."""
+    from scipy import stats as scipy_stats
+
+    a, b = (np.asarray(v, np.float64).ravel() for v in (reference, other))
+    sa, sb = (np.asarray(v, bool).ravel() for v in (stuck_reference, stuck_other))
+    keep = np.isfinite(a) & np.isfinite(b)
+    a, b, sa, sb = a[keep], b[keep], sa[keep], sb[keep]
+    out = {"ratio": None, "low": None, "high": None, "n": int(a.size)}
+    if a.size == 0 or a.mean() == 0:
+        return out
+    out["ratio"] = float(b.mean() / a.mean())
+    free = ~sa & ~sb
+    never = paired_ratio_t(a[free], b[free], level)
+    free_a = a[~sa]
+    if never["low"] is None or free_a.size < 2 or free_a.mean() <= 0:
+        return out
+    rng = np.random.default_rng([seed, a.size, 23])
+    dof = int(free.sum()) - 1
+    t = float(scipy_stats.t.ppf(0.5 + level / 2.0, dof))
+    ratio_se = (never["high"] - never["ratio"]) / t  # its half-width over t
+    level_cv = free_a.std(ddof=1) / math.sqrt(free_a.size) / free_a.mean()
+    draws = rng.standard_t(dof, (2, count))
+    pooled = ((sa, sb) if pooled is None
+              else tuple(np.asarray(p, bool).ravel() for p in pooled))
+    # Half the draws from the map's own runs, half from the pooled ones: a few runs per
+    # map cannot tell whether the maps' stuck rates differ.
+    own = np.arange(count) % 2 == 1
+    rates = [np.where(own, stuck_rates(s, u), stuck_rates(p, u))
+             for s, p, u in ((sa, pooled[0], rate_uniforms(count, seed, 0)),
+                             (sb, pooled[1], rate_uniforms(count, seed, 1)))]
+    caught = [float(x[s].mean()) if s.any() else float(wedged)
+              for x, s in ((a, sa), (b, sb))]
+    non_negative = bool((a >= 0).all() and (b >= 0).all())
+
+    def ratios(scale: float, stuck_shares: list[np.ndarray]) -> np.ndarray:
+        ratio = never["ratio"] + scale * ratio_se * draws[0]
+        if non_negative:
+            ratio = np.maximum(ratio, 0.0)
+        f_a = free_a.mean() * np.exp(scale * level_cv * draws[1])
+        q_a, q_b = stuck_shares
+        mean_a = (1.0 - q_a) * f_a + q_a * caught[0]
+        mean_b = (1.0 - q_b) * ratio * f_a + q_b * caught[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return mean_b / mean_a
+
+    out["low"], out["high"] = _percentiles(ratios(1.0, rates), level)
+    rerun_counts = [rng.binomial(a.size, q) / a.size for q in rates]
+    low, high = _percentiles(ratios(math.sqrt(2.0), rerun_counts), level)
     out["rerun"] = {"low": low, "high": high, "pairs": int(a.size)}
     return out
 
@@ -389,6 +483,7 @@ RATIO_METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm",
 
 def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tuned"),
                  few: bool = False, everything: dict | None = None,
+                 fallbacks: dict[str, float] | None = None,
                  count: int = RESAMPLES, seed: int = SEED) -> dict:
     """Two gain sets on the same robots (or runs) of one map: per metric, the ratio
     second/first of the means, of the medians and of the never-stuck means, with 95 %
@@ -398,13 +493,16 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
     ``per_robot`` holds arrays with leading axes (2, robots); robots that failed
     numerically (``failure`` != 0) are left out. ``everything``: the same arrays over
     the whole comparison (axes (2, ...), e.g. every map), whose stuck robots give the
-    stand-ins for stuck robots in the means' intervals (`stuck_aware_ratio`); by default
-    ``per_robot`` itself. With ``few`` (a handful of MobileSim runs) the intervals are
-    `paired_ratio_t`'s and the medians' ratio has none.
+    stand-ins for stuck robots in the means' intervals, else ``fallbacks`` (per metric,
+    `stand_ins`) where none got stuck; by default ``per_robot`` itself. With ``few``
+    (a handful of MobileSim runs) the means' intervals are `stuck_aware_ratio_t`'s, with
+    the stuck rates pooled over ``everything``, the never-stuck ones `paired_ratio_t`'s,
+    and the medians' ratio has none.
     """
     failed, stuck = _usable(per_robot)
     everything = per_robot if everything is None else everything
     all_failed, all_stuck = _usable(everything)
+    fallbacks = fallbacks or {}
     out: dict = {"labels": list(labels), "ratios": {}}
     for g, label in enumerate(labels):
         keep = slice(None) if failed is None else ~failed[g]
@@ -416,17 +514,22 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
         a, b = values
         for g, label in enumerate(labels):
             out[label]["robust"][name] = robust(values[g], stuck[g])
+        wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck,
+                               fallbacks.get(name), name in LOWER_IS_WORSE)
         if few:
             median = {"ratio": None, "low": None, "high": None, "n": int(a.size)}
             ma, mb = _finite_median(a), _finite_median(b)
             if np.isfinite(ma) and np.isfinite(mb) and ma != 0:
                 median["ratio"] = float(mb / ma)
+            pooled = tuple(all_stuck[g] if all_failed is None
+                           else all_stuck[g][~all_failed[g]] for g in range(2))
             out["ratios"][name] = {
-                "mean": paired_ratio_t(a, b), "median": median,
+                "mean": stuck_aware_ratio_t(a, b, stuck[0], stuck[1], wedged, pooled,
+                                            seed=seed),
+                "median": median,
                 "moving_mean": paired_ratio_t(without_stuck(a, stuck[0]),
                                               without_stuck(b, stuck[1]))}
         else:
-            wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck)
             out["ratios"][name] = ratio_row(a, b, stuck[0], stuck[1], wedged, count, seed)
     return out
 
@@ -458,7 +561,8 @@ def single_summary(per_robot: dict, everything: dict | None = None,
     out: dict = {"stuck_rate": stuck_rate(stuck), "intervals": {}, "robust": {}}
     for name in RATIO_METRICS:
         values = np.asarray(per_robot[name], np.float64)[~failed]
-        wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck)
+        wedged = wedged_values(_without_failed(everything[name], all_failed), all_stuck,
+                               lower_is_worse=name in LOWER_IS_WORSE)
         out["intervals"][name] = mean_interval(values, stuck, wedged, count, seed)
         out["robust"][name] = robust(values, stuck)
     return out

@@ -147,7 +147,8 @@ def paired_ratio_table(ratios: dict, chosen: str, baseline: str) -> str:
     """`mobilesim.session.paired_ratios`: per map, the chosen gains over the baseline's
     in MobileSim (paired runs, t intervals) and in mjxbot (paired robots, bootstrap)."""
     lines = [f"ratios of {chosen} over {baseline}, paired over the same starts and "
-             "repeats; 95 % intervals (MobileSim: Student's t over the run pairs; mjxbot: "
+             "repeats; 95 % intervals (MobileSim: Student's t over the never-stuck run "
+             "pairs, the means' carrying the stuck rates' posteriors too; mjxbot: "
              "bootstrap over its robots)"]
     for name, entry in ratios.items():
         if "mobilesim" in entry:

@@ -330,8 +330,13 @@ def test_paired_ratios_of_chosen_over_baseline_runs_and_robots():
               "stuck": np.zeros((2, 1, 64), bool), "failure": np.zeros((2, 1, 64), int)}
     out = session.paired_ratios(plan, runs, baseline, chosen, robots)["map1"]
     assert out["runs"] == 5 and out["robots"] == 64
+    never_stuck = out["mobilesim"]["ratios"]["rmse_mm"]["moving_mean"]
+    assert never_stuck["n"] == 5 and never_stuck["low"] < 0.5 < never_stuck["high"]
+    assert never_stuck["high"] - never_stuck["low"] < 0.05
+    # No run got stuck, yet five runs leave a stuck one possible: the means' interval is
+    # wider, a stuck run's values taken from mjxbot's worst robot (none got stuck).
     ms = out["mobilesim"]["ratios"]["rmse_mm"]["mean"]
-    assert ms["n"] == 5 and ms["low"] < 0.5 < ms["high"] and ms["high"] - ms["low"] < 0.05
+    assert ms["n"] == 5 and ms["low"] < never_stuck["low"] and ms["high"] > never_stuck["high"]
     assert out["mobilesim"]["chosen"]["stuck_rate"]["n"] == 5
     mj = out["mjxbot"]["ratios"]["rmse_mm"]["mean"]
     assert mj["low"] < mj["ratio"] < mj["high"]

@@ -83,6 +83,66 @@ def test_the_rerun_interval_holds_a_second_checks_ratio():
     assert 0.91 <= held_rerun / trials <= 0.99
 
 
+def _checks(rng, maps=3, runs=6):
+    """A MobileSim-like check: paired runs per map, the seed gains stuck in 3 % of runs,
+    the tuned in 1 %, a stuck run's error five times a moving one's."""
+    a = rng.normal(40.0, 8.0, (maps, runs))
+    b = 0.4 * a + rng.normal(0.0, 3.0, (maps, runs))
+    sa, sb = rng.random((maps, runs)) < 0.03, rng.random((maps, runs)) < 0.01
+    a = np.where(sa, rng.normal(200.0, 40.0, a.shape), a)
+    b = np.where(sb, rng.normal(200.0, 40.0, b.shape), b)
+    return a, b, sa, sb
+
+
+def test_the_stuck_aware_rerun_interval_holds_a_second_check_that_saw_stuck_runs():
+    # The t interval over six pairs cannot foresee a stuck run that the first check did
+    # not see; drawing the stuck counts from the posterior pooled over the maps can.
+    rng = np.random.default_rng(7)
+    held = held_t = 0
+    trials = 250
+    for _ in range(trials):
+        (a, b, sa, sb), (a2, b2, _, _) = _checks(rng), _checks(rng)
+        wedged = stats.wedged_values(np.stack([a, b]), np.stack([sa, sb]), fallback=150.0)
+        first = stats.stuck_aware_ratio_t(a[0], b[0], sa[0], sb[0], wedged,
+                                          (sa.ravel(), sb.ravel()), count=4000)
+        second = b2[0].mean() / a2[0].mean()
+        held += first["rerun"]["low"] <= second <= first["rerun"]["high"]
+        t = stats.paired_ratio_t(a[0], b[0])["rerun"]
+        held_t += t["low"] <= second <= t["high"]
+        assert first["low"] <= first["ratio"] <= first["high"]
+    assert held / trials >= 0.9 and held_t / trials < 0.88
+
+
+def test_the_stuck_aware_t_interval_widens_the_t_interval_by_the_chance_of_a_wedge():
+    rng = np.random.default_rng(1)
+    a = rng.normal(40.0, 8.0, 6)
+    b = 0.4 * a + rng.normal(0.0, 3.0, 6)
+    never = np.zeros(6, bool)
+    t = stats.paired_ratio_t(a, b)
+    # None stuck of 6 here nor of 100,000 elsewhere, or of these 6 alone.
+    rare = stats.stuck_aware_ratio_t(a, b, never, never, 400.0,
+                                     (np.zeros(100_000, bool), np.zeros(100_000, bool)))
+    unsure = stats.stuck_aware_ratio_t(a, b, never, never, 400.0)
+    for wider, narrower in ((rare, t), (unsure, rare)):
+        for key in ("", "rerun"):
+            w, n = (wider[key], narrower[key]) if key else (wider, narrower)
+            assert w["low"] <= n["low"] and w["high"] >= n["high"]
+    assert unsure["rerun"]["low"] < 0.5 * t["rerun"]["low"]
+    assert unsure["rerun"]["high"] > 2.0 * t["rerun"]["high"]
+    # Fewer than two never-stuck pairs: a ratio, no interval.
+    stuck = np.array([True, True, True, True, True, False])
+    assert stats.stuck_aware_ratio_t(a, b, stuck, never, 400.0)["low"] is None
+
+
+def test_a_stuck_runs_stand_in_is_the_worst_value_where_none_was_seen():
+    values, none = np.array([[0.9, 0.7], [0.8, 0.95]]), np.zeros((2, 2), bool)
+    assert stats.wedged_values(values, none, lower_is_worse=True) == 0.7
+    assert stats.wedged_values(values, none, fallback=0.1, lower_is_worse=True) == 0.1
+    per_robot = {"follow_fraction": values, "rmse_mm": values * 100, "stuck": none,
+                 "failure": np.array([[0, 1], [0, 0]])}
+    assert stats.stand_ins(per_robot) == {"rmse_mm": 95.0, "follow_fraction": 0.8}
+
+
 def test_wilson_interval_on_known_counts():
     low, high = stats.wilson(5, 10)
     assert (low, high) == pytest.approx((0.2366, 0.7634), abs=1e-4)

@@ -188,7 +188,8 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     means = {}
     for name, values in objective_fields(per_robot, error_metric).items():
         # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
-        stand_in = 1.0 if name == "stuck" else stats.wedged_values(values, stuck)
+        stand_in = 1.0 if name == "stuck" else stats.wedged_values(
+            values, stuck, lower_is_worse=name in stats.LOWER_IS_WORSE)
         means[name] = np.stack([np.stack([
             stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in,
                                 spread)

@@ -428,6 +428,7 @@ class Tuner:
                                            "map drawn from its Jeffreys posterior",
                                "stuck_rate": "95 % Wilson score interval"},
                 "maps": per_map, "failures": failures,
+                "stand_ins": stats.stand_ins(per_robot),
                 "run_s": run_s, "compile_s": compile_s}
 
     def answer(self) -> dict:

@@ -8,14 +8,19 @@ same for both gain sets, so the runs pair up by start and repeat. The defaults (
 map's three starts, two repeats) are `mjxbot mobilesim`'s, so that a check a user runs
 later with that command's defaults is a rerun of this one.
 With a few pairs per map a bootstrap has too few distinct resamples; MobileSim's
-intervals are the delta-method ones with Student's t (`mjxbot.stats.paired_ratio_t`):
-one for the ratio of MobileSim's means, and a prediction interval for the ratio that a
-second check of as many runs would give (its ``rerun``), which is what a fresh check is
-compared with.
+intervals are delta-method ones with Student's t over the pairs (`mjxbot.stats`): one for
+the ratio of MobileSim's means, and a prediction interval for the ratio that a second
+check of as many runs would give (its ``rerun``), which is what a fresh check is compared
+with. The means' intervals also carry the chance of stuck runs, which one check of six
+runs per map seldom sees (`mjxbot.stats.stuck_aware_ratio_t`): each gain set's stuck rate
+is drawn from the Jeffreys posterior of its stuck runs over every map, and a stuck run's
+values are MobileSim's stuck runs', else the final comparison's stuck robots'
+(``stand_ins``).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -49,7 +54,7 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
     tuned_scores = session.score_runs(plan, runs, tuned_statuses)
     seed_scores = session.score_runs(baseline, runs, seed_statuses)
     ratios = session.paired_ratios(plan, runs, seed_scores, tuned_scores, None,
-                                   ("seed_gains", "tuned"))
+                                   ("seed_gains", "tuned"), comparison.get("stand_ins"))
     per_map = {}
     for m in maps:
         entry = ratios[m.name]
@@ -76,17 +81,34 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
         "how": (f"the tuned and the seed gains in MobileSim, {n_maps} map(s) x {starts} "
                 f"start(s) x {repeats} repeat(s) x {seconds:g} s, all "
                 f"{2 * n_maps * starts * repeats} runs at once; ratios tuned over seed "
-                "paired by start and repeat, 95 % intervals by Student's t over the "
-                "pairs (MobileSim: of its ratio, and as 'rerun' where a check of as many "
-                "pairs would fall) beside the final comparison's paired bootstrap "
-                "(mjxbot)" + (f"; {len(failed)} run(s) failed" if failed else "")),
+                "paired by start and repeat, 95 % intervals (MobileSim: of its ratio, and "
+                "as 'rerun' where a check of as many pairs would fall; Student's t over "
+                "the never-stuck pairs, and for the means each gain set's stuck rate "
+                "drawn from its Jeffreys posterior over every map's runs) beside the "
+                "final comparison's paired bootstrap (mjxbot)"
+                + (f"; {len(failed)} run(s) failed" if failed else "")),
         "created": provenance.now(),
         "toolchain": {"aria": str(toolchain.aria), "mobilesim": str(toolchain.mobilesim)},
         "seconds": seconds, "starts_per_map": starts, "repeats_per_start": repeats,
         "seed": seed,
         "starts": {m.name: s.tolist() for m, s in zip(maps, plan.starts)},
         "logs": str(logs), "failed_runs": failed, "maps": per_map,
+        "runs": _per_run(plan, runs, seed_scores, tuned_scores),
     }
+
+
+def _per_run(plan, runs, seed_scores, tuned_scores) -> list[dict]:
+    """Each pair's metrics (None for a run that failed), so that the intervals can be
+    recomputed without the logs."""
+    def metrics(score: dict | None) -> dict | None:
+        if score is None:
+            return None
+        out = {k: float(score[k]) for k in stats.RATIO_METRICS if k in score}
+        out = {k: v if math.isfinite(v) else None for k, v in out.items()}
+        return out | {"stuck": bool(score["stuck"])}
+    return [{"map": plan.maps[run.map_index].name, "start": run.start_index,
+             "repeat": run.repeat, "seed_gains": metrics(a), "tuned": metrics(b)}
+            for run, a, b in zip(runs, seed_scores, tuned_scores)]
 
 
 def describe(record: dict) -> list[str]:
@@ -118,11 +140,10 @@ def describe(record: dict) -> list[str]:
             if not any(side["k"] for side in ms.values()):
                 unseen.append(name)
     if unseen:
-        lines.append(f"note: no MobileSim run got stuck on {', '.join(unseen)}. Runs wedge "
-                     "now and then (the seed gains in a few % of them), and one stuck run "
-                     "moves a map's means several-fold, which Student's t over these pairs "
-                     "cannot foresee: a rerun in which one wedges may fall outside the "
-                     "means' intervals; its never-stuck ratios should not")
+        lines.append(f"note: no MobileSim run got stuck on {', '.join(unseen)}. A few runs "
+                     "leave a stuck rate of several % possible, and one stuck run moves a "
+                     "map's means several-fold, so the means' intervals allow for one; "
+                     "the never-stuck ratios are the sharp ones")
     return lines
 
 

@@ -224,25 +224,37 @@ def predict_gain_sets(plan: Plan, gain_list: list, cfg: sim.SimConfig,
 
 def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None],
                   chosen_scores: list[dict | None], predicted: dict | None,
-                  labels: tuple[str, str] = ("baseline", "chosen")) -> dict:
+                  labels: tuple[str, str] = ("baseline", "chosen"),
+                  fallbacks: dict[str, float] | None = None) -> dict:
     """Per map: the chosen gains' MobileSim runs over the baseline gains' runs from the
-    same starts and repeats (paired; `mjxbot.stats.pair_summary` with t intervals), and,
-    with ``predicted`` (axes (2, map, robot): baseline, chosen), mjxbot's ratios over its
-    paired robots (bootstrap intervals)."""
+    same starts and repeats (paired; `mjxbot.stats.pair_summary` with t intervals, the
+    stuck rates pooled over every map's runs), and, with ``predicted`` (axes (2, map,
+    robot): baseline, chosen), mjxbot's ratios over its paired robots (bootstrap
+    intervals). Where no MobileSim run got stuck, a stuck run's values are taken from
+    ``fallbacks``, else from ``predicted``'s stuck robots (`mjxbot.stats.stand_ins`)."""
     from mjxbot import stats
 
+    paired = [(run.map_index, a, b) for run, a, b in zip(runs, baseline_scores, chosen_scores)
+              if a is not None and b is not None]
+    keys = ([k for k in paired[0][1] if k in stats.RATIO_METRICS or k in ("stuck", "failure")]
+            if paired else [])
+
+    def stacked(pairs: list) -> dict:
+        return {k: np.stack([np.stack([np.asarray(a[k]) for _, a, _ in pairs]),
+                             np.stack([np.asarray(b[k]) for _, _, b in pairs])])
+                for k in keys}
+
+    everything = stacked(paired) if paired else None
+    if fallbacks is None and predicted is not None:
+        fallbacks = stats.stand_ins(predicted)
     out = {}
     for i, m in enumerate(plan.maps):
-        pairs = [(a, b) for run, a, b in zip(runs, baseline_scores, chosen_scores)
-                 if run.map_index == i and a is not None and b is not None]
+        pairs = [p for p in paired if p[0] == i]
         entry: dict = {"runs": len(pairs)}
         if pairs:
-            keys = [k for k in pairs[0][0] if k in stats.RATIO_METRICS
-                    or k in ("stuck", "failure")]
-            stacked = {k: np.stack([np.stack([np.asarray(a[k]) for a, _ in pairs]),
-                                    np.stack([np.asarray(b[k]) for _, b in pairs])])
-                       for k in keys}
-            entry["mobilesim"] = stats.pair_summary(stacked, labels, few=True)
+            entry["mobilesim"] = stats.pair_summary(stacked(pairs), labels, few=True,
+                                                    everything=everything,
+                                                    fallbacks=fallbacks)
         if predicted is not None:
             entry["mjxbot"] = stats.pair_summary({k: v[:, i] for k, v in predicted.items()},
                                                  labels, everything=predicted)
