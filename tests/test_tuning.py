@@ -677,3 +677,31 @@ def test_rungs_set_each_generations_episode_length(tmp_path, capsys):
     assert [g["seconds"] for g in record["tuning"]["history"]] == [6.0, 6.0, 12.0]
     assert record["tuning"]["rungs"] == "6x2,12x1"
     assert "rungs 6x2,12x1" in capsys.readouterr().out
+
+
+def test_a_fresh_check_is_set_against_the_verification_it_reruns(tmp_path, capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "check_verification", os.path.join(os.path.dirname(__file__), "..", "scripts",
+                                           "check_verification.py"))
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    results = os.path.join(os.path.dirname(__file__), "..", "results")
+    shipped = os.path.join(results, "seed-controller.json")
+    check = json.loads(Path(results, "mobilesim-seed-controller.json").read_text())
+    rerun = gains.load(shipped).record["verification"]["maps"]["map1"]["mobilesim"][
+        "ratios"]["settled_rmse_mm"]["moving_mean"]["rerun"]
+    never_stuck = check["ratios"]["map1"]["mobilesim"]["ratios"]["settled_rmse_mm"][
+        "moving_mean"]
+    for value in (rerun["low"], rerun["high"] * 1.5):  # on the edge: inside; beyond: not
+        never_stuck["ratio"] = value
+        path = tmp_path / "check.json"
+        path.write_text(json.dumps(check))
+        assert script.main([shipped, str(path)]) == 0
+        out = capsys.readouterr().out
+        row = next(line for line in out.splitlines()
+                   if line.startswith("| map1 | settled rmse"))
+        assert (f"**{value:.2f}**" in row) == (value > rerun["high"])
+        assert len([line for line in out.splitlines() if line.startswith("| map")]) == 12
+    assert script.main([os.path.join(results, "robust-controller.json"), str(path)]) == 2
