@@ -703,5 +703,5 @@ def test_a_fresh_check_is_set_against_the_verification_it_reruns(tmp_path, capsy
         row = next(line for line in out.splitlines()
                    if line.startswith("| map1 | settled rmse"))
         assert (f"**{value:.2f}**" in row) == (value > rerun["high"])
-        assert len([line for line in out.splitlines() if line.startswith("| map")]) == 12
+        assert len([line for line in out.splitlines() if line.startswith("| map")]) == 1 + 12
     assert script.main([os.path.join(results, "robust-controller.json"), str(path)]) == 2
