@@ -22,7 +22,12 @@ DEFAULT_MAPS = ("map1", "map2", "map3")
 class PhysicsConfig:
     """MuJoCo settings of the contact check."""
 
-    contact_slots: int = 8  # solids near the robot that MuJoCo tests it against
+    # The solids nearest the robot (least exact separation) that MuJoCo tests it
+    # against. Two suffice: the crossed boxes lie inside the octagon, so a solid they
+    # touch overlaps the octagon, and then the two least separated solids (the ones the
+    # exact clearance is taken over) refuse the move already; slots beyond change no
+    # outcome (`tests/test_sim.py`), only the cost.
+    contact_slots: int = 2
 
     def validate(self) -> None:
         """Refuses settings the model cannot run, with one line saying why."""

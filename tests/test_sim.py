@@ -137,6 +137,29 @@ DATA
 """
 
 
+def test_slots_beyond_the_two_nearest_solids_change_no_robot(three_maps, batches, tmp_path):
+    """MuJoCo tests the robot against the solids least separated from it; with 8 slots
+    instead of the default 2, every robot of the batch and the robots wedged against a
+    point and a corner move exactly as before, in both engines."""
+    eight = sim.SimConfig(physics=config.PhysicsConfig(contact_slots=8))
+    assert CFG.physics.contact_slots == 2
+    wide = evaluate.Evaluator(three_maps, eight, n_robots=2, engine="mujoco")
+    out, default = wide.run(seed_gain_sets(), SECONDS, SEED), batches["mujoco"][1]
+    for name, values in default.items():
+        np.testing.assert_array_equal(out[name], values, err_msg=name)
+    for point in ("3290 3090", "3290 3110"):
+        path = tmp_path / "room.mjxmap"
+        path.write_text(POINT_ROOM.replace("point: 3290 3090", f"point: {point}"))
+        m = maps.load_map(path)
+        for engine in ("mujoco", "mjx"):
+            traces = [replay.Replay(cfg, m, controllers.SEED_GAINS, 0,
+                                    np.array([3.0, 3.0, 0.0]), engine=engine).run(60)[1]
+                      for cfg in (CFG, eight)]
+            assert traces[0].stalled.sum() > 10, (point, engine)
+            np.testing.assert_array_equal(traces[0].pose, traces[1].pose)
+            np.testing.assert_array_equal(traces[0].stalled, traces[1].stalled)
+
+
 def test_a_map_whose_lines_all_have_zero_length_is_an_empty_world(tmp_path):
     """Stage draws nothing for a zero-length line, so MobileSim runs such a map as an empty
     world: the robot hears no echo and wanders, touching nothing."""
