@@ -93,3 +93,16 @@ def test_bench_measures_mobilesim_where_present(tmp_path, capsys):
         assert record["real_time_robots"] == 2 and "x MobileSim on the same machine" in printed
     else:
         assert "MobileSim baseline: not measured (ARIA not found" in printed
+
+
+def test_the_mjx_rollout_keeps_to_the_device():
+    """Nothing in MJX's rollout would serialise a GPU: no host callbacks or transfers,
+    no dynamic shapes, in the program `advance` compiles."""
+    from mjxbot import bench, maps, sim
+
+    chosen, gains, state = bench._batch([maps.load_map("map1")], 4, sim.SimConfig(), "mjx")
+    text = sim.advance.lower(*chosen._args(gains), state, 3).as_text()
+    assert "stablehlo.while" in text and "tensor<4x" in text  # the loop over the batch
+    for host in ("callback", "outfeed", "infeed", "stablehlo.send", "stablehlo.recv"):
+        assert host not in text, host
+    assert "tensor<?" not in text and "x?x" not in text  # every shape static
