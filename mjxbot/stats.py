@@ -335,10 +335,10 @@ def stuck_aware_ratio_t(reference: np.ndarray, other: np.ndarray,
     map), since a few runs per map cannot tell whether the maps' rates differ. The
     never-stuck ratio ``F_other / F_reference`` varies as `paired_ratio_t`'s
     linearisation over the pairs where neither got stuck, and ``F_reference`` on a log
-    scale with its own t draw. ``low`` and ``high`` bound the
-    ratio of the true means; ``rerun`` is where a second check of as many runs would
-    fall: its never-stuck means off by sqrt(2) as much and its own stuck counts drawn,
-    binomially, at the posterior's rates. Without an interval where `paired_ratio_t` has
+    scale with its own t draw. ``low`` and ``high`` bound the ratio of the true means;
+    ``rerun`` is where a second check of as many runs would fall: its never-stuck means
+    off by sqrt(2) as much and its own stuck counts drawn, binomially, at the
+    posterior's rates. Without an interval where `paired_ratio_t` has
     none over the never-stuck pairs, or where a side's never-stuck mean is 0."""
     from scipy import stats as scipy_stats
 
@@ -495,9 +495,9 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
     the whole comparison (axes (2, ...), e.g. every map), whose stuck robots give the
     stand-ins for stuck robots in the means' intervals, else ``fallbacks`` (per metric,
     `stand_ins`) where none got stuck; by default ``per_robot`` itself. With ``few``
-    (a handful of MobileSim runs) the means' intervals are `stuck_aware_ratio_t`'s, with
-    the stuck rates pooled over ``everything``, the never-stuck ones `paired_ratio_t`'s,
-    and the medians' ratio has none.
+    (a handful of MobileSim runs) the means' intervals are `stuck_aware_ratio_t`'s, the
+    stuck rates partly pooled over ``everything``, the never-stuck ones
+    `paired_ratio_t`'s, and the medians' ratio has none.
     """
     failed, stuck = _usable(per_robot)
     everything = per_robot if everything is None else everything

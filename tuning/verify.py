@@ -13,9 +13,9 @@ the ratio of MobileSim's means, and a prediction interval for the ratio that a s
 check of as many runs would give (its ``rerun``), which is what a fresh check is compared
 with. The means' intervals also carry the chance of stuck runs, which one check of six
 runs per map seldom sees (`mjxbot.stats.stuck_aware_ratio_t`): each gain set's stuck rate
-is drawn from the Jeffreys posterior of its stuck runs over every map, and a stuck run's
-values are MobileSim's stuck runs', else the final comparison's stuck robots'
-(``stand_ins``).
+is drawn from the Jeffreys posterior of its stuck runs (half the draws of the map's runs,
+half of every map's), and a stuck run's values are MobileSim's stuck runs', else the
+final comparison's stuck robots' (``stand_ins``).
 """
 
 from __future__ import annotations

@@ -228,7 +228,7 @@ def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None
                   fallbacks: dict[str, float] | None = None) -> dict:
     """Per map: the chosen gains' MobileSim runs over the baseline gains' runs from the
     same starts and repeats (paired; `mjxbot.stats.pair_summary` with t intervals, the
-    stuck rates pooled over every map's runs), and, with ``predicted`` (axes (2, map,
+    stuck rates partly pooled over every map's runs), and, with ``predicted`` (axes (2, map,
     robot): baseline, chosen), mjxbot's ratios over its paired robots (bootstrap
     intervals). Where no MobileSim run got stuck, a stuck run's values are taken from
     ``fallbacks``, else from ``predicted``'s stuck robots (`mjxbot.stats.stand_ins`)."""
