@@ -503,6 +503,8 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
     everything = per_robot if everything is None else everything
     all_failed, all_stuck = _usable(everything)
     fallbacks = fallbacks or {}
+    pooled = tuple(all_stuck[g] if all_failed is None else all_stuck[g][~all_failed[g]]
+                   for g in range(2))  # each side's stuck flags over everything
     out: dict = {"labels": list(labels), "ratios": {}}
     for g, label in enumerate(labels):
         keep = slice(None) if failed is None else ~failed[g]
@@ -521,8 +523,6 @@ def pair_summary(per_robot: dict, labels: tuple[str, str] = ("seed_gains", "tune
             ma, mb = _finite_median(a), _finite_median(b)
             if np.isfinite(ma) and np.isfinite(mb) and ma != 0:
                 median["ratio"] = float(mb / ma)
-            pooled = tuple(all_stuck[g] if all_failed is None
-                           else all_stuck[g][~all_failed[g]] for g in range(2))
             out["ratios"][name] = {
                 "mean": stuck_aware_ratio_t(a, b, stuck[0], stuck[1], wedged, pooled,
                                             seed=seed),

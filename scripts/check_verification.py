@@ -19,22 +19,11 @@ import json
 import sys
 from pathlib import Path
 
+from mjxbot.stats import fmt_interval
 from mjxbot.tables import label
+from tuning.verify import fmt_rerun
 
 METRICS = ("settled_rmse_mm", "seed_rmse_mm", "rmse_mm", "follow_fraction")
-
-
-def interval(entry: dict | None) -> str:
-    if not entry or entry.get("ratio") is None:
-        return "-"
-    if entry.get("low") is None:
-        return f"{entry['ratio']:.2f}"
-    return f"{entry['ratio']:.2f} [{entry['low']:.2f}, {entry['high']:.2f}]"
-
-
-def rerun(entry: dict | None) -> str:
-    r = (entry or {}).get("rerun")
-    return "-" if not r else f"[{r['low']:.2f}, {r['high']:.2f}]"
 
 
 def inside(entry: dict | None, value: float | None) -> bool | None:
@@ -77,11 +66,11 @@ def main(argv: list[str] | None = None) -> int:
                     held[stat][0] += ok
                     held[stat][1] += 1
                 shown = "-" if value is None else f"{value:.2f}"
-                cells += [interval(mine), rerun(mine),
+                cells += [fmt_interval(mine), fmt_rerun(mine),
                           shown if ok in (None, True) else f"**{shown}**"]
             mjxbot = entry["ratios"].get(metric, {}).get("mjxbot")
             print(f"| {name} | {label(metric)} | " + " | ".join(cells)
-                  + f" | {interval(mjxbot)} |")
+                  + f" | {fmt_interval(mjxbot)} |")
         stuck = entry["stuck"]["mobilesim"]
         fresh = check["ratios"].get(name, {}).get("mobilesim", {})
         stuck_lines.append(

@@ -129,7 +129,7 @@ def describe(record: dict) -> list[str]:
             moving = summary.get(key, {}).get("moving_mean")
             lines.append(f"{name:<8}{label(key):<22}"
                          f"{stats.fmt_interval(pair['mobilesim']):>24}"
-                         f"{_fmt_rerun(pair['mobilesim']):>16}"
+                         f"{fmt_rerun(pair['mobilesim']):>16}"
                          f"{stats.fmt_interval(moving):>24}"
                          f"{stats.fmt_interval(pair['mjxbot']):>24}")
         ms = entry["stuck"]["mobilesim"]
@@ -147,6 +147,7 @@ def describe(record: dict) -> list[str]:
     return lines
 
 
-def _fmt_rerun(interval: dict | None) -> str:
+def fmt_rerun(interval: dict | None) -> str:
+    """An interval's rerun bounds, '[0.20, 0.33]', or '-' where it has none."""
     rerun = (interval or {}).get("rerun")
     return "-" if not rerun else f"[{rerun['low']:.2f}, {rerun['high']:.2f}]"
