@@ -40,7 +40,7 @@ VARIANT_ROBOTS = {"cpu": 512, "gpu": 32768}
 # name -> (what changes, what we expect); each is measured against "default".
 VARIANTS = {
     "default": ({}, "-"),
-    "contact_slots=1": ({"contact_slots": 1}, "faster: half the box-box pairs"),
+    "contact_slots=2": ({"contact_slots": 2}, "slower: twice the box-box pairs"),
     "contact_slots=8": ({"contact_slots": 8}, "slower: 4x the box-box pairs (the old default)"),
     "no sonar noise": ({"sonar_noise_mm": 0.0}, "about the same"),
 }

@@ -23,11 +23,11 @@ class PhysicsConfig:
     """MuJoCo settings of the contact check."""
 
     # The solids nearest the robot (least exact separation) that MuJoCo tests it
-    # against. Two suffice: the crossed boxes lie inside the octagon, so a solid they
-    # touch overlaps the octagon, and then the two least separated solids (the ones the
-    # exact clearance is taken over) refuse the move already; slots beyond change no
-    # outcome (`tests/test_sim.py`), only the cost.
-    contact_slots: int = 2
+    # against. One suffices: the crossed boxes lie inside the octagon, so a solid they
+    # touch overlaps the octagon, and the octagon's exact clearance (the least
+    # separation over the nearest solids) then refuses the move already; more slots
+    # change no outcome (`tests/test_sim.py`), only the cost.
+    contact_slots: int = 1
 
     def validate(self) -> None:
         """Refuses settings the model cannot run, with one line saying why."""

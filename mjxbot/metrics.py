@@ -82,7 +82,7 @@ class Accumulator(NamedTuple):
     in_contact: jnp.ndarray  # bool
     min_clearance_mm: jnp.ndarray
     turn_rate_sq: jnp.ndarray  # sum of (deg/s)^2
-    overflow_cycles: jnp.ndarray  # int32: more walls in reach than contact slots
+    overflow_cycles: jnp.ndarray  # int32: more solids in reach than the exact tests take
     failure: jnp.ndarray  # int32 index into FAILURES, 0 = none
     failure_cycle: jnp.ndarray  # int32
     start_clearance_mm: jnp.ndarray  # gap at the first cycle

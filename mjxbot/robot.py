@@ -109,8 +109,10 @@ class SlotGeometry(NamedTuple):
 
 def slots_for(lo, hi, gaps, n_slots: int):
     """Slot geometry for the ``n_slots`` solids (boxes ``lo``..``hi``, (N, 2)) with the
-    smallest ``gaps`` (inf: no solid), and whether a solid the robot overlaps (gap < 0)
-    was left out of the slots."""
+    smallest ``gaps`` (inf: no solid; unused slots are parked far away).
+
+    An overlapping solid left out of the slots changes no move: it overlaps the octagon,
+    whose exact clearance over the same solids refuses the move already (`sim.cycle`)."""
     missing = max(0, n_slots - gaps.shape[0])  # fewer candidates than slots: pad
     padded = jnp.concatenate([gaps, jnp.full(missing, jnp.inf, gaps.dtype)])
     _, nearest = jax.lax.top_k(-padded, n_slots)
@@ -125,8 +127,7 @@ def slots_for(lo, hi, gaps, n_slots: int):
     pos = jnp.stack([cx, cy, z], axis=1)
     size = jnp.stack([jnp.where(used, half[:, 0], 0.01), jnp.where(used, half[:, 1], 0.01),
                       z], axis=1)
-    overlapping = jnp.sum(gaps < 0.0)
-    return SlotGeometry(pos, size), overlapping > jnp.sum(used & (padded[nearest] < 0.0))
+    return SlotGeometry(pos, size)
 
 
 def slot_fields(base_pos, base_size, slots, geometry_: SlotGeometry):

@@ -198,12 +198,12 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     near = world.surroundings(w, scn, pose[0], pose[1])
     solids, crowded = world.nearest_solids(near, target)
     seps = world.separations(solids, target)
-    slots, missed = robot.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
+    slots = robot.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
     true_left_mm, true_right_mm = world.true_distances(near, pose)
     record = metrics.CycleRecord(
         mode=ctl.mode(carry.fsm), readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
-        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=missed | crowded,
+        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=crowded,
         failure=_failure(pose, vel, clearance), stalled=blocked,
         pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
                         units.rad_to_deg(pose[2])]), outside=world.outside_map(pose, scn.bounds))

@@ -74,7 +74,7 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
             geometry.transform(outline, *q), a[None], b[None])[0])(qpos, lo, hi))
 
     cross, octagon = gaps(cross_m()), gaps(world.footprint_m())
-    slots = jax.vmap(lambda a, b: robot.slots_for(a[None], b[None], jnp.zeros(1), 1)[0])(
+    slots = jax.vmap(lambda a, b: robot.slots_for(a[None], b[None], jnp.zeros(1), 1))(
         jnp.asarray(lo), jnp.asarray(hi))
     act = sim.Actuation(jnp.asarray(qpos), slots)
     touched_c = engines.MujocoContacts(rb, n).contacts(act)
@@ -92,10 +92,10 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
 def test_slots_take_the_nearest_solids_and_park_the_rest():
     lo = jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
     hi = lo + 0.1
-    geometry_, missed = robot.slots_for(lo, hi, jnp.array([0.3, -0.01, jnp.inf]), 2)
-    assert np.allclose(geometry_.pos[0, :2], [1.05, 1.05]) and not bool(missed)
+    geometry_ = robot.slots_for(lo, hi, jnp.array([0.3, -0.01, jnp.inf]), 2)
+    assert np.allclose(geometry_.pos[0, :2], [1.05, 1.05])
     assert np.allclose(geometry_.pos[1, :2], [0.05, 0.05])
-    geometry_, missed = robot.slots_for(lo, hi, jnp.array([-0.2, -0.01, -0.05]), 2)
-    assert bool(missed)  # three overlapping solids, two slots
-    far, _ = robot.slots_for(lo[:1], hi[:1], jnp.array([jnp.inf]), 2)
+    geometry_ = robot.slots_for(lo, hi, jnp.array([-0.2, -0.01, -0.05]), 2)
+    assert np.allclose(geometry_.pos[:, :2], [[0.05, 0.05], [2.05, 2.05]])  # most overlap
+    far = robot.slots_for(lo[:1], hi[:1], jnp.array([jnp.inf]), 2)
     assert (np.asarray(far.pos[:, :2]) >= robot.PARKED_SLOT_M).all()

@@ -137,12 +137,12 @@ DATA
 """
 
 
-def test_slots_beyond_the_two_nearest_solids_change_no_robot(three_maps, batches, tmp_path):
+def test_slots_beyond_the_nearest_solid_change_no_robot(three_maps, batches, tmp_path):
     """MuJoCo tests the robot against the solids least separated from it; with 8 slots
-    instead of the default 2, every robot of the batch and the robots wedged against a
+    instead of the default 1, every robot of the batch and the robots wedged against a
     point and a corner move exactly as before, in both engines."""
     eight = sim.SimConfig(physics=config.PhysicsConfig(contact_slots=8))
-    assert CFG.physics.contact_slots == 2
+    assert CFG.physics.contact_slots == 1
     wide = evaluate.Evaluator(three_maps, eight, n_robots=2, engine="mujoco")
     out, default = wide.run(seed_gain_sets(), SECONDS, SEED), batches["mujoco"][1]
     for name, values in default.items():

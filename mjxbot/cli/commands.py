@@ -33,6 +33,10 @@ from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK, name_flags
 from mjxbot.errors import InputError
 from mjxbot.map_specs import load_maps
 
+OVERFLOW = (f"had more than {world.NEAREST_SOLIDS} solids within the robot's reach; "
+            "the exact contact tests took the nearest of them, so a contact may have "
+            "been missed")
+
 # --- replay ---------------------------------------------------------------------------------
 
 def _start_pose(spec: str, m: maps.Map) -> np.ndarray | None:
@@ -97,8 +101,7 @@ def run_replay(args: argparse.Namespace) -> int:
                                                         result["time_in_state_s"]))
     print(f"  time in state (s)  {states}")
     if result["overflow_cycles"]:
-        warnings.warn(f"{result['overflow_cycles']} cycle(s) touched more solids than "
-                      "--contact-slots; raise it", stacklevel=1)
+        warnings.warn(f"{result['overflow_cycles']} cycle(s) {OVERFLOW}", stacklevel=1)
     if args.plot:
         title = (f"{m.name}: {controller} controller, {describe_gains(chosen.gains, controller)}, "
                  f"{args.seconds:g} s, seed {args.seed}\nrmse {_fmt(result['rmse_mm'])} mm, "
@@ -189,8 +192,7 @@ def run_eval(args: argparse.Namespace) -> int:
         sys.stderr.write(f"mjxbot eval: {line}\n")
     overflow = sum(s["overflow_cycles"] for s in summaries.values())
     if overflow:
-        warnings.warn(f"{overflow} robot-cycle(s) touched more solids than --contact-slots; "
-                      "raise it", stacklevel=1)
+        warnings.warn(f"{overflow} robot-cycle(s) {OVERFLOW}", stacklevel=1)
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": provenance.command_line(),
