@@ -81,8 +81,9 @@ def run(args: argparse.Namespace) -> int:
               "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
                            "repeats": args.repeats, "engines": engine_names,
                            "physics": dataclasses.asdict(cfg.physics)}}
+    slots = cfg.physics.contact_slots
     print(f"bench: full pipeline on {result['device']}, {args.seconds:g} s per run, best "
-          f"of {args.repeats}, {cfg.physics.contact_slots} contact slots", flush=True)
+          f"of {args.repeats}, {slots} contact slot{'s' * (slots != 1)}", flush=True)
     print(f"{'engine':>8}{'robots':>8}{'robot-cycles/s':>16}{'sim s/s':>12}"
           f"{'compile s':>11}{'KiB/robot':>11}", flush=True)
     sweep = []
