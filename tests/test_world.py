@@ -116,3 +116,22 @@ def test_a_map_too_large_for_memory_is_refused_in_one_line(tmp_path):
         world.geometry(maps.load_map(str(path)))
     assert "million cells, more than 110 million" in str(err.value)
     assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
+
+
+def test_more_solids_in_reach_than_the_exact_tests_take_is_an_overflow():
+    """The exact tests take the `NEAREST_SOLIDS` nearest solids; more than that within the
+    robot's reach is flagged (one left out could touch it), more beyond it is not."""
+    n = world.NEAREST_SOLIDS + 8
+    angle = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+
+    def crowded(ring_m):
+        centres = ring_m * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        lo = jnp.asarray(centres - 0.005, jnp.float32)
+        near = world.Surroundings(lo, lo + 0.01, jnp.ones(n, bool), jnp.zeros((1, 2)),
+                                  jnp.zeros((1, 2)), jnp.zeros(1), jnp.zeros(1, bool))
+        picked, flag = world.nearest_solids(near, jnp.zeros(3))
+        assert picked.lo.shape == (world.NEAREST_SOLIDS, 2)
+        return bool(flag)
+
+    reach = world.turning_radius_m()
+    assert crowded(0.9 * reach) and not crowded(reach + 0.1)
