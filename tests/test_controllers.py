@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from project_scripts import load_script
 from toolcheck import program_or_skip
 
 from mjxbot import aria_header, cli, config, controllers, gains
@@ -234,12 +235,7 @@ def test_robust_frees_robots_that_the_seed_leaves_wedged_on_pillars():
 
 
 def test_compare_controllers_runs_a_gains_file_on_a_controller_with_its_parameters():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "compare_controllers", ROOT / "scripts" / "compare_controllers.py")
-    compare = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(compare)
+    compare = load_script("compare_controllers")
     shipped = str(ROOT / "results" / "seed-controller.json")
     label, fixed = compare.resolve(f"fixed:{shipped}")
     assert label == f"fixed:{shipped}"

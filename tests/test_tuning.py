@@ -21,6 +21,7 @@ import numpy as np
 import optax
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
+from project_scripts import load_script
 from toolcheck import program_or_skip
 
 from mjxbot import cli, controllers, files, gains
@@ -535,13 +536,7 @@ def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
 # --- the gain sweep -----------------------------------------------------------------------
 
 def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_path):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "sweep_gains", os.path.join(os.path.dirname(__file__), "..", "scripts",
-                                    "sweep_gains.py"))
-    sweep = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(sweep)
+    sweep = load_script("sweep_gains")
     out, table = tmp_path / "best.json", tmp_path / "sweep.json"
     shipped = os.path.join(os.path.dirname(__file__), "..", "results", "seed-controller.json")
     # the seed, two candidates and the shipped gains x map2 x 3 robots: the 12-robot batch
@@ -680,13 +675,7 @@ def test_rungs_set_each_generations_episode_length(tmp_path, capsys):
 
 
 def test_a_fresh_check_is_set_against_the_verification_it_reruns(tmp_path, capsys):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "check_verification", os.path.join(os.path.dirname(__file__), "..", "scripts",
-                                           "check_verification.py"))
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("check_verification")
     results = os.path.join(os.path.dirname(__file__), "..", "results")
     shipped = os.path.join(results, "seed-controller.json")
     check = json.loads(Path(results, "mobilesim-seed-controller.json").read_text())
