@@ -8,6 +8,9 @@ which the workers and every subprocess inherit through the environment, so a pro
 compiled once per session rather than once per process; the folder is removed when the
 session ends, so every run of the suite starts cold and compiles everything it runs once.
 A cache folder set by the user is left as it is.
+
+The tests run with the XLA options of mjxbot's commands (`mjxbot.xla_options`), so that
+they check what a user runs.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import tempfile
 
 import pytest
 
+from mjxbot import xla_options
+
 CACHE_DIR = "JAX_COMPILATION_CACHE_DIR"
 # Every program is worth keeping: most of a command line's start-up is small programs.
 MIN_COMPILE_TIME = "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"
@@ -25,6 +30,7 @@ _MADE = pytest.StashKey[str]()  # the folder this process made
 
 
 def pytest_configure(config):
+    xla_options.apply(os.environ)  # before any JAX work; workers inherit it
     if os.environ.get(CACHE_DIR):  # a worker of this session, or the user's own cache
         return
     folder = tempfile.mkdtemp(prefix="mjxbot-tests-jax-cache-")

@@ -37,8 +37,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
-    from mjxbot import provenance
+    from mjxbot import provenance, xla_options
 
+    xla_options.apply(os.environ)
     provenance.set_command_line(argv)
     warnings.showwarning = _print_warning
     try:
