@@ -25,11 +25,13 @@ DEFAULT_OPTIMIZER = OPTIMIZERS[0]
 DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # Defaults by device: "cpu" finishes in minutes on two cores. The `TuneSettings` fields
 # named here (population: "grid_population" for the grid) take their defaults from here.
+# On a GPU a chunk of the final comparison (2 gain sets x 3 maps x 4096 robots) is as
+# large a batch as a generation (130 x 3 x 64): a smaller one leaves the GPU half idle.
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
             "eval_robots": 12, "grid_population": 10, "eval_time": 20.0},
     "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
-            "eval_robots": 256, "grid_population": 32, "eval_time": 600.0},
+            "eval_robots": 4096, "grid_population": 32, "eval_time": 600.0},
 }
 # What a resumed run may change: how long it runs and how it is evaluated at the end.
 RESUMABLE = ("generations", "eval_robots", "eval_seconds", "eval_target", "eval_time")
