@@ -47,8 +47,10 @@ def now() -> str:
 
 
 def stamp() -> dict[str, object]:
-    """Where and when a result was made: ``device``, ``software`` and ``created``."""
-    return {"device": device_description(), "software": software_versions(),
+    """Where and when a result was made: ``device``, ``software`` (with the XLA options
+    it ran with, `mjxbot.xla_options`) and ``created``."""
+    return {"device": device_description(),
+            "software": {**software_versions(), "XLA_FLAGS": os.environ.get("XLA_FLAGS", "")},
             "created": now()}
 
 
