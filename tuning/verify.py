@@ -84,7 +84,8 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
                 "paired by start and repeat, 95 % intervals (MobileSim: of its ratio, and "
                 "as 'rerun' where a check of as many pairs would fall; Student's t over "
                 "the never-stuck pairs, and for the means each gain set's stuck rate "
-                "drawn from its Jeffreys posterior over every map's runs) beside the "
+                "drawn from its Jeffreys posterior, in half the draws over the map's runs "
+                "and in half over every map's) beside the "
                 "final comparison's paired bootstrap (mjxbot)"
                 + (f"; {len(failed)} run(s) failed" if failed else "")),
         "created": provenance.now(),
