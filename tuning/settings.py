@@ -25,8 +25,9 @@ DEFAULT_OPTIMIZER = OPTIMIZERS[0]
 DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # Defaults by device: "cpu" finishes in minutes on two cores. The `TuneSettings` fields
 # named here (population: "grid_population" for the grid) take their defaults from here.
-# On a GPU a chunk of the final comparison (2 gain sets x 3 maps x 4096 robots) is as
-# large a batch as a generation (130 x 3 x 64): a smaller one leaves the GPU half idle.
+# On a GPU a chunk of the final comparison (2 gain sets x 4096 robots per map) is about
+# as large a batch as a generation (130 x 64 per map): at 256 robots per map a chunk ran
+# at a tenth of a generation's rate on an H200 (docs/BENCHMARKS.md).
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
             "eval_robots": 12, "grid_population": 10, "eval_time": 20.0},
