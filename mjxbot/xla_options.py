@@ -7,21 +7,14 @@ from importlib import metadata
 
 # XLA's CPU backend hands reductions and small products to the YNNPACK library ("ynn"
 # fusions). On the robot's geometry (the separations of its footprint from the 32
-# nearest boxes, reduced over 10 axes) each such call costs far more than the
-# arithmetic: without them the C engine's cycle is about 1.27x faster on a CPU, and
-# every robot's trajectory and metrics stay the same bit for bit (docs/BENCHMARKS.md).
-# The option is XLA's own and marked experimental; an XLA that does not know it aborts,
-# so it is given only to the jaxlib releases it was checked with.
+# nearest boxes, reduced over 10 axes) each such call costs far more than its
+# arithmetic: without them the C engine ran 1.16-1.52x and MJX 1.31-1.40x faster on a
+# 2-core CPU, and every robot's trajectory stayed the same bit for bit
+# (docs/BENCHMARKS.md). The option is XLA's own and marked experimental, and an XLA that
+# does not know an option in XLA_FLAGS aborts, so it is given only to the jaxlib
+# releases it was checked with.
 CPU_LIBRARY_FUSIONS_OFF = "--xla_cpu_experimental_ynn_fusion_type="
-CHECKED_JAXLIB = ((0, 10, 2), (0, 12, 0))  # [from, to)
-
-
-def _release(version: str) -> tuple[int, ...]:
-    parts = []
-    for part in version.split(".")[:3]:
-        digits = "".join(ch for ch in part if ch.isdigit()) or "0"
-        parts.append(int(digits))
-    return tuple(parts)
+CHECKED_JAXLIB = ("0.10.2",)
 
 
 def apply(environ: MutableMapping[str, str], jaxlib_version: str | None = None) -> bool:
@@ -29,16 +22,14 @@ def apply(environ: MutableMapping[str, str], jaxlib_version: str | None = None) 
     XLA_FLAGS already sets that option or the jaxlib is not one it was checked with.
     Returns whether it was added. Takes effect only before JAX's first computation."""
     flags = environ.get("XLA_FLAGS", "")
-    option = CPU_LIBRARY_FUSIONS_OFF.split("=")[0]
-    if option in flags:
+    if CPU_LIBRARY_FUSIONS_OFF.split("=")[0] in flags:
         return False
     if jaxlib_version is None:
         try:
             jaxlib_version = metadata.version("jaxlib")
         except metadata.PackageNotFoundError:
             return False
-    low, high = CHECKED_JAXLIB
-    if not low <= _release(jaxlib_version) < high:
+    if jaxlib_version not in CHECKED_JAXLIB:
         return False
     environ["XLA_FLAGS"] = f"{flags} {CPU_LIBRARY_FUSIONS_OFF}".strip()
     return True

@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+from importlib import metadata
 
 import numpy as np
 import pytest
@@ -132,18 +133,22 @@ def test_the_commands_turn_off_xla_cpu_library_fusions_unless_the_user_chose():
     env: dict[str, str] = {}
     assert xla_options.apply(env, "0.10.2") and env["XLA_FLAGS"] == off
     env = {"XLA_FLAGS": "--xla_dump_to=/tmp/hlo"}
-    assert xla_options.apply(env, "0.11.2")
+    assert xla_options.apply(env, "0.10.2")
     assert env["XLA_FLAGS"] == f"--xla_dump_to=/tmp/hlo {off}"
     own = "--xla_cpu_experimental_ynn_fusion_type=LIBRARY_FUSION_TYPE_REDUCE"
     env = {"XLA_FLAGS": own}
     assert not xla_options.apply(env, "0.10.2") and env["XLA_FLAGS"] == own
-    for unchecked in ("0.10.1", "0.12.0", "1.0.0rc1"):
+    for unchecked in ("0.10.1", "0.11.2", "1.0.0rc1"):
         env = {}
         assert not xla_options.apply(env, unchecked) and "XLA_FLAGS" not in env
 
 
 def test_the_installed_xla_knows_the_option_the_commands_give_it():
     # An XLA that does not know an option in XLA_FLAGS aborts the process.
+    installed = metadata.version("jaxlib")
+    if installed not in xla_options.CHECKED_JAXLIB:
+        pytest.skip(f"jaxlib {installed} is not given the option (checked: "
+                    f"{', '.join(xla_options.CHECKED_JAXLIB)})")
     done = subprocess.run(
         [sys.executable, "-c", "import jax.numpy as jnp; print(float(jnp.ones(3).sum()))"],
         capture_output=True, text=True, timeout=120,
