@@ -32,8 +32,10 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from mjxbot import config, controllers, engines, evaluate, robot, sim
+from mjxbot import config, controllers, sim
 from mjxbot.maps import Map
+from mjxbot.robot import mjcf
+from mjxbot.sim import engines, evaluate
 
 ROBOTS = {"cpu": "1,8,64,512,2048", "gpu": "1,64,1024,8192,32768,131072,262144"}
 VARIANT_ROBOTS = {"cpu": 512, "gpu": 32768}
@@ -91,8 +93,8 @@ def measure(maps: list[Map], n: int, cfg: sim.SimConfig, cycles: int, repeats: i
 
 
 def _contact_model() -> tuple[mujoco.MjModel, np.ndarray]:
-    rb = robot.build()
-    model = mujoco.MjModel.from_xml_string(robot.mjcf(rb.physics, contact_sensor=True))
+    rb = mjcf.build()
+    model = mujoco.MjModel.from_xml_string(mjcf.xml(rb.physics, contact_sensor=True))
     return model, rb.slot_geoms
 
 
@@ -101,9 +103,9 @@ def _scene(n: int, slots: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     qpos = np.c_[rng.uniform(0.0, 1.0, (n, 2)), rng.uniform(-np.pi, np.pi, n)]
     pos = np.concatenate([rng.uniform(0.0, 1.0, (n, slots, 2)),
-                          np.full((n, slots, 1), robot.SLOT_HALF_HEIGHT_M)], axis=2)
+                          np.full((n, slots, 1), mjcf.SLOT_HALF_HEIGHT_M)], axis=2)
     size = np.concatenate([rng.uniform(0.01, 0.3, (n, slots, 2)),
-                           np.full((n, slots, 1), robot.SLOT_HALF_HEIGHT_M)], axis=2)
+                           np.full((n, slots, 1), mjcf.SLOT_HALF_HEIGHT_M)], axis=2)
     return qpos, pos, size
 
 
@@ -144,8 +146,8 @@ def physics_batch(n: int, cycles: int) -> dict:
 
 def replay_one_robot(map_spec: str, cycles: int) -> dict:
     """One robot through `mjxbot replay`'s path, after a warm-up (compile apart)."""
-    from mjxbot import replay
-    from mjxbot.map_specs import load_maps
+    from mjxbot.sim import replay
+    from mjxbot.world import load_maps
 
     runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controllers.SEED_GAINS, 0)
     runner.run(20)

@@ -6,7 +6,7 @@ import dataclasses
 
 from mjxbot import units
 from mjxbot.errors import InputError, SettingError
-from mjxbot.peoplebot import CONTROL_PERIOD_MS
+from mjxbot.robot.peoplebot import CONTROL_PERIOD_MS
 
 CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)  # ARIA's cycle, MobileSim's update
 # The built-in controllers (`mjxbot.controllers`), named here so the command line can list

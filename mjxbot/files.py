@@ -6,6 +6,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 
 def write_atomic(path: str | Path, data: bytes) -> None:
@@ -32,8 +33,20 @@ def _umask() -> int:
     return mask
 
 
+def to_json(value: Any) -> Any:
+    """``json.dumps``'s hook for the library's result types: their ``to_json()``."""
+    if hasattr(value, "to_json"):
+        return value.to_json()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def json_text(payload: Any) -> str:
+    """``payload`` as indented JSON, result types (`mjxbot.stats.Interval`, ...) included."""
+    return json.dumps(payload, indent=2, default=to_json) + "\n"
+
+
 def write_json_atomic(path: str | Path, payload: dict) -> None:
-    write_atomic(path, (json.dumps(payload, indent=2) + "\n").encode("utf-8"))
+    write_atomic(path, json_text(payload).encode("utf-8"))
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:

@@ -48,21 +48,12 @@ def now() -> str:
 
 def stamp() -> dict[str, object]:
     """Where and when a result was made: ``device``, ``software`` (with the XLA options
-    it ran with, `mjxbot.xla_options`) and ``created``."""
+    it ran with, `mjxbot.runtime`) and ``created``."""
     return {"device": device_description(),
             "software": {**software_versions(), "XLA_FLAGS": os.environ.get("XLA_FLAGS", "")},
             "created": now()}
 
 
-_invocation: list[str] | None = None
-
-
-def set_command_line(argv: list[str]) -> None:
-    """Records the arguments ``mjxbot`` was run with (the CLI calls this first)."""
-    global _invocation
-    _invocation = list(argv)
-
-
-def command_line() -> str:
+def command_line(program: str, argv: list[str]) -> str:
     """The command that produced a result, as a user would type it."""
-    return "mjxbot " + shlex.join(sys.argv[1:] if _invocation is None else _invocation)
+    return f"{program} {shlex.join(argv)}".strip()

@@ -18,8 +18,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import bench, config, sim, sonar, world
-from mjxbot.map_specs import load_maps
+from mjxbot import bench, config, sim, world
+from mjxbot.world import load_maps, sonar
 
 
 def _best(run, repeats: int = 3) -> tuple[float, float]:

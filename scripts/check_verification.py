@@ -19,9 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from mjxbot.stats import fmt_interval
-from mjxbot.tables import label
-from tuning.verify import fmt_rerun
+from mjxbot.cli.tables import fmt_interval, fmt_rerun, label
 
 METRICS = ("settled_rmse_mm", "seed_rmse_mm", "rmse_mm", "follow_fraction")
 

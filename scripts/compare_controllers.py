@@ -20,8 +20,10 @@ import sys
 
 import numpy as np
 
-from mjxbot import config, controllers, evaluate, files, gains, provenance, sim, stats
-from mjxbot.map_specs import load_maps
+from mjxbot import config, controllers, files, gains, provenance, sim, stats
+from mjxbot.cli import tables
+from mjxbot.sim import evaluate
+from mjxbot.world import load_maps
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
            "stalled_fraction")
@@ -88,11 +90,11 @@ def print_table(maps: dict, robots: int, seconds: float) -> None:
         print(f"{name}")
         for row in rows:
             cells = "  ".join(
-                f"{LABELS[k]} {v['mean']:.3g} ({stats.fmt_interval(v['ratio']['mean'])}; "
-                f"never stuck {stats.fmt_interval(v['ratio']['moving_mean'])})"
+                f"{LABELS[k]} {v['mean']:.3g} ({tables.fmt_interval(v['ratio']['mean'])}; "
+                f"never stuck {tables.fmt_interval(v['ratio']['moving_mean'])})"
                 if v["mean"] is not None else f"{LABELS[k]} -"
                 for k, v in row["metrics"].items())
-            print(f"  {row['entry']}: stuck {stats.fmt_rate(row['stuck'])}, failed "
+            print(f"  {row['entry']}: stuck {tables.fmt_rate(row['stuck'])}, failed "
                   f"{row['failed']}; {cells}")
 
 
@@ -117,7 +119,8 @@ def main(argv=None) -> int:
     print_table(maps, args.robots, args.seconds)
     if args.json:
         files.write_json_atomic(args.json, {
-            **provenance.stamp(), "command": provenance.command_line(),
+            **provenance.stamp(), "command": provenance.command_line(
+                "python scripts/compare_controllers.py", sys.argv[1:]),
             "settings": {"maps": args.maps, "robots": args.robots, "seconds": args.seconds,
                          "seed": args.seed, "entries": args.entries},
             "maps": maps})

@@ -24,13 +24,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+from mjxbot.tuning import objective as scoring
+from mjxbot.tuning import settings as tune_settings
+from mjxbot.tuning.tune import Tuner
 
-from mjxbot import config, evaluate, files, provenance, sim
+from mjxbot import config, files, provenance, sim
+from mjxbot.cli import tables
 from mjxbot.controllers import SEED_GAINS
-from mjxbot.map_specs import load_maps
-from tuning import objective as scoring
-from tuning import settings as tune_settings
-from tuning.tune import Tuner
+from mjxbot.sim import evaluate
+from mjxbot.world import load_maps
 
 HELDOUT_SEED = 987_654
 
@@ -83,10 +85,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{int(np.asarray(per_robot['stuck'])[0].sum())}")
     for text in schedules:
         rows = [f for f in found if f["schedule"] == text]
-        ratios = [r["heldout_ratio"]["ratio"] for r in rows]
-        cells = "  ".join(f"{r['heldout_ratio']['ratio']:.2f} [{r['heldout_ratio']['low']:.2f}, "
-                          f"{r['heldout_ratio']['high']:.2f}] ({r['heldout_stuck']} stuck)"
-                          for r in rows)
+        ratios = [r["heldout_ratio"].estimate for r in rows]
+        cells = "  ".join(f"{tables.fmt_interval(r['heldout_ratio'])} "
+                          f"({r['heldout_stuck']} stuck)" for r in rows)
         print(f"{text:>18}: search {np.median([r['search_s'] for r in rows]):5.1f} s (median); "
               f"ratio mean {np.mean(ratios):.3f}, median {np.median(ratios):.3f}; {cells}")
     if args.json:

@@ -21,12 +21,14 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from mjxbot.tuning import objective
+from mjxbot.tuning.settings import DEFAULT_OBJECTIVE
 
-from mjxbot import config, evaluate, gains, sim, stats
+from mjxbot import config, gains, sim, stats
+from mjxbot.cli import tables
 from mjxbot.controllers import SEED_GAINS
-from mjxbot.map_specs import load_maps
-from tuning import objective
-from tuning.settings import DEFAULT_OBJECTIVE
+from mjxbot.sim import evaluate
+from mjxbot.world import load_maps
 
 METRICS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -65,22 +67,22 @@ def coverage(data: dict, chunk: int, every_map: list[dict]) -> dict:
                 part = {k: v[:, m] for k, v in chunk_maps.items()}
                 rows = stats.pair_summary(part, everything=chunk_maps)["ratios"][name]
                 for statistic, row in rows.items():
-                    truth = every[statistic]["ratio"]
-                    if row["low"] is None or truth is None:
+                    truth = every[statistic].estimate
+                    if row.low is None or truth is None:
                         continue
                     held, total, width = out.get((name, statistic), (0, 0, 0.0))
-                    out[name, statistic] = (held + (row["low"] <= truth <= row["high"]),
-                                            total + 1, width + stats.half_width(row))
-    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0)["ratio"]
+                    out[name, statistic] = (held + (row.low <= truth <= row.high),
+                                            total + 1, width + row.half_width())
+    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0).estimate
     held = total = 0
     width = 0.0
     for c in range(n // chunk):
         part = {k: v[:, :, c * chunk:(c + 1) * chunk] for k, v in data.items()}
         row = objective.ratio_interval(part, DEFAULT_OBJECTIVE, relative=True)
-        if row["low"] is None or truth is None:
+        if row.low is None or truth is None:
             continue
-        held, total = held + (row["low"] <= truth <= row["high"]), total + 1
-        width += stats.half_width(row)
+        held, total = held + (row.low <= truth <= row.high), total + 1
+        width += row.half_width()
     out["objective (the tune's)", "ratio"] = (held, total, width)
     return out
 
@@ -95,16 +97,18 @@ def printed_held(record: dict, data: dict, map_names: list[str], every_map: list
     for name, every in zip(map_names, every_map):
         printed = evaluation.get("maps", {}).get(name, {}).get("ratios", {})
         for metric in METRICS:
-            for statistic, row in printed.get(metric, {}).items():
-                truth = every[metric][statistic]["ratio"]
-                if row.get("low") is None or truth is None:
+            for statistic, printed_row in printed.get(metric, {}).items():
+                row = stats.Interval.from_json(printed_row)
+                truth = every[metric][statistic].estimate
+                if row.low is None or truth is None:
                     continue
                 out.append((f"{name} {metric} {statistic}", row, truth,
-                            row["low"] <= truth <= row["high"]))
-    row = (evaluation.get("objective") or {}).get("ratio")
-    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0)["ratio"]
-    if row and row.get("low") is not None and truth is not None:
-        out.append(("objective (the tune's)", row, truth, row["low"] <= truth <= row["high"]))
+                            row.low <= truth <= row.high))
+    printed_row = (evaluation.get("objective") or {}).get("ratio")
+    truth = objective.ratio_interval(data, DEFAULT_OBJECTIVE, relative=True, count=0).estimate
+    row = None if printed_row is None else stats.Interval.from_json(printed_row)
+    if row and row.low is not None and truth is not None:
+        out.append(("objective (the tune's)", row, truth, row.low <= truth <= row.high))
     return out
 
 
@@ -148,7 +152,7 @@ def main() -> None:
         print(f"the intervals {args.gains} records (its tune's final comparison) against "
               f"the ratios over all {args.robots} robots per map:")
         for where, row, truth, held in checks:
-            print(f"  {where:36} {stats.fmt_interval(row):>20}  all: {truth:.2f}"
+            print(f"  {where:36} {tables.fmt_interval(row):>20}  all: {truth:.2f}"
                   f"{'' if held else '  (outside)'}")
         print(f"  {sum(c[3] for c in checks)} of {len(checks)} hold")
 

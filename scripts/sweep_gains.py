@@ -31,11 +31,12 @@ import sys
 import time
 
 import numpy as np
+from mjxbot.tuning import objective, settings
 
-from mjxbot import config, controllers, evaluate, files, gains, provenance, sim
+from mjxbot import config, controllers, files, gains, provenance, sim
 from mjxbot.errors import InputError
-from mjxbot.map_specs import load_maps
-from tuning import objective, settings
+from mjxbot.sim import evaluate
+from mjxbot.world import load_maps
 
 ERRORS = ("rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
 
@@ -157,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     ranked = sorted(rows[1:grid_size], key=lambda r: r[key])
     against = [placement(row, ranked) for row in rows[grid_size:]]
     files.write_json_atomic(args.json, {
-        **provenance.stamp(), "command": provenance.command_line(),
+        **provenance.stamp(), "command": provenance.command_line(
+            "python scripts/sweep_gains.py", sys.argv[1:]),
         "settings": vars(args), "robots_total": n,
         "wall_s": time.perf_counter() - began, "compile_s": ev.compile_s,
         "run_s": ev.run_s, "seed_gains": rows[0], "ranked": ranked,
@@ -209,7 +211,7 @@ def write_best(path: str, best: dict, seed: dict, settings: dict,
     gains.write(path, gains.record(
         best["gains"], "seed", config.CONTROL_PERIOD_MS,
         tuning, {"maps": best["maps"], "seed_gains": seed["maps"]}, provenance.stamp(),
-        provenance.command_line(), []))
+        provenance.command_line("python scripts/sweep_gains.py", sys.argv[1:]), []))
 
 
 if __name__ == "__main__":

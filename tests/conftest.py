@@ -9,7 +9,7 @@ compiled once per session rather than once per process; the folder is removed wh
 session ends, so every run of the suite starts cold and compiles everything it runs once.
 A cache folder set by the user is left as it is.
 
-The tests run with the XLA options of mjxbot's commands (`mjxbot.xla_options`), so that
+The tests run with the XLA options of mjxbot's commands (`mjxbot.runtime`), so that
 they check what a user runs.
 """
 
@@ -21,7 +21,7 @@ import tempfile
 
 import pytest
 
-from mjxbot import xla_options
+from mjxbot import runtime
 
 CACHE_DIR = "JAX_COMPILATION_CACHE_DIR"
 # Every program is worth keeping: most of a command line's start-up is small programs.
@@ -30,7 +30,7 @@ _MADE = pytest.StashKey[str]()  # the folder this process made
 
 
 def pytest_configure(config):
-    xla_options.apply(os.environ)  # before any JAX work; workers inherit it
+    runtime.apply_xla_options(os.environ)  # before any JAX work; workers inherit it
     if os.environ.get(CACHE_DIR):  # a worker of this session, or the user's own cache
         return
     folder = tempfile.mkdtemp(prefix="mjxbot-tests-jax-cache-")

@@ -4,8 +4,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import aria
-from mjxbot.peoplebot import SONAR_TABLE
+from mjxbot.robot import aria
+from mjxbot.robot.peoplebot import SONAR_TABLE
 
 TH = jnp.asarray(SONAR_TABLE[:, 2])
 

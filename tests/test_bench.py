@@ -16,7 +16,8 @@ SHARDED = """
 import os
 os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=4"
 import json, jax, numpy as np
-from mjxbot import controllers, evaluate, maps, sim
+from mjxbot import controllers, maps, sim
+from mjxbot.sim import evaluate
 ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")], sim.SimConfig(), 3,
                         "mjx")
 out = ev.run(evaluate.gain_sets_of([controllers.SEED_GAINS]), 3.0, 4)
@@ -33,7 +34,8 @@ def test_batch_is_sharded_over_all_local_devices_with_the_same_results():
                           check=True, env={**os.environ, "JAX_PLATFORMS": "cpu"})
     sharded = json.loads(done.stdout.strip().splitlines()[-1])
     assert sharded["devices"] == 4 and sharded["used"] == 4
-    from mjxbot import controllers, evaluate, maps, sim
+    from mjxbot import controllers, maps, sim
+    from mjxbot.sim import evaluate
 
     ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")],
                             sim.SimConfig(), 3, "mjx")

@@ -10,7 +10,7 @@ from importlib import metadata
 import numpy as np
 import pytest
 
-from mjxbot import cli, xla_options
+from mjxbot import cli, runtime
 
 
 def mjxbot(*args, cwd=None, env=None):
@@ -129,29 +129,29 @@ def test_float64_jax_is_refused_in_one_line():
 
 
 def test_the_commands_turn_off_xla_cpu_library_fusions_unless_the_user_chose():
-    off = xla_options.CPU_LIBRARY_FUSIONS_OFF
+    off = runtime.CPU_LIBRARY_FUSIONS_OFF
     env: dict[str, str] = {}
-    assert xla_options.apply(env, "0.10.2") and env["XLA_FLAGS"] == off
+    assert runtime.apply_xla_options(env, "0.10.2") and env["XLA_FLAGS"] == off
     env = {"XLA_FLAGS": "--xla_dump_to=/tmp/hlo"}
-    assert xla_options.apply(env, "0.10.2")
+    assert runtime.apply_xla_options(env, "0.10.2")
     assert env["XLA_FLAGS"] == f"--xla_dump_to=/tmp/hlo {off}"
     own = "--xla_cpu_experimental_ynn_fusion_type=LIBRARY_FUSION_TYPE_REDUCE"
     env = {"XLA_FLAGS": own}
-    assert not xla_options.apply(env, "0.10.2") and env["XLA_FLAGS"] == own
+    assert not runtime.apply_xla_options(env, "0.10.2") and env["XLA_FLAGS"] == own
     for unchecked in ("0.10.1", "0.11.2", "1.0.0rc1"):
         env = {}
-        assert not xla_options.apply(env, unchecked) and "XLA_FLAGS" not in env
+        assert not runtime.apply_xla_options(env, unchecked) and "XLA_FLAGS" not in env
 
 
 def test_the_installed_xla_knows_the_option_the_commands_give_it():
     # An XLA that does not know an option in XLA_FLAGS aborts the process.
     installed = metadata.version("jaxlib")
-    if installed not in xla_options.CHECKED_JAXLIB:
+    if installed not in runtime.CHECKED_JAXLIB:
         pytest.skip(f"jaxlib {installed} is not given the option (checked: "
-                    f"{', '.join(xla_options.CHECKED_JAXLIB)})")
+                    f"{', '.join(runtime.CHECKED_JAXLIB)})")
     done = subprocess.run(
         [sys.executable, "-c", "import jax.numpy as jnp; print(float(jnp.ones(3).sum()))"],
         capture_output=True, text=True, timeout=120,
-        env={**os.environ, "XLA_FLAGS": xla_options.CPU_LIBRARY_FUSIONS_OFF})
+        env={**os.environ, "XLA_FLAGS": runtime.CPU_LIBRARY_FUSIONS_OFF})
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "3.0"

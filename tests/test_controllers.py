@@ -14,7 +14,7 @@ import pytest
 from project_scripts import load_script
 from toolcheck import program_or_skip
 
-from mjxbot import aria_header, cli, config, controllers, gains
+from mjxbot import cli, config, controllers, gains
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     OBSTACLE_INFRONT,
@@ -24,13 +24,14 @@ from mjxbot.controllers import (
     Observation,
 )
 from mjxbot.errors import InputError
+from mjxbot.export import aria_header
 
 ROOT = Path(__file__).parent.parent
 EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
 
 
 def test_builtin_controllers_are_named_once():
-    from mjxbot import plots
+    from mjxbot.cli import plots
 
     assert tuple(controllers.BUILTIN) == config.CONTROLLER_NAMES
     assert len(plots.STATE_COLOURS) == len(controllers.STATE_NAMES)  # every state drawn
@@ -219,7 +220,8 @@ def test_a_robust_gains_file_missing_a_parameter_names_it(tmp_path):
 def test_robust_frees_robots_that_the_seed_leaves_wedged_on_pillars():
     """A room with single-cell pillars that the sonar rays slip past: robots driving into
     one stall. The seed keeps driving into it; the robust controller backs off."""
-    from mjxbot import evaluate, maps, sim
+    from mjxbot import maps, sim
+    from mjxbot.sim import evaluate
 
     room = maps.load_map(str(ROOT / "tests" / "data" / "pillars.mjxmap"))
     out = {}

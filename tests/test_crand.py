@@ -6,7 +6,7 @@ import ctypes.util
 import numpy as np
 import pytest
 
-from mjxbot import crand
+from mjxbot.controllers import crand
 
 LIBC = ctypes.CDLL(ctypes.util.find_library("c"))
 

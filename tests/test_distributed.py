@@ -9,7 +9,7 @@ import sys
 import jax
 import pytest
 
-from mjxbot import evaluate
+from mjxbot import runtime
 from mjxbot.errors import InputError
 
 EVAL = ["eval", "--maps", "map1,map2", "--robots", "3", "--seconds", "2", "--seed", "4"]
@@ -50,9 +50,9 @@ def test_two_processes_split_the_batch_and_both_get_the_single_process_results(t
 
 def test_a_half_named_cluster_is_refused():
     with pytest.raises(InputError, match="MJXBOT_PROCESS_ID"):
-        evaluate.start_distributed({"MJXBOT_COORDINATOR": "h:1", "MJXBOT_NUM_PROCESSES": "2"})
+        runtime.start_distributed({"MJXBOT_COORDINATOR": "h:1", "MJXBOT_NUM_PROCESSES": "2"})
     with pytest.raises(InputError, match=r"outside 0\.\.1"):
-        evaluate.start_distributed({"MJXBOT_COORDINATOR": "h:1", "MJXBOT_NUM_PROCESSES": "2",
+        runtime.start_distributed({"MJXBOT_COORDINATOR": "h:1", "MJXBOT_NUM_PROCESSES": "2",
                                     "MJXBOT_PROCESS_ID": "2"})
-    evaluate.start_distributed({})  # no cluster named: nothing to join
+    runtime.start_distributed({})  # no cluster named: nothing to join
     assert jax.process_count() == 1

@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 from office_map import office_map_text
 
-from mjxbot import controllers, evaluate, maps, raster, replay, sim, units, world
+from mjxbot import controllers, maps, sim, units, world
+from mjxbot.maps import raster
+from mjxbot.sim import evaluate, replay
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 CFG = sim.SimConfig()
@@ -29,7 +31,7 @@ def office(tmp_path_factory) -> maps.Map:
 
 def test_a_50_m_office_with_60000_points_builds_what_a_cycle_reads_small(office):
     assert len(office.points_mm) == 60_000 and len(office.walls_mm) >= 500
-    g = world.geometry(office)
+    g = world.map_geometry(office)
     info = world.summary(office, g)
     assert 50.0 <= info["size_m"][0] < 50.1
     assert info["overfull_cells"] == 0
@@ -58,7 +60,7 @@ def test_a_100_m_map_with_100000_points_loads(tmp_path):
     path = tmp_path / "big.map"
     path.write_text(text)
     m = maps.load_map(str(path))
-    g = world.geometry(m)
+    g = world.map_geometry(m)
     info = world.summary(m, g)
     assert info["points"] == 100_000 and info["grid_cells"][0] > 5000
     np.testing.assert_array_equal(m.points_mm, points)
@@ -110,7 +112,7 @@ def test_the_real_aria_maps_at_hand_load_and_drive(source, tmp_path):
         assert paths, "AriaCoda's source has maps/"
     for path in paths:
         m = maps.load_map(str(path))
-        g = world.geometry(m)
+        g = world.map_geometry(m)
         assert g.overfull_cells == 0 and len(g.free_mm) > 100, path
         result, _ = replay.Replay(CFG, m, controllers.SEED_GAINS, 0).run(100)
         assert result["overflow_cycles"] == 0 and result["failure"] == 0, path

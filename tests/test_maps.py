@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjxbot import maps, maps_aria, maps_mjx, world
+from mjxbot import maps, world
 from mjxbot.errors import InputError
+from mjxbot.maps import ariamap, mjxmap
 
 DATA = Path(__file__).parent / "data" / "maps"
 
@@ -47,7 +48,7 @@ def edit(text: str, line: int, new: str | None) -> str:
 def load(path: Path | str) -> maps.Map:
     """A map as the commands load it: parsed, then its world built and its starts checked."""
     m = maps.load_map(str(path))
-    world.geometry(m)
+    world.map_geometry(m)
     return m
 
 
@@ -78,7 +79,7 @@ def test_builtin_maps_load(name):
     assert len(m.wall_lines) == len(m.walls_mm) and all(m.wall_lines)
     assert len(m.start_lines) == len(m.starts) and all(m.start_lines)
     assert m.points_mm.shape == (0, 2)
-    assert len(world.geometry(m).free_mm) > 100
+    assert len(world.map_geometry(m).free_mm) > 100
     assert re.search(r"\b10 m x 8 m\b", m.description), m.description
     assert m.notes == ()
 
@@ -98,7 +99,7 @@ def test_fixture_room_comments_blank_lines_several_starts():
     assert m.wall_lines == (12, 13, 14, 15, 17, 18, 19, 20)
     assert m.bounds_mm == (0.0, 0.0, 5000.0, 4000.0)
     # free space all around the block, none inside it
-    free = world.geometry(m).free_mm
+    free = world.map_geometry(m).free_mm
     assert len(free) > 100
     inside = (free[:, 0] > 2000) & (free[:, 0] < 3000) & (free[:, 1] > 1500) & (
         free[:, 1] < 2500)
@@ -233,7 +234,7 @@ wall: 0 500 0 0
 
 
 def test_too_many_records(tmp_path, monkeypatch):
-    monkeypatch.setattr(maps_mjx, "MAX_RECORDS", 5)
+    monkeypatch.setattr(mjxmap, "MAX_RECORDS", 5)
     text = ROOM + "point: 1000 1000\npoint: 1200 1000\n"
     expect_error(write(tmp_path, text), 11, "too many walls and points", "at most 5")
 
@@ -448,7 +449,7 @@ def test_aria_errors(tmp_path, text, line, words):
 
 
 def test_aria_too_many_records(tmp_path, monkeypatch):
-    monkeypatch.setattr(maps_aria, "MAX_RECORDS", 8)
+    monkeypatch.setattr(ariamap, "MAX_RECORDS", 8)
     expect_error(DATA / "lab.map", 23, "too many lines and points", "at most 8")
 
 
@@ -461,13 +462,13 @@ def test_aria_large_scans_load_each_record_once(tmp_path, monkeypatch):
     points = "\n".join(f"{x} 0\n{x} 90000\n0 {x}\n90000 {x}" for x in xs)
     text = head + walls + "DATA\n" + points + "\n"
     read = []
-    real = maps_aria.numbers
+    real = ariamap.numbers
 
     def counted(fields, *args):
         read.append(len(fields))
         return real(fields, *args)
 
-    monkeypatch.setattr(maps_aria, "numbers", counted)
+    monkeypatch.setattr(ariamap, "numbers", counted)
     m = maps.load_map(str(write(tmp_path, text, "scan.map")))
     assert read == [3] + [4] * 4 + [2] * (4 * len(xs))  # the cairn, the lines, the points
     np.testing.assert_array_equal(m.walls_mm, [[0, 0, 90000, 0], [90000, 0, 90000, 90000],
@@ -546,7 +547,7 @@ def _check_loaded(m: maps.Map, path: Path) -> None:
     assert np.abs(m.walls_mm).max(initial=0) <= maps.MAX_COORD_MM
     assert len(m.wall_lines) == len(m.walls_mm)
     assert len(m.start_lines) == len(m.starts)
-    assert len(world.geometry(m).free_mm) > 0
+    assert len(world.map_geometry(m).free_mm) > 0
     assert maps.NAME_PATTERN.fullmatch(m.name)
     assert m.source == str(path)
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mjxbot import controllers, metrics
+from mjxbot.metrics import registry
 
 SETPOINT = 500.0
 
@@ -152,7 +153,7 @@ def test_a_robot_that_leaves_the_map_is_counted_and_goes_on(update):
 
 def test_summaries_leave_out_failed_robots_and_count_them():
     per_robot = {name: np.array([10.0, 20.0, np.nan, 1000.0]) for name in
-                 metrics.METRIC_NAMES}
+                 registry.SUMMARIZED}
     per_robot["failure"] = np.array([0, 0, 0, 2])
     per_robot["time_in_state_s"] = np.ones((4, len(controllers.STATE_NAMES)))
     per_robot["overflow_cycles"] = np.zeros(4, int)

@@ -27,10 +27,12 @@ import numpy as np
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
 
-from mjxbot import controllers, evaluate, gains, maps, sim, tables
+from mjxbot import controllers, gains, maps, sim
+from mjxbot.cli import tables
 from mjxbot.cli.flags import name_flags
 from mjxbot.errors import InputError, SettingError
 from mjxbot.mobilesim import compare, probe, runlog, session, tools
+from mjxbot.sim import evaluate
 
 DATA = Path(__file__).parent / "data" / "mobilesim"
 SHORT_LOG = DATA / "map1-seed-30s.log"
@@ -331,15 +333,15 @@ def test_paired_ratios_of_chosen_over_baseline_runs_and_robots():
     out = session.paired_ratios(plan, runs, baseline, chosen, robots)["map1"]
     assert out["runs"] == 5 and out["robots"] == 64
     never_stuck = out["mobilesim"]["ratios"]["rmse_mm"]["moving_mean"]
-    assert never_stuck["n"] == 5 and never_stuck["low"] < 0.5 < never_stuck["high"]
-    assert never_stuck["high"] - never_stuck["low"] < 0.05
+    assert never_stuck.n == 5 and never_stuck.low < 0.5 < never_stuck.high
+    assert never_stuck.high - never_stuck.low < 0.05
     # No run got stuck, yet five runs leave a stuck one possible: the means' interval is
     # wider, a stuck run's values taken from mjxbot's worst robot (none got stuck).
     ms = out["mobilesim"]["ratios"]["rmse_mm"]["mean"]
-    assert ms["n"] == 5 and ms["low"] < never_stuck["low"] and ms["high"] > never_stuck["high"]
-    assert out["mobilesim"]["chosen"]["stuck_rate"]["n"] == 5
+    assert ms.n == 5 and ms.low < never_stuck.low and ms.high > never_stuck.high
+    assert out["mobilesim"]["chosen"]["stuck_rate"].n == 5
     mj = out["mjxbot"]["ratios"]["rmse_mm"]["mean"]
-    assert mj["low"] < mj["ratio"] < mj["high"]
+    assert mj.low < mj.estimate < mj.high
     text = tables.paired_ratio_table({"map1": out}, "g.json", "seed")
     assert "map1 MobileSim (5 pairs)" in text and "map1 mjxbot (64 robots)" in text
 

@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import motion
+from mjxbot.robot import motion
 
 LIMITS = motion.MotionLimits()
 DT = 0.1

@@ -6,7 +6,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import raster, sonar
+from mjxbot.maps import raster
+from mjxbot.world import sonar
 
 HALF = 20.48  # Stage's grid for a 10 m room: 20 mm x 2^11 across
 

@@ -7,13 +7,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxbot import engines, geometry, robot, sim, units, world
-from mjxbot import peoplebot as pb
+from mjxbot import sim, units
+from mjxbot.robot import mjcf
+from mjxbot.robot import peoplebot as pb
+from mjxbot.sim import engines
+from mjxbot.world import planar
 
 
 @pytest.fixture(scope="module")
 def rb():
-    return robot.build()
+    return mjcf.build()
 
 
 def test_model_carries_the_sonar_table(rb):
@@ -70,11 +73,11 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
 
     def gaps(outline):
         outline = jnp.asarray(outline, jnp.float32)
-        return np.asarray(jax.vmap(lambda q, a, b: geometry.footprint_box_gaps(
-            geometry.transform(outline, *q), a[None], b[None])[0])(qpos, lo, hi))
+        return np.asarray(jax.vmap(lambda q, a, b: planar.footprint_box_gaps(
+            planar.transform(outline, *q), a[None], b[None])[0])(qpos, lo, hi))
 
-    cross, octagon = gaps(cross_m()), gaps(world.footprint_m())
-    slots = jax.vmap(lambda a, b: robot.slots_for(a[None], b[None], jnp.zeros(1), 1))(
+    cross, octagon = gaps(cross_m()), gaps(pb.footprint_m())
+    slots = jax.vmap(lambda a, b: mjcf.slots_for(a[None], b[None], jnp.zeros(1), 1))(
         jnp.asarray(lo), jnp.asarray(hi))
     act = sim.Actuation(jnp.asarray(qpos), slots)
     touched_c = engines.MujocoContacts(rb, n).contacts(act)
@@ -92,10 +95,10 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
 def test_slots_take_the_nearest_solids_and_park_the_rest():
     lo = jnp.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
     hi = lo + 0.1
-    geometry_ = robot.slots_for(lo, hi, jnp.array([0.3, -0.01, jnp.inf]), 2)
+    geometry_ = mjcf.slots_for(lo, hi, jnp.array([0.3, -0.01, jnp.inf]), 2)
     assert np.allclose(geometry_.pos[0, :2], [1.05, 1.05])
     assert np.allclose(geometry_.pos[1, :2], [0.05, 0.05])
-    geometry_ = robot.slots_for(lo, hi, jnp.array([-0.2, -0.01, -0.05]), 2)
+    geometry_ = mjcf.slots_for(lo, hi, jnp.array([-0.2, -0.01, -0.05]), 2)
     assert np.allclose(geometry_.pos[:, :2], [[0.05, 0.05], [2.05, 2.05]])  # most overlap
-    far = robot.slots_for(lo[:1], hi[:1], jnp.array([jnp.inf]), 2)
-    assert (np.asarray(far.pos[:, :2]) >= robot.PARKED_SLOT_M).all()
+    far = mjcf.slots_for(lo[:1], hi[:1], jnp.array([jnp.inf]), 2)
+    assert (np.asarray(far.pos[:, :2]) >= mjcf.PARKED_SLOT_M).all()

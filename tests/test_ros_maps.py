@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 import yaml
 
-from mjxbot import cli, controllers, evaluate, gains, maps, maps_ros, raster, sim, world
+from mjxbot import cli, controllers, gains, maps, sim, world
 from mjxbot.errors import InputError
+from mjxbot.maps import raster
+from mjxbot.sim import evaluate
 
 FREE, OCC, UNKNOWN = 254, 0, 205
 
@@ -56,7 +58,7 @@ def room(tmp_path) -> Path:
 
 
 def occupied_cells(m: maps.Map) -> set[tuple[int, int]]:
-    g = world.geometry(m).grid
+    g = world.map_geometry(m).grid
     return {tuple(c) for c in (np.argwhere(g.occupied) + np.array(g.origin)).tolist()}
 
 
@@ -117,7 +119,7 @@ def test_a_map_saver_map_loads_with_a_start_near_its_centre(room):
     # The image's centre: x = -1 + 110 * 0.05 / 2, y = -2 + 90 * 0.05 / 2 (m).
     assert np.hypot(x - 1750, y - 250) < 300 and th == 0
     assert world.start_clearance_mm(m, x, y, th) > 0
-    g = world.geometry(m)
+    g = world.map_geometry(m)
     # Free space reaches the whole room (4.8 m x 3.8 m inside its walls).
     assert np.ptp(g.free_mm[:, 0]) > 3500 and np.ptp(g.free_mm[:, 1]) > 2500
     # The pillar (one 50 mm cell at column 82, row 60) covers 3 x 3 cells of 20 mm; the
@@ -163,11 +165,8 @@ def test_image_kinds_and_modes_read_alike(tmp_path, room):
 
 def test_unknown_cells_can_be_made_free(room):
     walls = maps.load_map(room)
-    try:
-        maps_ros.set_unknown("free")
-        free = maps.load_map(room)
-    finally:
-        maps_ros.set_unknown("wall")
+    free = maps.load_map(room, maps.LoadOptions(ros_unknown="free"))
+    assert maps.load_map(room).points_mm.shape == walls.points_mm.shape  # nothing stays set
     # Free unknown cells: the room's outer faces become surfaces too, and the image's
     # edge is the wall that keeps robots in.
     assert len(free.points_mm) > len(walls.points_mm)
@@ -237,11 +236,10 @@ def test_maps_check_describes_a_ros_map_and_the_flag_frees_unknown(room, capsys)
     assert cli.main(["maps", "--check", str(room)]) == 0
     walls = capsys.readouterr().out
     assert "room (" in walls and "Imported from the ROS map room.yaml" in walls
-    try:
-        assert cli.main(["maps", "--check", str(room), "--ros-unknown", "free"]) == 0
-    finally:
-        maps_ros.set_unknown("wall")
+    assert cli.main(["maps", "--check", str(room), "--ros-unknown", "free"]) == 0
     assert "unknown cell(s) are free" in capsys.readouterr().out
+    assert cli.main(["maps", "--check", str(room)]) == 0  # the flag was this call's only
+    assert "unknown cell(s) are walls" in capsys.readouterr().out
 
 
 def test_a_ros_map_exports_as_an_aria_map_with_the_same_cells(room, tmp_path):
@@ -267,7 +265,7 @@ def test_any_map_exports_as_a_map_server_pair_and_reads_back(tmp_path):
     back = maps.load_map(out)
     original = occupied_cells(m)
     again = occupied_cells(back)
-    grid = world.geometry(m).grid
+    grid = world.map_geometry(m).grid
     # Every cell read back was occupied, apart from the image's edge (a wall around the
     # image), and every occupied cell beside free space is there (only cells inside walls,
     # which nothing meets, may be left out).
@@ -323,7 +321,7 @@ def test_a_4000_by_4000_map_at_5_cm_loads_like_a_large_aria_map(tmp_path):
     write_pgm(tmp_path / "big.pgm", big_office())
     path = write_yaml(tmp_path / "big.yaml", "big.pgm", origin=[-100.0, -100.0, 0.0])
     m = maps.load_map(path)
-    g = world.geometry(m)
+    g = world.map_geometry(m)
     info = world.summary(m, g)
     assert 129 < info["size_m"][0] < 131
     assert info["bytes"] < 128 * 2**20 and info["overfull_cells"] == 0
@@ -351,7 +349,7 @@ def test_ros2_params_carry_every_tuned_parameter(tmp_path):
     assert params["controller"] == "seed" and "i_max" not in params
     assert all(isinstance(v, float) for k, v in params.items() if k != "controller")
     assert "#   p: " in text  # units, per parameter
-    from mjxbot import ros2_params
+    from mjxbot.export import ros2_params
 
     with pytest.raises(InputError, match="not a ROS 2 node name"):
         ros2_params.ros2_params_text(gains.load(path), "9bad name", "g.json")
@@ -359,7 +357,7 @@ def test_ros2_params_carry_every_tuned_parameter(tmp_path):
 
 def test_ros2_params_follow_the_controller_whatever_its_parameters():
     """Another controller's own parameters come along under their names."""
-    from mjxbot import ros2_params
+    from mjxbot.export import ros2_params
 
     for name in controllers.names():
         chosen = gains.resolve("defaults", name)

@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 from toolcheck import program_or_skip
 
-from mjxbot import aria, controllers, crand
+from mjxbot import controllers
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
@@ -35,10 +35,12 @@ from mjxbot.controllers import (
     STATE_NAMES,
     TURN_RANDOMLY,
     WANDER,
+    crand,
 )
 from mjxbot.controllers.base import Draws, random_between
 from mjxbot.controllers.seed import SEED
-from mjxbot.peoplebot import SONAR_TABLE
+from mjxbot.robot import aria
+from mjxbot.robot.peoplebot import SONAR_TABLE
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
 SEED_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"

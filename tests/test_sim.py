@@ -13,7 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import cli, config, controllers, evaluate, maps, metrics, replay, sim, world
+from mjxbot import cli, config, controllers, maps, metrics, sim, world
+from mjxbot.sim import evaluate, replay
 
 CFG = sim.SimConfig()
 SEED = 7
@@ -306,7 +307,7 @@ def test_a_robot_that_drives_out_of_the_map_is_counted_not_failed(tmp_path):
     result, trace = runner.run(100)
     assert result["left_map"] and result["failure"] == 0
     assert 1.0 < result["left_map_time_s"] < 10.0
-    assert trace.pose[:, 0].max() > 3.0 + metrics.LEFT_MAP_MARGIN_M
+    assert trace.pose[:, 0].max() > 3.0 + world.LEFT_MAP_MARGIN_M
     # 2 m above the room, beyond its grid, facing down onto its top wall: an echo from it
     above = np.array([1.5, 3.0 + 2.0, -np.pi / 2], np.float32)
     _, looking = replay.Replay(CFG, m, controllers.SEED_GAINS, 0, above).run(1)

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 from office_map import office_map_text
 
-from mjxbot import maps, rooms, sonar, world
+from mjxbot import maps, world
+from mjxbot.maps import rooms
+from mjxbot.world import sonar
 
 ROBOTS, RAYS = 512, 24  # rays per map set: 12,288
 

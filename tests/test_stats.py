@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from mjxbot import stats
+from mjxbot.cli import tables
 
 
 def _pairs(rng, n, ratio):
@@ -23,7 +24,7 @@ def test_the_paired_interval_covers_a_known_ratio_about_95_percent_of_the_time()
     for _ in range(draws):
         a, b = _pairs(rng, 64, 0.5)
         r = stats.paired_ratio(a, b, count=400)
-        hits += r["low"] <= 0.5 <= r["high"]
+        hits += r.low <= 0.5 <= r.high
     assert 0.88 <= hits / draws <= 0.99
 
 
@@ -32,17 +33,17 @@ def test_pairing_narrows_the_interval_and_resampling_is_seeded():
     a, b = _pairs(rng, 64, 0.5)
     paired = stats.paired_ratio(a, b)
     unpaired = stats.paired_ratio(a, rng.permutation(b))  # the pairs broken
-    assert paired["high"] - paired["low"] < 0.5 * (unpaired["high"] - unpaired["low"])
+    assert paired.high - paired.low < 0.5 * (unpaired.high - unpaired.low)
     assert stats.paired_ratio(a, b) == paired
-    assert paired["ratio"] == pytest.approx(b.mean() / a.mean())
+    assert paired.estimate == pytest.approx(b.mean() / a.mean())
 
 
 def test_missing_values_are_left_out_of_their_side_only():
     a = np.array([10.0, 20.0, np.nan, 30.0])
     b = np.array([5.0, np.nan, 8.0, 15.0])
     r = stats.paired_ratio(a, b)
-    assert r["ratio"] == pytest.approx(np.mean([5, 8, 15]) / np.mean([10, 20, 30]))
-    assert stats.paired_ratio([], [])["ratio"] is None
+    assert r.estimate == pytest.approx(np.mean([5, 8, 15]) / np.mean([10, 20, 30]))
+    assert stats.paired_ratio([], []).estimate is None
 
 
 def test_the_t_interval_covers_a_known_ratio_with_three_pairs():
@@ -52,16 +53,15 @@ def test_the_t_interval_covers_a_known_ratio_with_three_pairs():
         a = rng.normal(40.0, 6.0, 3)
         b = 0.3 * a + rng.normal(0.0, 2.0, 3)
         r = stats.paired_ratio_t(a, b)
-        hits += r["low"] <= 0.3 <= r["high"]
+        hits += r.low <= 0.3 <= r.high
     assert 0.9 <= hits / 400 <= 0.995
-    assert stats.paired_ratio_t([4.0], [2.0]) == {"ratio": 0.5, "low": None, "high": None,
-                                                   "n": 1}
+    assert stats.paired_ratio_t([4.0], [2.0]) == stats.Interval(0.5, None, None, 1)
     # Rare events (no stall in any run of one side; one stall, in the same run, on both):
     # a ratio, but no interval claiming certainty.
-    assert stats.paired_ratio_t([1.0, 0.0, 2.0], [0.0, 0.0, 0.0])["low"] is None
+    assert stats.paired_ratio_t([1.0, 0.0, 2.0], [0.0, 0.0, 0.0]).low is None
     one = stats.paired_ratio_t([0.0, 0.0, 3.0], [0.0, 0.0, 3.0])
-    assert one["ratio"] == 1.0 and one["low"] is None
-    assert stats.paired_ratio_t([2.0, 2.0], [1.0, 1.0])["low"] == 0.5  # constant: exact
+    assert one.estimate == 1.0 and one.low is None
+    assert stats.paired_ratio_t([2.0, 2.0], [1.0, 1.0]).low == 0.5  # constant: exact
 
 
 def test_the_rerun_interval_holds_a_second_checks_ratio():
@@ -76,9 +76,9 @@ def test_the_rerun_interval_holds_a_second_checks_ratio():
         b = 0.4 * a + rng.normal(0.0, 4.0, (2, 6))
         first = stats.paired_ratio_t(a[0], b[0])
         second = b[1].mean() / a[1].mean()
-        held_ci += first["low"] <= second <= first["high"]
-        held_rerun += first["rerun"]["low"] <= second <= first["rerun"]["high"]
-        assert first["rerun"]["pairs"] == 6
+        held_ci += first.low <= second <= first.high
+        held_rerun += first.rerun.low <= second <= first.rerun.high
+        assert first.rerun.pairs == 6
     assert held_ci / trials < 0.9
     assert 0.91 <= held_rerun / trials <= 0.99
 
@@ -106,10 +106,10 @@ def test_the_stuck_aware_rerun_interval_holds_a_second_check_that_saw_stuck_runs
         first = stats.stuck_aware_ratio_t(a[0], b[0], sa[0], sb[0], wedged,
                                           (sa.ravel(), sb.ravel()), count=4000)
         second = b2[0].mean() / a2[0].mean()
-        held += first["rerun"]["low"] <= second <= first["rerun"]["high"]
-        t = stats.paired_ratio_t(a[0], b[0])["rerun"]
-        held_t += t["low"] <= second <= t["high"]
-        assert first["low"] <= first["ratio"] <= first["high"]
+        held += first.rerun.low <= second <= first.rerun.high
+        t = stats.paired_ratio_t(a[0], b[0]).rerun
+        held_t += t.low <= second <= t.high
+        assert first.low <= first.estimate <= first.high
     assert held / trials >= 0.9 and held_t / trials < 0.88
 
 
@@ -124,14 +124,13 @@ def test_the_stuck_aware_t_interval_widens_the_t_interval_by_the_chance_of_a_wed
                                      (np.zeros(100_000, bool), np.zeros(100_000, bool)))
     unsure = stats.stuck_aware_ratio_t(a, b, never, never, 400.0)
     for wider, narrower in ((rare, t), (unsure, rare)):
-        for key in ("", "rerun"):
-            w, n = (wider[key], narrower[key]) if key else (wider, narrower)
-            assert w["low"] <= n["low"] and w["high"] >= n["high"]
-    assert unsure["rerun"]["low"] < 0.5 * t["rerun"]["low"]
-    assert unsure["rerun"]["high"] > 2.0 * t["rerun"]["high"]
+        for w, n in ((wider, narrower), (wider.rerun, narrower.rerun)):
+            assert w.low <= n.low and w.high >= n.high
+    assert unsure.rerun.low < 0.5 * t.rerun.low
+    assert unsure.rerun.high > 2.0 * t.rerun.high
     # Fewer than two never-stuck pairs: a ratio, no interval.
     stuck = np.array([True, True, True, True, True, False])
-    assert stats.stuck_aware_ratio_t(a, b, stuck, never, 400.0)["low"] is None
+    assert stats.stuck_aware_ratio_t(a, b, stuck, never, 400.0).low is None
 
 
 def test_a_stuck_runs_stand_in_is_the_worst_value_where_none_was_seen():
@@ -152,7 +151,7 @@ def test_wilson_interval_on_known_counts():
     assert (low, high) == pytest.approx((0.00573, 0.0728), abs=1e-4)  # by hand
     assert stats.wilson(0, 0) is None
     rate = stats.stuck_rate(np.array([True, False, False, False]))
-    assert rate["k"] == 1 and rate["n"] == 4 and rate["rate"] == 0.25
+    assert rate.k == 1 and rate.n == 4 and rate.rate == 0.25
 
 
 def test_wilson_covers_a_known_rate():
@@ -182,11 +181,11 @@ def test_the_expanded_percentile_interval_holds_for_a_sample_of_eight():
         idx = stats.resamples(8, 1000)
         low, high = stats.percentile_interval(b[idx].mean(1) / a[idx].mean(1))
         plain += low <= 0.5 <= high
-        expanded += r["low"] <= 0.5 <= r["high"]
+        expanded += r.low <= 0.5 <= r.high
     assert plain / draws < 0.88  # 0.845 with these draws
     assert 0.9 <= expanded / draws <= 0.99 and expanded - plain >= 0.05 * draws  # 0.915
-    half = stats.half_width(r)
-    assert half == pytest.approx((r["high"] - r["low"]) / 2 / r["ratio"])
+    half = r.half_width()
+    assert half == pytest.approx((r.high - r.low) / 2 / r.estimate)
 
 
 def test_a_widened_interval_of_rare_counts_stays_non_negative():
@@ -196,9 +195,9 @@ def test_a_widened_interval_of_rare_counts_stays_non_negative():
     b = np.array([0.0, 1, 0, 1, 0, 0, 1, 0])
     none = np.zeros(8, bool)
     r = stats.stuck_aware_ratio(a, b, none, none, 1.0)
-    assert r["ratio"] == 3.0 and 0.0 <= r["low"] < 3.0 < r["high"]
+    assert r.estimate == 3.0 and 0.0 <= r.low < 3.0 < r.high
     widened = stats.mean_interval(b, none)
-    assert 0.0 <= widened["low"] < widened["mean"] < widened["high"]
+    assert 0.0 <= widened.low < widened.estimate < widened.high
 
 
 def test_robust_companions():
@@ -208,9 +207,9 @@ def test_robust_companions():
     assert out["median"] == pytest.approx(11.5)
     assert out["moving_mean"] == pytest.approx(11.0) and out["moving_n"] == 3
     row = stats.ratio_row(values, values / 2, stuck, stuck)
-    assert row["mean"]["ratio"] == pytest.approx(0.5)
-    assert row["moving_mean"]["ratio"] == pytest.approx(0.5)
-    assert stats.fmt_interval(row["mean"]).startswith("0.50 [")
+    assert row["mean"].estimate == pytest.approx(0.5)
+    assert row["moving_mean"].estimate == pytest.approx(0.5)
+    assert tables.fmt_interval(row["mean"]).startswith("0.50 [")
 
 
 def _wedging(rng, n, rate):
@@ -231,9 +230,9 @@ def test_the_stuck_aware_interval_holds_where_a_small_sample_misses_the_stuck_ro
         p = stats.paired_ratio(values[0], values[1], count=500)
         a = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0,
                                     count=500)
-        plain += p["low"] <= truth <= p["high"]
-        aware += a["low"] <= truth <= a["high"]
-        assert a["ratio"] == pytest.approx(p["ratio"])  # the same point estimate
+        plain += p.low <= truth <= p.high
+        aware += a.low <= truth <= a.high
+        assert a.estimate == pytest.approx(p.estimate)  # the same point estimate
     assert plain / draws < 0.8  # most samples of 8 hold no stuck robot
     assert aware / draws >= 0.9
 
@@ -242,13 +241,13 @@ def test_the_stuck_aware_interval_is_no_wider_than_needed_where_stuck_robots_are
     values, stuck = _wedging(np.random.default_rng(6), 4000, 0.02)
     p = stats.paired_ratio(values[0], values[1])
     a = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0)
-    assert stats.half_width(a) < 1.3 * stats.half_width(p)
+    assert a.half_width() < 1.3 * p.half_width()
 
 
 def test_identical_sides_give_exactly_one_and_an_unseen_stuck_rate_keeps_its_mass():
     values, stuck = _wedging(np.random.default_rng(7), 8, 0.0)
     same = stats.stuck_aware_ratio(values[0], values[0], stuck[0], stuck[0], 395.0)
-    assert same["low"] == pytest.approx(1.0) and same["high"] == pytest.approx(1.0)
+    assert same.low == pytest.approx(1.0) and same.high == pytest.approx(1.0)
     rates = stats.stuck_rates(np.zeros(8, bool), stats.rate_uniforms(4000))
     assert np.median(rates) < 0.05 and np.quantile(rates, 0.975) > 0.15  # none of 8
     assert stats.wedged_values(np.array([10.0, 20.0, 400.0]),
@@ -262,5 +261,5 @@ def test_the_stuck_aware_interval_holds_its_ratio_where_one_side_wedges_often():
     stuck = np.stack([rng.random(256) < 0.2, np.zeros(256, bool)])
     values[0] = np.where(stuck[0], 395.0, values[0])
     r = stats.stuck_aware_ratio(values[0], values[1], stuck[0], stuck[1], 395.0)
-    assert r["low"] <= r["ratio"] <= r["high"]
-    assert stats.half_width(r) < 0.35  # the other side's unseen stuck rate widens it upwards
+    assert r.low <= r.estimate <= r.high
+    assert r.half_width() < 0.35  # the other side's unseen stuck rate widens it upwards

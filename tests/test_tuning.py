@@ -21,13 +21,15 @@ import numpy as np
 import optax
 import pytest
 from interrupts import MJXBOT_WITH_CTRL_C
+from mjxbot.tuning import objective, optimizers, space
 from project_scripts import load_script
 from toolcheck import program_or_skip
 
-from mjxbot import cli, controllers, files, gains
+from mjxbot import cli, controllers, files, gains, stats
+from mjxbot.cli import flags as cli_flags
+from mjxbot.cli import tables
 from mjxbot.cli.flags import name_flags
 from mjxbot.errors import SettingError
-from tuning import objective, optimizers, space, verify
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
         "--eval-robots", "6", "--eval-seconds", "20", "--eval-time", "0", "--scale", "cpu"]
@@ -338,15 +340,16 @@ def test_every_setting_has_the_flag_the_tune_command_takes(capsys):
         cli.main(["tune", "--help"])
     flags = set(re.findall(r"(--[a-z0-9-]+)", capsys.readouterr().out))
     args = cli.build_parser().parse_args(["tune"])
+    from mjxbot.tuning import settings
+
     from mjxbot.cli import tune as command
-    from tuning import settings
 
     keys = set(command.given(args)) | {"maps", "start", "relative_error"}
     fields = {f.name for f in dataclasses.fields(settings.TuneSettings)} - {
         "weights", "physics"}
     assert fields <= keys
     for key in keys:
-        assert cli.SETTING_FLAGS[key] in flags, key
+        assert cli_flags.SETTING_FLAGS[key] in flags, key
 
 
 def test_settings_are_checked_before_the_first_generation(tmp_path, capsys):
@@ -558,7 +561,8 @@ def test_sweep_ranks_by_the_objective_and_writes_the_best_as_a_gains_file(tmp_pa
 
 
 def test_tune_table_shows_each_ratio_with_its_interval():
-    from mjxbot import stats, tables
+    from mjxbot import stats
+    from mjxbot.cli import tables
 
     rng = np.random.default_rng(0)
     seed_rmse = rng.lognormal(3.5, 0.5, 40)
@@ -579,7 +583,7 @@ def test_tune_table_shows_each_ratio_with_its_interval():
     assert row.count("0.25 [0.25, 0.25]") == 2  # medians, never-stuck means
     # The means' interval also carries the stuck rate none of these 40 robots showed.
     mean = summary["ratios"]["rmse_mm"]["mean"]
-    assert mean["low"] < 0.25 < mean["high"] and stats.half_width(mean) > 0.05
+    assert mean.low < 0.25 < mean.high and mean.half_width() > 0.05
     assert "0 of 40 (0.0 %, 0.0-8.8 %)" in text
     assert "note: 0 of these robots got stuck" in text  # 40 robots a map can miss a wedge
     assert "note:" not in tables.tune_table(comparison | {"robots_per_map": 256})
@@ -602,15 +606,16 @@ def test_verify_without_mobilesim_says_so_in_one_line_and_still_writes_the_gains
 
 def test_verify_says_where_no_mobilesim_run_got_stuck():
     def entry(k):
-        sides = {"seed_gains": {"k": k, "n": 6}, "tuned": {"k": 0, "n": 6}}
+        sides = {"seed_gains": stats.stuck_rate(np.arange(6) < k),
+                 "tuned": stats.stuck_rate(np.zeros(6, bool))}
         return {"ratios": {}, "stuck": {"mobilesim": sides, "mjxbot": None}, "mobilesim": None}
 
     record = {"verified": True, "how": "two maps", "maps": {"map1": entry(0), "map2": entry(1)}}
-    lines = verify.describe(record)
+    lines = tables.verification_lines(record)
     assert "map2    stuck runs            seed 1 of 6, tuned 0 of 6" in lines
     assert lines[-1].startswith("note: no MobileSim run got stuck on map1.")
     record["maps"]["map1"] = entry(2)
-    assert not verify.describe(record)[-1].startswith("note:")
+    assert not tables.verification_lines(record)[-1].startswith("note:")
 
 
 def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
@@ -652,11 +657,11 @@ def test_the_objective_interval_carries_the_stuck_penalty_where_no_robot_got_stu
                                         relative=True)
     # 0 stuck of 24 per gain set leaves a stuck rate of several % possible, at 2000 each
     # against an objective of about 300.
-    assert interval["low"] < 0.8 * interval["ratio"] and interval["high"] > 1.3 * interval["ratio"]
+    assert interval.low < 0.8 * interval.estimate and interval.high > 1.3 * interval.estimate
 
 
 def test_rungs_set_each_generations_episode_length(tmp_path, capsys):
-    from tuning import settings
+    from mjxbot.tuning import settings
 
     given = settings.from_given({"rungs": "10x3,30x2"}, "cpu")
     assert given.generations == 5 and given.seconds == 30.0

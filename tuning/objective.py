@@ -39,9 +39,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mjxbot import stats
+from mjxbot.metrics import registry
+
 WORST = 1e9
 CLEARANCE_REQUIRED_MM = 100.0
-ERROR_METRICS = ("rmse_mm", "true_rmse_mm", "settled_rmse_mm", "seed_rmse_mm")
+ERROR_METRICS = registry.ERRORS  # the wall-follow errors an objective may sum
 
 
 def error_terms(spec: str) -> list[str]:
@@ -160,7 +163,7 @@ def score_inputs(spec: str) -> tuple[str, ...]:
 
 
 def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weights(),
-                   relative: bool = False, count: int = 1000) -> dict:
+                   relative: bool = False, count: int = 1000) -> stats.Interval:
     """The objective of gain set 1 over that of gain set 0 (the reference), both run on
     the same robots, with a 95 % interval that carries the stuck rates' uncertainty.
 
@@ -171,14 +174,10 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     robots' at that rate (`mjxbot.stats.mixture_means`), so that stuck robots a small
     sample happens to miss still widen the interval. ``per_robot``: axes
     (2, map, robot)."""
-    from mjxbot import stats
-
-    out = {"ratio": None, "low": None, "high": None,
-           "n": int(np.asarray(per_robot["stuck"])[0].size)}
+    n_robots = int(np.asarray(per_robot["stuck"])[0].size)
     j = score(per_robot, 0, error_metric, weights, relative)["objective"]
     if not ((j < WORST).all() and j[0] > 0):
-        return out
-    out["ratio"] = float(j[1] / j[0])
+        return stats.Interval(None, n=n_robots)
     stuck = np.asarray(per_robot["stuck"], bool)
     n_maps, n = stuck.shape[1:3]
     idx = [stats.resamples(n, count, stats.SEED + m) for m in range(n_maps)]
@@ -189,7 +188,7 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     for name, values in objective_fields(per_robot, error_metric).items():
         # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
         stand_in = 1.0 if name == "stuck" else stats.wedged_values(
-            values, stuck, lower_is_worse=name in stats.LOWER_IS_WORSE)
+            values, stuck, lower_is_worse=registry.lower_is_worse(name))
         means[name] = np.stack([np.stack([
             stats.mixture_means(values[g, m], stuck[g, m], idx[m], rates[g][m], stand_in,
                                 spread)
@@ -197,5 +196,5 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     total = sum(objective_terms(means, 0, error_metric, weights, relative).values())
     with np.errstate(divide="ignore", invalid="ignore"):
         ratios = total[:, 1] / total[:, 0]
-    out["low"], out["high"] = stats.percentile_interval(ratios)
-    return out
+    low, high = stats.percentile_interval(ratios)
+    return stats.Interval(float(j[1] / j[0]), low, high, n_robots)

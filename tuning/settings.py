@@ -13,10 +13,11 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from mjxbot.tuning import objective as scoring
+
 from mjxbot import config, controllers
 from mjxbot.config import PhysicsConfig
 from mjxbot.errors import InputError, SettingError
-from tuning import objective as scoring
 
 OPTIMIZERS = ("es", "cmaes", "grid")
 DEFAULT_OPTIMIZER = OPTIMIZERS[0]

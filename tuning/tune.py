@@ -26,27 +26,17 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from mjxbot.tuning import objective as scoring
+from mjxbot.tuning import optimizers, space
+from mjxbot.tuning.settings import TuneSettings
 
-from mjxbot import (
-    config,
-    controllers,
-    evaluate,
-    files,
-    gains,
-    metrics,
-    provenance,
-    sim,
-    stats,
-    world,
-)
+from mjxbot import config, controllers, files, gains, metrics, provenance, sim, stats
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
-from mjxbot.peoplebot import CONTROL_PERIOD_MS
-from mjxbot.raster import RES_M
-from tuning import objective as scoring
-from tuning import optimizers, space
-from tuning.settings import TuneSettings
+from mjxbot.maps.raster import RES_M
+from mjxbot.robot.peoplebot import CONTROL_PERIOD_MS
+from mjxbot.sim import evaluate
 
 CHECKPOINT_SCHEMA = "mjxbot-tune-checkpoint"
 CHECKPOINT_VERSION = 2
@@ -80,7 +70,7 @@ def grid_variants(maps: list[Map], offsets: int, seed: int) -> list[Map]:
     rng = np.random.default_rng([seed, 5])
     shifts = [(0.0, 0.0)] + [tuple(rng.uniform(0.0, 1000.0 * RES_M, 2))
                              for _ in range(offsets - 1)]
-    return [m if (dx, dy) == (0.0, 0.0) else world.shifted(m, dx, dy)
+    return [m if (dx, dy) == (0.0, 0.0) else maps.shifted(m, dx, dy)
             for m in maps for dx, dy in shifts]
 
 
@@ -152,6 +142,19 @@ class Compared(enum.IntEnum):
 
     seed_gains = 0  # the report's controller with the seed gains
     tuned = 1
+
+
+class Sizing(NamedTuple):
+    """How the final comparison was sized: its chunks' seeds, the objective ratio's
+    interval over them, what stopped it (``target`` or ``time``), when it began
+    (`time.perf_counter`), and the seconds its runs took and compiled."""
+
+    seeds: list[int]
+    interval: stats.Interval
+    stopped_by: str
+    began: float
+    run_s: float
+    compile_s: float
 
 
 class TuneResult(NamedTuple):
@@ -337,20 +340,40 @@ class Tuner:
                 chunk_done: Callable[[dict], None] | None = None) -> dict:
         """The report's controller with the seed gains and the tuned parameters on fresh
         seeds (the same for both), ``eval_seconds`` per robot, on the maps as they are,
-        sized by the interval.
-
-        Robots are added in chunks of ``eval_robots`` per map (each chunk on its own fresh
-        seeds, the same for both gain sets) until the 95 % interval of the objective's
-        ratio (tuned over seed gains) is within ``eval_target`` of the ratio, or until
-        another chunk would end past ``eval_time`` of wall time (the first chunk always
-        runs). ``chunk_done(status)`` is called after each chunk.
-        """
-        s = self.settings
+        sized by the interval (`_sized_chunks`); the record the gains file keeps."""
         if self._warming is not None:
             self._warming.result()  # its errors are the comparison's
+        per_robot, sizing = self._sized_chunks(tuned, progress, chunk_done)
+        return self._record(per_robot, sizing)
+
+    def _chunk(self, tuned: dict[str, float], seed: int,
+               progress: Callable[[int, int, float], None] | None
+               ) -> tuple[dict, float, float]:
+        """One chunk of the final comparison on ``seed``: per-robot metrics with axes
+        (`Compared`, map, robot), and the seconds it ran and compiled."""
+        s = self.settings
         evaluator, baseline = self._comparison_evaluators()
+        if baseline is None:
+            out = evaluator.run(evaluate.gain_sets_of([SEED_GAINS, tuned]), s.eval_seconds,
+                                seed, progress)
+            return out, evaluator.run_s, evaluator.compile_s
+        # In `Compared` order: the seed gains on the seed controller first.
+        runs = [baseline.run(evaluate.gain_sets_of([SEED_GAINS]), s.eval_seconds, seed),
+                evaluator.run(evaluate.gain_sets_of([tuned]), s.eval_seconds, seed, progress)]
+        out = {k: np.concatenate([r[k] for r in runs]) for k in runs[0]}
+        return (out, baseline.run_s + evaluator.run_s,
+                baseline.compile_s + evaluator.compile_s)
+
+    def _sized_chunks(self, tuned: dict[str, float],
+                      progress: Callable[[int, int, float], None] | None,
+                      chunk_done: Callable[[dict], None] | None) -> tuple[dict, Sizing]:
+        """Chunks of ``eval_robots`` robots per map (each on its own fresh seeds, the same
+        for both gain sets) until the 95 % interval of the objective's ratio (tuned over
+        seed gains) is within ``eval_target`` of the ratio, or until another chunk would
+        end past ``eval_time`` of wall time (the first chunk always runs).
+        ``chunk_done(status)`` is called after each chunk."""
+        s = self.settings
         used = {record["seed"] for record in self.history}
-        compared = {Compared.seed_gains: SEED_GAINS, Compared.tuned: tuned}
         chunks: list[dict] = []
         seeds: list[int] = []
         began = time.perf_counter()
@@ -359,67 +382,66 @@ class Tuner:
             seed = evaluation_seed(s.seed, len(chunks))
             assert seed not in used, "evaluation seeds must be fresh"
             chunk_began = time.perf_counter()
-            if baseline is None:
-                chunks.append(evaluator.run(evaluate.gain_sets_of(
-                    [compared[c] for c in Compared]), s.eval_seconds, seed, progress))
-            else:  # in `Compared` order: the seed gains on the seed controller first
-                runs = [baseline.run(evaluate.gain_sets_of([SEED_GAINS]), s.eval_seconds,
-                                     seed),
-                        evaluator.run(evaluate.gain_sets_of([tuned]), s.eval_seconds, seed,
-                                      progress)]
-                chunks.append({k: np.concatenate([r[k] for r in runs]) for k in runs[0]})
-                run_s += baseline.run_s
-                compile_s += baseline.compile_s
+            chunk, chunk_run_s, chunk_compile_s = self._chunk(tuned, seed, progress)
+            chunks.append(chunk)
             seeds.append(seed)
+            run_s, compile_s = run_s + chunk_run_s, compile_s + chunk_compile_s
             chunk_s = time.perf_counter() - chunk_began
-            run_s += evaluator.run_s
-            compile_s += evaluator.compile_s
             per_robot = {k: np.concatenate([c[k] for c in chunks], axis=2)
                          for k in chunks[0]}
             interval = scoring.ratio_interval(per_robot, s.objective, s.weights,
                                               s.relative_error)
-            width = stats.half_width(interval)
+            width = interval.half_width()
             elapsed = time.perf_counter() - began
             stopped = None
             if width is not None and width <= s.eval_target:
                 stopped = "target"
             elif elapsed + chunk_s > s.eval_time:
                 stopped = "time"
-            status = {"chunks": len(chunks), "robots_per_map": len(chunks) * s.eval_robots,
-                      "objective_ratio": interval, "half_width": width,
-                      "elapsed_s": elapsed, "stopped_by": stopped}
             if chunk_done is not None:
-                chunk_done(status)
+                chunk_done({"chunks": len(chunks),
+                            "robots_per_map": len(chunks) * s.eval_robots,
+                            "objective_ratio": interval, "half_width": width,
+                            "elapsed_s": elapsed, "stopped_by": stopped})
             if stopped:
-                break
-        scores = scoring.score(per_robot, Compared.seed_gains, s.objective, s.weights,
-                               s.relative_error)
+                return per_robot, Sizing(seeds, interval, stopped, began, run_s, compile_s)
+
+    def _per_map(self, per_robot: dict) -> dict:
+        """Per map: both gain sets' summaries and every paired metric's ratios."""
         per_map = {}
         for m_index, m in enumerate(self.maps):
             pair = {k: v[:, m_index] for k, v in per_robot.items()}
-            per_map[m.name] = {
-                c.name: metrics.summarize({k: v[c] for k, v in pair.items()})
-                for c in Compared}
+            entry = {c.name: metrics.summarize({k: v[c] for k, v in pair.items()})
+                     for c in Compared}
             summary = stats.pair_summary(pair, everything=per_robot)
             for c in Compared:
-                per_map[m.name][c.name] |= summary[c.name]
-            per_map[m.name]["ratios"] = summary["ratios"]
-        failures = metrics.failure_report(per_robot, [m.name for m in self.maps],
-                                          ["the seed gains", "the tuned gains"])
+                entry[c.name] |= summary[c.name]
+            entry["ratios"] = summary["ratios"]
+            per_map[m.name] = entry
+        return per_map
+
+    def _record(self, per_robot: dict, sizing: Sizing) -> dict:
+        """The final comparison's record (the gains file's ``evaluation``)."""
+        s = self.settings
+        scores = scoring.score(per_robot, Compared.seed_gains, s.objective, s.weights,
+                               s.relative_error)
+        width = sizing.interval.half_width()
         reason = (f"the objective ratio's 95 % interval is within +-{100 * s.eval_target:g} %"
-                  if stopped == "target" else
+                  if sizing.stopped_by == "target" else
                   f"the time cap of {s.eval_time:g} s (the interval is "
                   + (f"+-{100 * width:.0f} %" if width is not None else "undefined")
                   + f", the target +-{100 * s.eval_target:g} %)")
-        return {"seed": seeds[0], "seeds": seeds, "robots_per_map": len(chunks) * s.eval_robots,
-                "chunk_robots_per_map": s.eval_robots, "chunks": len(chunks),
+        chunks = len(sizing.seeds)
+        return {"seed": sizing.seeds[0], "seeds": sizing.seeds,
+                "robots_per_map": chunks * s.eval_robots,
+                "chunk_robots_per_map": s.eval_robots, "chunks": chunks,
                 "seconds": s.eval_seconds,
                 "baseline": "the seed controller with the seed gains",
                 "objective": {**{c.name: float(scores["objective"][c]) for c in Compared},
-                              "ratio": interval, "half_width": width},
-                "sized_by": {"stopped_by": stopped, "reason": reason,
+                              "ratio": sizing.interval, "half_width": width},
+                "sized_by": {"stopped_by": sizing.stopped_by, "reason": reason,
                              "target_half_width": s.eval_target, "time_cap_s": s.eval_time,
-                             "elapsed_s": time.perf_counter() - began},
+                             "elapsed_s": time.perf_counter() - sizing.began},
                 "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
                                            "(resampled within each map, jointly for both "
                                            "gain sets), widened for a small sample "
@@ -427,9 +449,11 @@ class Tuner:
                                            "objective, each gain set's stuck rate on each "
                                            "map drawn from its Jeffreys posterior",
                                "stuck_rate": "95 % Wilson score interval"},
-                "maps": per_map, "failures": failures,
+                "maps": self._per_map(per_robot),
+                "failures": metrics.failure_report(per_robot, [m.name for m in self.maps],
+                                                   ["the seed gains", "the tuned gains"]),
                 "stand_ins": stats.stand_ins(per_robot),
-                "run_s": run_s, "compile_s": compile_s}
+                "run_s": sizing.run_s, "compile_s": sizing.compile_s}
 
     def answer(self) -> dict:
         """How the tuned parameters were formed from the search."""

@@ -1,72 +1,91 @@
 """The ``mjxbot`` command: parsing, the subcommands' handlers, printing and exit codes;
 the work is in the library, which takes typed settings and raises domain errors.
 
-Exit codes: 0 success, 1 the run failed (e.g. numerical failure of every robot),
-2 bad input (arguments, map, gains or checkpoint file), 130 interrupted (after saving).
+Each subcommand is a module here with its ``add_parser`` and its ``run``. Exit codes: 0
+success, 1 the run failed (e.g. numerical failure of every robot), 2 bad input
+(arguments, map, gains or checkpoint file), 130 interrupted (after saving).
 """
 
 from __future__ import annotations
 
-import importlib
+import contextlib
 import os
+import signal
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
-from mjxbot.cli.flags import (
-    EXIT_INTERRUPTED,
-    EXIT_OK,
-    EXIT_USAGE,
-    SETTING_FLAGS,
-    describe,
-    name_flags,
-)
-from mjxbot.cli.parser import build_parser
+from mjxbot import provenance, runtime
+from mjxbot.cli import bench, evaluate, export, maps, mobilesim, options, replay, tune
+from mjxbot.cli.flags import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, describe, name_flags
 from mjxbot.errors import InputError
 
-__all__ = ["SETTING_FLAGS", "build_parser", "main"]
+# In the order `mjxbot --help` lists them.
+COMMANDS = {"replay": replay, "eval": evaluate, "tune": tune, "export": export,
+            "bench": bench, "mobilesim": mobilesim, "maps": maps}
 
-# Where each subcommand's work is done.
-COMMANDS = {"replay": "mjxbot.cli.commands:run_replay", "eval": "mjxbot.cli.commands:run_eval",
-            "maps": "mjxbot.cli.commands:run_maps", "export": "mjxbot.cli.commands:run_export",
-            "tune": "mjxbot.cli.tune:run", "bench": "mjxbot.cli.bench:run",
-            "mobilesim": "mjxbot.cli.mobilesim:run"}
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+
+def build_parser() -> options.Parser:
+    parser = options.Parser(prog="mjxbot",
+                            description="Tune the controllers of ARIA robots by simulating "
+                                        "thousands of them at once in MuJoCo MJX, checked "
+                                        "against the real MobileSim.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in COMMANDS.values():
+        module.add_parser(sub)
+    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    from mjxbot import provenance, xla_options
+    args = build_parser().parse_args(argv)
+    args.command_line = provenance.command_line("mjxbot", argv)  # what results record
+    runtime.apply_xla_options(os.environ)
+    with _warnings_as_lines(), _terminate_interrupts():
+        try:
+            import jax
 
-    xla_options.apply(os.environ)
-    provenance.set_command_line(argv)
-    warnings.showwarning = _print_warning
+            if jax.config.jax_enable_x64:
+                raise InputError("JAX_ENABLE_X64 is set: mjxbot simulates in float32 "
+                                 "throughout; unset it")
+            runtime.start_distributed(os.environ)
+            return COMMANDS[args.command].run(args)
+        except InputError as err:
+            sys.stderr.write(f"mjxbot {args.command}: error: {describe(err, args)}\n")
+            return EXIT_USAGE
+        except KeyboardInterrupt:
+            sys.stderr.write(f"mjxbot {args.command}: interrupted\n")
+            return EXIT_INTERRUPTED
+        except BrokenPipeError:  # the reader went away (`mjxbot maps | head`): stop quietly
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_OK
+
+
+@contextlib.contextmanager
+def _warnings_as_lines() -> Iterator[None]:
+    """Warnings printed as one line each, ``mjxbot: warning: ...``, for this call only."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        sys.stderr.write(f"mjxbot: warning: {name_flags(str(message))}\n")
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
+@contextlib.contextmanager
+def _terminate_interrupts() -> Iterator[None]:
+    """SIGTERM handled as Ctrl-C (saving what is finished), for this call only."""
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
     try:
-        if getattr(args, "ros_unknown", None):
-            from mjxbot import maps_ros
-
-            maps_ros.set_unknown(args.ros_unknown)
-        import jax
-
-        if jax.config.jax_enable_x64:
-            raise InputError("JAX_ENABLE_X64 is set: mjxbot simulates in float32 "
-                             "throughout; unset it")
-        from mjxbot import evaluate
-
-        evaluate.start_distributed(os.environ)
-        module, function = COMMANDS[args.command].split(":")
-        return getattr(importlib.import_module(module), function)(args)
-    except InputError as err:
-        sys.stderr.write(f"mjxbot {args.command}: error: {describe(err, args)}\n")
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        sys.stderr.write(f"mjxbot {args.command}: interrupted\n")
-        return EXIT_INTERRUPTED
-    except BrokenPipeError:  # the reader went away (`mjxbot maps | head`): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OK
-
-
-def _print_warning(message, category, filename, lineno, file=None, line=None):
-    sys.stderr.write(f"mjxbot: warning: {name_flags(str(message))}\n")
+        previous = signal.signal(signal.SIGTERM, stop)
+    except ValueError:  # not the main thread: leave the process's handling alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -1,13 +1,20 @@
-"""What the subcommands share: their settings read from the parsed arguments."""
+"""What the subcommands share: their settings read from the parsed arguments, and a
+progress bar over a run's cycles."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
+from collections.abc import Callable, Iterator
 
-from mjxbot import controllers, gains, sim
+from mjxbot import controllers, gains, maps, sim, world
 from mjxbot.config import PhysicsConfig
 
 PHYSICS_OPTIONS = ("contact_slots",)
+OVERFLOW = (f"had more than {world.NEAREST_SOLIDS} solids within the robot's reach; "
+            "the exact contact tests took the nearest of them, so a contact may have "
+            "been missed")
 
 
 def physics_config(args: argparse.Namespace) -> PhysicsConfig:
@@ -16,6 +23,11 @@ def physics_config(args: argparse.Namespace) -> PhysicsConfig:
                                if getattr(args, k) is not None})
     physics.validate()
     return physics
+
+
+def map_options(args: argparse.Namespace) -> maps.LoadOptions:
+    """How the command's maps load (`mjxbot.maps.LoadOptions`), from its flags."""
+    return maps.LoadOptions(ros_unknown=getattr(args, "ros_unknown", None) or "wall")
 
 
 def sim_config(args: argparse.Namespace, controller: str, start_mode: str) -> sim.SimConfig:
@@ -36,3 +48,22 @@ def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
 
 def describe_gains(values: controllers.Params, controller: str) -> str:
     return controllers.get(controller).describe(values)
+
+
+@contextlib.contextmanager
+def cycle_bar(total: int, robots: int, desc: str
+              ) -> Iterator[Callable[[int, int, float], None]]:
+    """A progress bar over a run's ``total`` cycles, showing the rate in robot-cycles/s;
+    yields the `mjxbot.sim.evaluate.Evaluator.run` progress callback that moves it."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit="cycle", desc=desc, file=sys.stderr, dynamic_ncols=True)
+
+    def progress(done: int, _total: int, elapsed: float) -> None:
+        bar.set_postfix_str(f"{robots * done / elapsed:.3g} robot-cycles/s", refresh=False)
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        bar.close()

@@ -11,115 +11,115 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controllers, engines, files, gains, provenance, sim, tables
-from mjxbot.cli.common import describe_gains, physics_config, resolve_gains
+from mjxbot import config, controllers, files, gains, provenance, sim, world
+from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
 from mjxbot.errors import InputError
-from mjxbot.map_specs import load_maps
+from mjxbot.mobilesim import compare, probe, session, tools
+from mjxbot.robot import peoplebot
+from mjxbot.sim import engines
+
+EXAMPLES = """examples:
+  mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
+  mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
+      --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
+  mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
+  mjxbot mobilesim --simulator amrisim --mobilesim /opt/amrisim/AMRISim/AMRISim --maps map1
+
+Needs ARIA, MobileSim (or AMRISim), Xvfb and g++ (docs/MOBILESIM.md). Runs are real time
+and run in parallel: 600 s takes about 10 minutes however many runs there are. Ctrl-C
+stops them; finished logs stay, and --reuse-logs picks them up."""
+
+
+def add_parser(sub) -> None:
+    p = options.command(
+        sub, "mobilesim", "run the report's controller in the real MobileSim; compare",
+        "Build the report's C++ controller against ARIA with the given gains, run it in "
+        "MobileSim (headless, in parallel, real time) on each map, start and repeat, score "
+        "the logged cycles with mjxbot's metrics, and set mjxbot's prediction for the same "
+        "maps, starts and gains beside them.", EXAMPLES)
+    p.add_argument("--maps", default=options.DEFAULT_MAPS,
+                   help="comma-separated maps (default: the three built-in maps)")
+    options.add_map_loading(p)
+    p.add_argument("--gains", default=None,
+                   help="'seed' (the report's), 'defaults' or a gains file (default: seed "
+                        "for the seed controller, else defaults)")
+    options.add_controller(p, "the gains file's, else seed")
+    p.add_argument("--baseline", metavar="GAINS",
+                   help="also run these gains ('seed' or a gains file) from the same starts "
+                        "and repeats, all at once, and give the ratios of --gains over "
+                        "them, paired run by run, with 95 %% intervals")
+    p.add_argument("--starts", type=options.positive_int, default=3,
+                   help="start poses per map: the map's first N, then poses drawn from "
+                        "free space (default 3)")
+    p.add_argument("--repeats", type=options.positive_int, default=2,
+                   help="runs per start, each with its own rand() seed (default 2)")
+    p.add_argument("--seconds", type=options.positive_float, default=config.REPORT_SECONDS,
+                   help=f"robot time per run (default {config.REPORT_SECONDS:g}, as in the "
+                        "report)")
+    p.add_argument("--robots", type=options.positive_int, default=32,
+                   help="mjxbot robots per start for the prediction (default 32)")
+    p.add_argument("--seed", type=options.non_negative_int, default=0,
+                   help="seed of the prediction's random draws and of free starts")
+    options.add_toolchain(p)
+    p.add_argument("--simulator", choices=("auto", "mobilesim", "amrisim"), default="auto",
+                   help="which simulator --mobilesim is, and which to look for (default "
+                        "auto: told by the executable's name; MobileSim looked for first)")
+    p.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
+                   help="where runs' maps, logs and the built controller go (default "
+                        "mobilesim-logs)")
+    p.add_argument("--reuse-logs", action="store_true",
+                   help="keep complete logs of the same runs instead of running them again")
+    p.add_argument("--runtime-gains", action="store_true",
+                   help="pass the gains on the controller's command line instead of "
+                        "compiling in the exported ARIA header")
+    p.add_argument("--probe", type=options.positive_int, metavar="N",
+                   help="instead: place the robot at N poses per map and compare "
+                        f"MobileSim's {peoplebot.NUM_SIMULATED_SONARS} sonar ranges with "
+                        "mjxbot's")
+    p.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
+    p.add_argument("--plot", metavar="PATH.png",
+                   help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
+    options.add_physics(p)
+    options.add_engine(p)
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from mjxbot.mobilesim import compare, probe, session, tools
-
-    loaded = load_maps(args.maps, args.seed)
-    toolchain = tools.find(args.aria, args.mobilesim,
-                           simulator=getattr(args, "simulator", None))
+    loaded = world.load_maps(args.maps, args.seed, common.map_options(args))
+    toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
     logs = Path(args.logs)
     if args.probe:
-        return _probe(toolchain, loaded, args, logs, probe)
-    chosen, controller = resolve_gains(args)
-    if controllers.get(controller).cpp_source is None:
-        raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
-                         "so it cannot run in MobileSim")
-    chosen = chosen._replace(controller=controller)
-    plan = session.Plan(
-        maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
-        repeats=args.repeats, seconds=args.seconds, chosen=chosen,
-        gains_label=args.gains or ("seed" if controller in ("seed", "fixed") else "defaults"),
-        runtime_gains=args.runtime_gains)
-    plans, folders = [plan], [logs]
-    if args.baseline:
-        baseline = gains.resolve(args.baseline)
-        if controllers.get(baseline.controller).cpp_source is None:
-            raise InputError(f"--baseline {args.baseline} is for the {baseline.controller} "
-                             "controller, which has no C++ twin to run in MobileSim")
-        plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))
-        folders.append(logs / "baseline")
-    n_runs = len(plan.runs()) * len(plans)
-    against = (f", and {describe_gains(plans[1].chosen.gains, plans[1].chosen.controller)} "
-               f"({args.baseline}) from the "
-               "same starts" if args.baseline else "")
-    print(f"mobilesim: {n_runs} run(s) ({len(loaded)} map(s) x {args.starts} start(s) x "
-          f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
-          f"the {controller} controller, {describe_gains(chosen.gains, controller)}"
-          f"{against}; {toolchain.simulator_name} {toolchain.mobilesim}, ARIA "
-          f"{toolchain.aria}; logs in {logs}", flush=True)
-    bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
-               desc=f"{toolchain.simulator_name} (real time)", file=sys.stderr,
-               dynamic_ncols=True, mininterval=2.0)
+        return _probe(toolchain, loaded, args, logs)
+    plans, folders = _plans(args, loaded, logs)
+    plan, chosen = plans[0], plans[0].chosen
     try:
-        done = session.run_plans(plans, toolchain, folders, args.reuse_logs,
-                                 lambda done, total: bar.update(round(done) - bar.n))
+        done = _run_simulator(args, toolchain, plans, folders)
     except KeyboardInterrupt:
-        bar.close()
         sys.stderr.write(f"mjxbot mobilesim: interrupted; every process it started is "
                          f"stopped; complete logs stay in {logs} (continue with "
                          f"--logs {logs} --reuse-logs)\n")
         return EXIT_INTERRUPTED
-    bar.close()
     runs, statuses, _ = done[0]
-    reused = sum(r for _, _, r in done)
-    if reused:
-        print(f"reused {reused} complete log(s) from {logs}")
     failed = [s for _, st, _ in done for s in st if s.error is not None]
     for status in failed:
         sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
     scores = session.score_runs(plan, runs, statuses)
-    cfg = sim.SimConfig(physics=physics_config(args), controller=controller,
+    cfg = sim.SimConfig(physics=common.physics_config(args), controller=chosen.controller,
                         start_mode="map")
-    robots = max(len(s) for s in plan.starts) * args.robots
     engine = engines.resolve(args.engine)
-    print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
-          f"{args.seconds:g} s, {engine} engine on {provenance.device_description()}",
-          flush=True)
-    bar = tqdm(total=config.cycles(args.seconds), unit="cycle", desc="mjxbot",
-               file=sys.stderr, dynamic_ncols=True, mininterval=2.0)
-    tick = lambda done, *_: bar.update(done - bar.n)  # noqa: E731
-    if len(plans) == 1 or plans[1].chosen.controller == controller:
-        both = session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg,
-                                         args.robots, args.seed, tick, engine)
-    else:  # another controller: its own batch, on the same robots (seeds)
-        own = session.predict_gain_sets(plan, [chosen.gains], cfg, args.robots, args.seed,
-                                        tick, engine)
-        other = session.predict_gain_sets(
-            plans[1], [plans[1].chosen.gains],
-            cfg._replace(controller=plans[1].chosen.controller), args.robots, args.seed,
-            engine=engine)
-        both = {k: np.concatenate([own[k], other[k]]) for k in own}
-    bar.close()
+    both = _predict(args, plans, cfg, engine)
     predicted = {k: v[0] for k, v in both.items()}
-    ratios = None
+    baseline_scores = ratios = None
     if args.baseline:
         baseline_scores = session.score_runs(plans[1], *done[1][:2])
         ratios = session.paired_ratios(plan, runs, baseline_scores, scores,
                                        {k: v[::-1] for k, v in both.items()})
     per_map = session.report(plan, runs, scores, predicted)
-    for name, entry in per_map.items():
-        if entry["rows"]:
-            print(tables.mobilesim_table(name, entry["rows"], entry["runs"],
-                                         entry["robots"], toolchain.simulator_name))
-    flagged = [(name, row["label"]) for name, entry in per_map.items()
-               for row in entry["rows"] if row["flagged"]]
-    print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
-        f"{name} {label}" for name, label in flagged) if flagged else ""))
-    if ratios is not None:
-        print(tables.paired_ratio_table(ratios, args.gains, args.baseline))
+    _print_report(per_map, ratios, args, toolchain.simulator_name)
     if args.json:
         files.write_json_atomic(args.json, {
-            **provenance.stamp(), "command": provenance.command_line(),
-            "settings": {"maps": [m.name for m in loaded], "controller": controller,
+            **provenance.stamp(), "command": args.command_line,
+            "settings": {"maps": [m.name for m in loaded], "controller": chosen.controller,
                          "gains": args.gains, "gain_values": chosen.gains,
                          "baseline": args.baseline, "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
@@ -139,19 +139,105 @@ def run(args: argparse.Namespace) -> int:
                 plans[1], *done[1][:2], baseline_scores)})
         print(f"wrote {args.json}")
     if args.plot:
-        from mjxbot import plots
-
         plots.side_by_side(args.plot, loaded, session.logged_paths(plan, runs, statuses),
                            session.replayed_paths(plan, cfg, args.seed),
                            (f"{toolchain.simulator_name} (true pose)",
                             "mjxbot (C MuJoCo replay)"),
-                           f"{controller}: {describe_gains(chosen.gains, controller)}, "
+                           f"{chosen.controller}: "
+                           f"{common.describe_gains(chosen.gains, chosen.controller)}, "
                            f"{args.seconds:g} s per run")
         print(f"wrote {args.plot}")
     return EXIT_FAILURE if failed else EXIT_OK
 
 
-def _probe(toolchain, loaded, args, logs: Path, probe) -> int:
+def _plans(args: argparse.Namespace, loaded: list, logs: Path
+           ) -> tuple[list[session.Plan], list[Path]]:
+    """The chosen gains' runs and, with ``--baseline``, the baseline's from the same
+    starts; and the folders their logs go to."""
+    chosen, controller = common.resolve_gains(args)
+    if controllers.get(controller).cpp_source is None:
+        raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
+                         "so it cannot run in MobileSim")
+    chosen = chosen._replace(controller=controller)
+    plan = session.Plan(
+        maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
+        repeats=args.repeats, seconds=args.seconds, chosen=chosen,
+        gains_label=args.gains or ("seed" if controller in ("seed", "fixed") else "defaults"),
+        runtime_gains=args.runtime_gains)
+    plans, folders = [plan], [logs]
+    if args.baseline:
+        baseline = gains.resolve(args.baseline)
+        if controllers.get(baseline.controller).cpp_source is None:
+            raise InputError(f"--baseline {args.baseline} is for the {baseline.controller} "
+                             "controller, which has no C++ twin to run in MobileSim")
+        plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))
+        folders.append(logs / "baseline")
+    return plans, folders
+
+
+def _run_simulator(args, toolchain, plans: list[session.Plan], folders: list[Path]):
+    """Every plan's runs at once in the simulator, with a progress bar in robot-seconds."""
+    from tqdm import tqdm
+
+    plan, chosen = plans[0], plans[0].chosen
+    n_runs = len(plan.runs()) * len(plans)
+    against = (f", and {common.describe_gains(plans[1].chosen.gains, plans[1].chosen.controller)}"
+               f" ({args.baseline}) from the same starts" if args.baseline else "")
+    print(f"mobilesim: {n_runs} run(s) ({len(plan.maps)} map(s) x {args.starts} start(s) x "
+          f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
+          f"the {chosen.controller} controller, "
+          f"{common.describe_gains(chosen.gains, chosen.controller)}{against}; "
+          f"{toolchain.simulator_name} {toolchain.mobilesim}, ARIA {toolchain.aria}; logs in "
+          f"{folders[0]}", flush=True)
+    bar = tqdm(total=round(n_runs * args.seconds), unit="robot-s",
+               desc=f"{toolchain.simulator_name} (real time)", file=sys.stderr,
+               dynamic_ncols=True, mininterval=2.0)
+    with bar:
+        done = session.run_plans(plans, toolchain, folders, args.reuse_logs,
+                                 lambda done, total: bar.update(round(done) - bar.n))
+    reused = sum(r for _, _, r in done)
+    if reused:
+        print(f"reused {reused} complete log(s) from {folders[0]}")
+    return done
+
+
+def _predict(args, plans: list[session.Plan], cfg: sim.SimConfig, engine: str) -> dict:
+    """mjxbot's robots from the same starts with every plan's gains: per-robot metrics
+    with axes (gain set, map, robot)."""
+    plan, chosen = plans[0], plans[0].chosen
+    robots = max(len(s) for s in plan.starts) * args.robots
+    print(f"mjxbot prediction: {robots} robots per map ({args.robots} per start), "
+          f"{args.seconds:g} s, {engine} engine on {provenance.device_description()}",
+          flush=True)
+    with common.cycle_bar(config.cycles(args.seconds), robots * len(plan.maps),
+                          "mjxbot") as tick:
+        if len(plans) == 1 or plans[1].chosen.controller == chosen.controller:
+            return session.predict_gain_sets(plan, [p.chosen.gains for p in plans], cfg,
+                                             args.robots, args.seed, tick, engine)
+        # another controller: its own batch, on the same robots (seeds)
+        own = session.predict_gain_sets(plan, [chosen.gains], cfg, args.robots, args.seed,
+                                        tick, engine)
+        other = session.predict_gain_sets(
+            plans[1], [plans[1].chosen.gains],
+            cfg._replace(controller=plans[1].chosen.controller), args.robots, args.seed,
+            engine=engine)
+    return {k: np.concatenate([own[k], other[k]]) for k in own}
+
+
+def _print_report(per_map: dict, ratios: dict | None, args, simulator: str) -> None:
+    for name, entry in per_map.items():
+        if entry["rows"]:
+            print(tables.mobilesim_table(name, entry["rows"], entry["runs"],
+                                         entry["robots"], simulator))
+    flagged = [(name, row["label"]) for name, entry in per_map.items()
+               for row in entry["rows"] if row["flagged"]]
+    print(f"{len(flagged)} flagged difference(s)" + (": " + "; ".join(
+        f"{name} {label}" for name, label in flagged) if flagged else ""))
+    if ratios is not None:
+        print(tables.paired_ratio_table(ratios, args.gains, args.baseline))
+
+
+def _probe(toolchain, loaded, args, logs: Path) -> int:
     print(f"mobilesim probe: {args.probe} pose(s) per map drawn from free space; "
           f"{toolchain.simulator_name} {toolchain.mobilesim}; logs in {logs}", flush=True)
     try:

@@ -1,23 +1,33 @@
 """``mjxbot tune``: settings from the command line, the tuning loop with a progress bar,
-Ctrl-C into the checkpoint, then the figures, the comparison and the gains file."""
+Ctrl-C into the checkpoint, then the figures, the comparison and the gains file, and
+with ``--verify`` the check in MobileSim."""
 
 from __future__ import annotations
 
 import argparse
-import signal
+import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controllers, gains, provenance, stats, tables
-from mjxbot.cli.common import describe_gains
+from mjxbot import config, controllers, gains, metrics, provenance, world
+from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, describe
 from mjxbot.errors import InputError
-from mjxbot.map_specs import load_maps
-from tuning import settings as tune_settings
-from tuning import verify
-from tuning.tune import Interrupted, Tuner, read_checkpoint
+from mjxbot.mobilesim import verify
+from mjxbot.tuning import objective as scoring
+from mjxbot.tuning import settings as tune_settings
+from mjxbot.tuning.tune import Interrupted, Tuner, TuneResult, read_checkpoint
+
+EXAMPLES = """examples:
+  mjxbot tune --out gains.json                 # the three built-in maps, sized for this machine
+  mjxbot tune --optimizer cmaes --generations 30 --out gains.json
+  mjxbot tune --optimizer grid --population 32 --out grid.json   # 32 x 32 P x D heatmap
+  mjxbot tune --maps random:64 --scale gpu --out rooms.json       # 64 procedural rooms
+  mjxbot tune --resume gains.checkpoint.json   # continue an interrupted tune
+
+Press Ctrl-C to stop: finished generations are kept in the checkpoint."""
 
 # Command-line destinations of the settings (the rest are named as the settings are).
 WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
@@ -29,6 +39,135 @@ NOT_ASKED = {"verified": False,
 PLAIN = ("robots", "generations", "seconds", "rungs", "optimizer", "population", "seed",
          "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
          "eval_target", "eval_time")
+
+
+def settings_help() -> dict[str, str]:
+    """The help of the tuning settings' flags, with the settings' own defaults."""
+    d = {f.name: f.default for f in dataclasses.fields(tune_settings.TuneSettings)}
+    scales = tune_settings.SCALES
+    target = d["eval_target"]
+    return {
+        "maps": f"maps to tune on (default {options.DEFAULT_MAPS}); random:N draws N "
+                "procedural rooms from --seed",
+        "robots": "robots per map and candidate",
+        "generations": "generations to run",
+        "seconds": "simulated seconds per robot in a generation",
+        "rungs": "episode lengths by generation instead of --seconds, e.g. 10x10,30x4,60x2: "
+                 "10 generations of 10 s, 4 of 30 s, then 60 s (short episodes to explore, "
+                 "long ones to decide); --generations defaults to their total",
+        "optimizer": "evolution strategy (default), CMA-ES, or P x D grid",
+        "population": "candidates per generation (grid: points per axis)",
+        "seed": f"random seed (default {d['seed']})",
+        "objective": f"wall-follow error to minimise: one of "
+                     f"{', '.join(scoring.ERROR_METRICS)} or a sum of them (default "
+                     f"{tune_settings.DEFAULT_OBJECTIVE})",
+        "relative_error": "count each map's error in percent of the reference's on it (the "
+                          "controller's defaults; the seed gains for the seed controller; "
+                          "the default), or in mm pooled over maps ('mm')",
+        "grid_offsets": "copies of each map shifted within MobileSim's 20 mm grid, so gains "
+                        f"cannot exploit one map's cells (default "
+                        f"{d['grid_offsets']}: the map as it is)",
+        "eval_robots": "robots per map in each chunk of the final comparison",
+        "eval_target": "the final comparison adds chunks of robots until the 95 %% interval "
+                       "of the objective's ratio is within this fraction of the ratio "
+                       f"(default {target:g}: +-{100 * target:g} %%)",
+        "eval_time": "wall-time cap of the final comparison in seconds: no chunk is started "
+                     f"that would end past it (default: {scales['cpu']['eval_time']:g} on a "
+                     f"CPU, {scales['gpu']['eval_time']:g} on a GPU)",
+        "eval_seconds": "episode length of the final comparison (default "
+                        f"{d['eval_seconds']:g})",
+    }
+
+
+def add_parser(sub) -> None:
+    p = options.command(
+        sub, "tune", "search P, I, D and the clamp over many robots; write a gains file",
+        "Tune the controller's gains with an evolution strategy, CMA-ES or a grid, each "
+        "generation one batched rollout; then compare the tuned gains with the seed's on "
+        "fresh seeds and long episodes. Options left out take defaults sized for the "
+        "device (--scale).", EXAMPLES)
+    h = settings_help()
+    p.add_argument("--maps", help=h["maps"])
+    options.add_map_loading(p)
+    p.add_argument("--robots", type=options.positive_int, help=h["robots"])
+    p.add_argument("--generations", type=options.positive_int, help=h["generations"])
+    p.add_argument("--seconds", type=options.positive_float, help=h["seconds"])
+    p.add_argument("--rungs", metavar="SxG[,SxG]", help=h["rungs"])
+    p.add_argument("--optimizer", choices=tune_settings.OPTIMIZERS, help=h["optimizer"])
+    p.add_argument("--population", type=options.positive_int, help=h["population"])
+    p.add_argument("--seed", type=options.non_negative_int, help=h["seed"])
+    options.add_controller(p, "seed")
+    p.add_argument("--objective", metavar="METRIC[+METRIC]", help=h["objective"])
+    p.add_argument("--error-scale", choices=("relative", "mm"), help=h["relative_error"])
+    p.add_argument("--grid-offsets", type=options.positive_int, help=h["grid_offsets"])
+    p.add_argument("--start-gains", metavar="GAINS",
+                   help="where the search starts: the controller's defaults (for the seed "
+                        "controller 'seed', its gains), 'defaults' or a gains file")
+    p.add_argument("--eval-robots", type=options.positive_int, help=h["eval_robots"])
+    p.add_argument("--eval-seconds", type=options.positive_float, help=h["eval_seconds"])
+    p.add_argument("--eval-target", type=options.positive_float, metavar="FRACTION",
+                   help=h["eval_target"])
+    p.add_argument("--eval-time", type=options.non_negative_float, metavar="SECONDS",
+                   help=h["eval_time"])
+    p.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
+                   help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' uses "
+                        "tens of thousands of robots; auto picks by the JAX device")
+    p.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
+    p.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
+    p.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    p.add_argument("--resume", metavar="CHECKPOINT",
+                   help="continue the run saved in this checkpoint")
+    _add_verify(p)
+    _add_weights(p)
+    options.add_physics(p, defaults=False)
+    options.add_engine(p)
+
+
+def _add_verify(p: argparse.ArgumentParser) -> None:
+    check = p.add_argument_group("the check in MobileSim")
+    check.add_argument("--verify", action="store_true",
+                       help="after the search, run the tuned and the seed gains in "
+                            "MobileSim (--verify-starts x --verify-repeats per map, all at "
+                            "once) and write MobileSim's ratios beside mjxbot's into the "
+                            "gains file")
+    check.add_argument("--verify-seconds", type=options.positive_float,
+                       default=config.REPORT_SECONDS,
+                       help="robot time per MobileSim run of --verify (default "
+                            f"{config.REPORT_SECONDS:g})")
+    check.add_argument("--verify-starts", type=options.positive_int, default=3,
+                       help="starts per map of --verify: the map's first N, then poses "
+                            "drawn from free space (default 3, as mjxbot mobilesim)")
+    check.add_argument("--verify-repeats", type=options.positive_int, default=2,
+                       help="runs per start of --verify, each with its own rand() seed "
+                            "(default 2, as mjxbot mobilesim)")
+    check.add_argument("--verify-logs", metavar="DIR",
+                       help="where --verify's MobileSim logs go (default: beside --out)")
+    options.add_toolchain(p, "for --verify")
+
+
+def _add_weights(p: argparse.ArgumentParser) -> None:
+    weights = p.add_argument_group("objective weights (docs/TUNING.md)")
+    w = scoring.Weights()
+    number = options.non_negative_float
+    weights.add_argument("--collision-mm", type=number,
+                         help=f"penalty per stall, a move a wall blocked (default "
+                              f"{w.collision_mm:g})")
+    weights.add_argument("--stuck-mm", type=number,
+                         help=f"penalty per robot that stopped moving for "
+                              f"{metrics.STUCK_S:g} s or more (default {w.stuck_mm:g})")
+    weights.add_argument("--clearance-mm-per-mm", type=number,
+                         help=f"penalty per mm closer than "
+                              f"{scoring.CLEARANCE_REQUIRED_MM:g} mm to a wall (default "
+                              f"{w.clearance_mm_per_mm:g})")
+    weights.add_argument("--coverage-mm-per-percent", type=number,
+                         help="penalty per point of follow fraction under the floor "
+                              f"(default {w.coverage_mm_per_percent:g})")
+    weights.add_argument("--coverage-floor", type=number,
+                         help="share of the seed gains' follow fraction kept free of "
+                              f"penalty (default {w.coverage_floor:g})")
+    weights.add_argument("--oscillation-mm-per-deg-s", type=number,
+                         help="penalty per deg/s of RMS heading rate (default "
+                              f"{w.oscillation_mm_per_deg_s:g})")
 
 
 def given(args: argparse.Namespace) -> dict:
@@ -46,49 +185,86 @@ def given(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    import jax
-    from tqdm import tqdm
+    tuner = _tuner(args)
+    settings = tuner.settings
+    try:
+        result = _search(tuner)
+    except Interrupted as stopped:
+        if stopped.completed == 0 and not stopped.checkpoint.exists():
+            sys.stderr.write("mjxbot tune: interrupted before the first generation "
+                             "finished; nothing to resume\n")
+        else:
+            sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
+                             f"generation(s) are saved in {stopped.checkpoint}; continue "
+                             f"with 'mjxbot tune --resume {stopped.checkpoint}'\n")
+        return EXIT_INTERRUPTED
+    _plot(tuner, result)
+    try:
+        comparison = _compare(tuner, result)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
+                         f"generations are saved in {tuner.checkpoint}; 'mjxbot tune "
+                         f"--resume {tuner.checkpoint}' runs the comparison again\n")
+        return EXIT_INTERRUPTED
+    print(tables.tune_table(comparison))
+    out = Path(tuner.outputs["out"])
+    content = tuner.gains_file(result, comparison)
+    content["verification"] = NOT_ASKED
+    gains.write(out, content)
+    print(f"wrote {out}")
+    if args.verify:
+        content["verification"] = _verify(args, content, out, tuner.maps, comparison,
+                                          settings)
+        gains.write(out, content)
+        print(f"wrote {out} (verification: "
+              f"{'verified' if content['verification']['verified'] else 'not verified'})")
+    for line in comparison["failures"]:
+        sys.stderr.write(f"mjxbot tune: {line}\n")
+    return EXIT_FAILURE if comparison["failures"] else EXIT_OK
 
-    from mjxbot import plots
+
+def _tuner(args: argparse.Namespace) -> Tuner:
+    """A new run from the settings given, or the checkpoint's run resumed."""
+    import jax
 
     scale = args.scale
     if scale == "auto":
         scale = "cpu" if jax.default_backend() == "cpu" else "gpu"
-    command = provenance.command_line()
+    loading = common.map_options(args)
     if args.resume:
         checkpoint = Path(args.resume)
         data = read_checkpoint(checkpoint)
         settings = tune_settings.resume(
             tune_settings.TuneSettings.from_json(data["settings"]), given(args),
             int(data["completed"]))
-        loaded = load_maps(",".join(settings.maps), settings.seed)
-        tuner = Tuner.resumed(data, settings, loaded, checkpoint, command, args.engine)
+        loaded = world.load_maps(",".join(settings.maps), settings.seed, loading)
+        tuner = Tuner.resumed(data, settings, loaded, checkpoint, args.command_line,
+                              args.engine)
         print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done", flush=True)
-    else:
-        settings = tune_settings.from_given(given(args), scale)
-        out = Path(args.out)
-        checkpoint = Path(args.checkpoint or out.with_name(out.stem + ".checkpoint.json"))
-        if checkpoint.exists():
-            raise InputError(f"a checkpoint is already there: continue it with "
-                             f"'mjxbot tune --resume {checkpoint}', or remove it",
-                             checkpoint)
-        loaded = load_maps(",".join(settings.maps), settings.seed)
-        outputs = {"out": str(out), "plot": str(Path(args.plot or out.with_suffix(".png")))}
-        tuner = Tuner(settings, loaded, checkpoint, command, outputs, args.engine)
-    out, plot = Path(tuner.outputs["out"]), Path(tuner.outputs["plot"])
+        return tuner
+    settings = tune_settings.from_given(given(args), scale)
+    out = Path(args.out)
+    checkpoint = Path(args.checkpoint or out.with_name(out.stem + ".checkpoint.json"))
+    if checkpoint.exists():
+        raise InputError(f"a checkpoint is already there: continue it with "
+                         f"'mjxbot tune --resume {checkpoint}', or remove it", checkpoint)
+    loaded = world.load_maps(",".join(settings.maps), settings.seed, loading)
+    outputs = {"out": str(out), "plot": str(Path(args.plot or out.with_suffix(".png")))}
+    return Tuner(settings, loaded, checkpoint, args.command_line, outputs, args.engine)
+
+
+def _search(tuner: Tuner) -> TuneResult:
+    """The generations still to run, with a progress bar."""
+    from tqdm import tqdm
+
+    settings = tuner.settings
     n_sets = tuner.optimizer.population + 2
-    searched = ("a P x D grid" if settings.optimizer == "grid"
-                else tuner.space.describe())
-    print(f"tune: {settings.optimizer} over {searched} of the "
-          f"{settings.controller} controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
+    searched = "a P x D grid" if settings.optimizer == "grid" else tuner.space.describe()
+    print(f"tune: {settings.optimizer} over {searched} of the {settings.controller} "
+          f"controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
           f"{settings.robots} robots x {settings.describe_episodes()} per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
           f"{provenance.device_description()}", flush=True)
-
-    def stop(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, stop)
     bar = tqdm(total=settings.generations, initial=len(tuner.history), unit="gen",
                desc="generation", file=sys.stderr, dynamic_ncols=True)
 
@@ -100,26 +276,21 @@ def run(args: argparse.Namespace) -> int:
             f"{record['robot_cycles_per_s']:.3g} robot-cycles/s"))
         bar.update(1)
 
-    try:
-        result = tuner.run(progress)
-    except Interrupted as stopped:
-        bar.close()
-        if stopped.completed == 0 and not stopped.checkpoint.exists():
-            sys.stderr.write("mjxbot tune: interrupted before the first generation "
-                             "finished; nothing to resume\n")
-        else:
-            sys.stderr.write(f"mjxbot tune: interrupted; {stopped.completed} finished "
-                             f"generation(s) are saved in {stopped.checkpoint}; continue "
-                             f"with 'mjxbot tune --resume {stopped.checkpoint}'\n")
-        return EXIT_INTERRUPTED
-    bar.close()
-    names = ", ".join(m.name for m in loaded[:4]) + ("..." if len(loaded) > 4 else "")
+    with bar:
+        return tuner.run(progress)
+
+
+def _plot(tuner: Tuner, result: TuneResult) -> None:
+    """The learning curve and, for the grid, the objective's landscape."""
+    settings = tuner.settings
+    plot = Path(tuner.outputs["plot"])
+    names = ", ".join(m.name for m in tuner.maps[:4]) + ("..." if len(tuner.maps) > 4 else "")
     title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
-             f"{settings.robots} robots/map, {settings.describe_episodes()}, seed {settings.seed}")
+             f"{settings.robots} robots/map, {settings.describe_episodes()}, seed "
+             f"{settings.seed}")
     reference = ("seed gains" if settings.controller in ("seed", "fixed")
                  else f"{settings.controller} defaults")
-    unit = (f"sum of % of the {reference}' errors"
-            if settings.relative_error else "mm")
+    unit = f"sum of % of the {reference}' errors" if settings.relative_error else "mm"
     plots.learning_curve(plot, result.history, title, unit, reference)
     print(f"wrote {plot}")
     if result.landscape:
@@ -132,47 +303,33 @@ def run(args: argparse.Namespace) -> int:
                       f"objective over P x D (the rest as the start), generation 0; {title}",
                       unit)
         print(f"wrote {landscape}")
-    print(f"tuned: {describe_gains(result.tuned, settings.controller)}; comparing with "
-          f"the seed controller and gains on fresh seeds, {settings.eval_seconds:g} s "
-          f"episodes, chunks of {settings.eval_robots} robots/map until the objective "
-          f"ratio's 95 % interval is within +-{100 * settings.eval_target:g} % or "
-          f"{settings.eval_time:g} s have passed ...",
+
+
+def _compare(tuner: Tuner, result: TuneResult) -> dict:
+    """The final comparison, with a progress bar and a line per chunk."""
+    from tqdm import tqdm
+
+    s = tuner.settings
+    print(f"tuned: {common.describe_gains(result.tuned, s.controller)}; comparing with the "
+          f"seed controller and gains on fresh seeds, {s.eval_seconds:g} s episodes, chunks "
+          f"of {s.eval_robots} robots/map until the objective ratio's 95 % interval is "
+          f"within +-{100 * s.eval_target:g} % or {s.eval_time:g} s have passed ...",
           flush=True)
-    bar = tqdm(total=config.cycles(settings.eval_seconds, "eval_seconds"), unit="cycle",
+    bar = tqdm(total=config.cycles(s.eval_seconds, "eval_seconds"), unit="cycle",
                desc="final comparison", file=sys.stderr, dynamic_ncols=True)
 
     def chunk_done(status: dict) -> None:
         width = status["half_width"]
         bar.write(f"  {status['robots_per_map']} robots/map: objective ratio "
-                  f"{stats.fmt_interval(status['objective_ratio'])}"
+                  f"{tables.fmt_interval(status['objective_ratio'])}"
                   + (f" (+-{100 * width:.0f} %)" if width is not None else ""),
                   file=sys.stderr)
         if not status["stopped_by"]:
             bar.reset()
 
-    try:
-        comparison = tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n),
-                                   chunk_done)
-    except KeyboardInterrupt:
-        bar.close()
-        sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
-                         f"generations are saved in {tuner.checkpoint}; 'mjxbot tune "
-                         f"--resume {tuner.checkpoint}' runs the comparison again\n")
-        return EXIT_INTERRUPTED
-    bar.close()
-    print(tables.tune_table(comparison))
-    content = tuner.gains_file(result, comparison)
-    content["verification"] = NOT_ASKED
-    gains.write(out, content)
-    print(f"wrote {out}")
-    if args.verify:
-        content["verification"] = _verify(args, content, out, loaded, comparison, settings)
-        gains.write(out, content)
-        print(f"wrote {out} (verification: "
-              f"{'verified' if content['verification']['verified'] else 'not verified'})")
-    for line in comparison["failures"]:
-        sys.stderr.write(f"mjxbot tune: {line}\n")
-    return EXIT_FAILURE if comparison["failures"] else EXIT_OK
+    with bar:
+        return tuner.compare(result.tuned, lambda done, *_: bar.update(done - bar.n),
+                             chunk_done)
 
 
 def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
@@ -191,26 +348,24 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
     runs = 2 * len(loaded) * args.verify_starts * args.verify_repeats
     print(f"verify: {runs} MobileSim runs of {args.verify_seconds:g} s at once (the tuned "
           f"and the seed gains, {args.verify_starts} start(s) x {args.verify_repeats} "
-          "repeat(s) per map; real time); logs "
-          f"in {logs}", flush=True)
+          f"repeat(s) per map; real time); logs in {logs}", flush=True)
     bar = tqdm(total=round(runs * args.verify_seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
                mininterval=2.0)
     try:
-        record = verify.verify(chosen, str(out), loaded, comparison, args.verify_seconds,
-                               args.verify_starts, settings.seed, logs, args.aria,
-                               args.mobilesim, repeats=args.verify_repeats,
-                               progress=lambda done, total: bar.update(round(done) - bar.n))
+        with bar:
+            record = verify.verify(
+                chosen, str(out), loaded, comparison, args.verify_seconds,
+                args.verify_starts, settings.seed, logs, args.aria, args.mobilesim,
+                repeats=args.verify_repeats,
+                progress=lambda done, total: bar.update(round(done) - bar.n))
     except InputError as err:
-        bar.close()
         record = verify.unavailable(describe(err, args))
         sys.stderr.write(f"mjxbot tune: --verify skipped: {describe(err, args)}\n")
         return record
     except KeyboardInterrupt:
-        bar.close()
         sys.stderr.write(f"mjxbot tune: --verify interrupted; every MobileSim process it "
                          f"started is stopped; {out} holds the unverified result\n")
         return verify.unavailable("interrupted")
-    bar.close()
-    print("\n".join(verify.describe(record)))
+    print("\n".join(tables.verification_lines(record)))
     return record

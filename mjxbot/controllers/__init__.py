@@ -3,7 +3,9 @@
 ``get("seed")``, ``get("fixed")``, ``get("robust")``, or ``get("path/to/file.py")``: a
 file that defines ``CONTROLLER``, an instance of `Controller` (see docs/CONTROLLERS.md).
 A controller is named in settings by that string, so configurations stay hashable and a
-run's checkpoint and gains file can name it.
+run's checkpoint and gains file can name it. A file is loaded once and again only when it
+changes (as Python keeps its imported modules), so every lookup of a name during one
+run gives the same controller.
 """
 
 from __future__ import annotations
@@ -34,7 +36,9 @@ from mjxbot.errors import InputError
 
 BUILTIN: dict[str, Controller] = {c.name: c for c in (SEED, FIXED, ROBUST)}
 assert tuple(BUILTIN) == CONTROLLER_NAMES
-_FROM_FILES: dict[str, Controller] = {}
+# Controllers loaded from files: the file's resolved path -> (its size and time, the
+# controller), reloaded once the file changes.
+_LOADED: dict[Path, tuple[tuple[int, int], Controller]] = {}
 
 __all__ = [
     "BUILTIN",
@@ -72,9 +76,16 @@ def get(spec: str) -> Controller:
     if not spec.endswith(".py"):
         raise InputError(f"unknown controller '{spec}': one of {', '.join(BUILTIN)} or a "
                          ".py file defining CONTROLLER")
-    if spec not in _FROM_FILES:
-        _FROM_FILES[spec] = _load(Path(spec))
-    return _FROM_FILES[spec]
+    path = Path(spec)
+    try:
+        info = path.resolve().stat()
+    except OSError:
+        raise InputError("no such controller file", path) from None
+    version = (info.st_size, info.st_mtime_ns)
+    loaded = _LOADED.get(path.resolve())
+    if loaded is None or loaded[0] != version:
+        loaded = _LOADED[path.resolve()] = (version, _load(path))
+    return loaded[1]
 
 
 def _load(path: Path) -> Controller:

@@ -20,8 +20,9 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from mjxbot import aria, crand
-from mjxbot.peoplebot import SONAR_TABLE
+from mjxbot.controllers import crand
+from mjxbot.robot import aria
+from mjxbot.robot.peoplebot import SONAR_TABLE
 
 # The FSM states of the seed, and the one more that a controller may add (RECOVER: backing
 # off after a stall). Every controller reports its state as one of these.

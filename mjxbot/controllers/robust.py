@@ -53,9 +53,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import crand
 from mjxbot.config import CONTROL_PERIOD_S
-from mjxbot.controllers import seed
+from mjxbot.controllers import crand, seed
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
@@ -72,7 +71,7 @@ from mjxbot.controllers.base import (
     read_sectors,
     where_tree,
 )
-from mjxbot.peoplebot import SONAR_TABLE
+from mjxbot.robot.peoplebot import SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
 SIDE_SONARS = (0, 7)  # +90 deg (left) and -90 deg (right)

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from mjxbot import crand
+from mjxbot.controllers import crand
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,

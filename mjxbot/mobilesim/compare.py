@@ -21,16 +21,15 @@ import math
 
 import numpy as np
 
-from mjxbot import controllers, tables
+from mjxbot import controllers
+from mjxbot.metrics import registry
 
 RELATIVE_TOLERANCE = 0.15
 SD_TOLERANCE = 1.5
 SE_TOLERANCE = 2.0
 COMPARED = (
-    *((name, tables.label(name)) for name in (
-        "rmse_mm", "settled_rmse_mm", "seed_rmse_mm", "true_rmse_mm", "follow_fraction",
-        "stalled_fraction")),
-    ("stuck", f"{tables.label('stuck')} runs"),
+    *((name, registry.label(name) + (" runs" if name == "stuck" else ""))
+      for name in registry.COMPARED),
     *((f"time_{name}_s", f"time {name} s") for name in controllers.STATE_NAMES),
 )
 

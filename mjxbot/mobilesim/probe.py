@@ -10,10 +10,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbot import files, maps, maps_ros, sonar, units, world
+from mjxbot import files, maps, units, world
 from mjxbot.errors import InputError
+from mjxbot.maps import rosmap
 from mjxbot.mobilesim import runner, tools
-from mjxbot.peoplebot import NUM_SIMULATED_SONARS as SONARS
+from mjxbot.robot.peoplebot import NUM_SIMULATED_SONARS as SONARS
+from mjxbot.world import sonar
 
 HEADER = "# mjxbot-mobilesim-probe 1"
 
@@ -37,7 +39,7 @@ def run(toolchain: tools.Toolchain, loaded: list[maps.Map], n: int, seed: int, l
         files.write_text_atomic(pose_file, "".join(f"{x} {y} {th}\n"
                                                    for x, y, th in poses(m, n, seed)))
         map_file = logs / f"{m.name}-probe.map"
-        files.write_text_atomic(map_file, maps.aria_map_text(maps_ros.as_aria_map(m)))
+        files.write_text_atomic(map_file, maps.aria_map_text(rosmap.as_aria_map(m)))
         log = logs / f"{m.name}-probe.log"
         specs.append(runner.RunSpec(
             name=f"{m.name}-probe", map_file=map_file, log=log, cycles=n,

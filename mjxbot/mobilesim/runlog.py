@@ -25,7 +25,7 @@ from mjxbot import controllers, metrics, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
-from mjxbot.peoplebot import NUM_SIMULATED_SONARS
+from mjxbot.robot.peoplebot import NUM_SIMULATED_SONARS
 
 FORMAT = "mjxbot-mobilesim-log"
 VERSION = 1

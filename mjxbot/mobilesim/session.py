@@ -17,22 +17,14 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from mjxbot import (
-    aria_header,
-    config,
-    controllers,
-    evaluate,
-    files,
-    gains,
-    maps,
-    maps_ros,
-    sim,
-    units,
-    world,
-)
+from mjxbot import config, controllers, files, gains, maps, sim, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
+from mjxbot.export import aria_header
+from mjxbot.maps import rosmap
+from mjxbot.metrics import registry
 from mjxbot.mobilesim import compare, runlog, runner, tools
+from mjxbot.sim import evaluate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,7 +118,7 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
         m = plan.maps[run.map_index]
         map_file = logs / f"{m.name}-s{run.start_index}.map"
         starts = np.array([run.start])
-        files.write_atomic(map_file, maps.aria_map_text(maps_ros.as_aria_map(m), starts).encode())
+        files.write_atomic(map_file, maps.aria_map_text(rosmap.as_aria_map(m), starts).encode())
         notes = _spec_notes(plan, run)
         log = logs / f"{run.name(m)}.log"
         spec = runner.RunSpec(
@@ -236,7 +228,7 @@ def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None
 
     paired = [(run.map_index, a, b) for run, a, b in zip(runs, baseline_scores, chosen_scores)
               if a is not None and b is not None]
-    keys = ([k for k in paired[0][1] if k in stats.RATIO_METRICS or k in ("stuck", "failure")]
+    keys = ([k for k in paired[0][1] if k in registry.PAIRED or k in ("stuck", "failure")]
             if paired else [])
 
     def stacked(pairs: list) -> dict:
@@ -304,7 +296,7 @@ def logged_paths(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
 def replayed_paths(plan: Plan, cfg: sim.SimConfig, seed: int
                    ) -> list[list[tuple[np.ndarray, np.ndarray]]]:
     """Per map: one C MuJoCo replay from each start, as (pose, FSM state per cycle)."""
-    from mjxbot import replay
+    from mjxbot.sim import replay
 
     out = []
     for i, m in enumerate(plan.maps):

@@ -1,0 +1,92 @@
+"""``mjxbot eval``: a batch of robots on several maps, one row per map."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import warnings
+
+import numpy as np
+
+from mjxbot import config, files, metrics, provenance, stats, world
+from mjxbot.cli import common, options, tables
+from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
+from mjxbot.sim import evaluate
+
+EXAMPLES = """example:
+  mjxbot eval --maps map1,map2,map3 --gains seed --robots 256 --seconds 600 --json eval.json"""
+
+
+def add_parser(sub) -> None:
+    p = options.command(
+        sub, "eval", "many robots on several maps: one row per map",
+        "Run a batch of robots (MJX, or C MuJoCo on a CPU) and report each metric's mean "
+        "and spread over robots, per map.", EXAMPLES)
+    p.add_argument("--maps", default=options.DEFAULT_MAPS,
+                   help="comma-separated maps: built-in names or files (default: all three "
+                        "built-in maps)")
+    options.add_map_loading(p)
+    p.add_argument("--robots", type=options.positive_int, default=256,
+                   help="robots per map (default 256)")
+    p.add_argument("--starts", choices=("free", "map"), default="free",
+                   help="draw start poses from free space or the map's start list")
+    options.add_simulation(p)
+    p.add_argument("--json", metavar="PATH", help="write settings and metrics as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    loaded = world.load_maps(args.maps, args.seed, common.map_options(args))
+    chosen, controller = common.resolve_gains(args)
+    cfg = common.sim_config(args, controller, args.starts)
+    evaluator = evaluate.Evaluator(loaded, cfg, args.robots, args.engine)
+    described = common.describe_gains(chosen.gains, controller)
+    print(f"eval: {args.robots} robots x {len(loaded)} map(s), {args.seconds:g} s each, "
+          f"{controller} controller with {described}, seed {args.seed}, "
+          f"{evaluator.engine_name} engine on {provenance.device_description()}", flush=True)
+    with common.cycle_bar(config.cycles(args.seconds), args.robots * len(loaded),
+                          "simulating") as progress:
+        per_robot = evaluator.run(evaluate.gain_sets_of([chosen.gains]), args.seconds,
+                                  args.seed, progress)
+    summaries = summarize(per_robot, loaded)
+    print(tables.eval_table(summaries))
+    print(tables.eval_intervals_table(summaries))
+    robot_cycles = args.robots * len(loaded) * config.cycles(args.seconds)
+    print(f"{robot_cycles:.3g} robot-cycles in {evaluator.run_s:.1f} s "
+          f"({robot_cycles / evaluator.run_s:.3g} robot-cycles/s; compile "
+          f"{evaluator.compile_s:.1f} s)")
+    failures = metrics.failure_report(per_robot, [m.name for m in loaded], [described])
+    for line in failures:
+        sys.stderr.write(f"mjxbot eval: {line}\n")
+    overflow = sum(s["overflow_cycles"] for s in summaries.values())
+    if overflow:
+        warnings.warn(f"{overflow} robot-cycle(s) {common.OVERFLOW}", stacklevel=1)
+    if args.json:
+        files.write_json_atomic(args.json, {
+            **provenance.stamp(), "command": args.command_line,
+            "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
+                         "seed": args.seed, "starts": args.starts, "controller": controller,
+                         "gains": chosen.gains,
+                         "physics": dataclasses.asdict(cfg.physics),
+                         "engine": evaluator.engine_name,
+                         "sonar_noise_mm": args.sonar_noise_mm},
+            "maps": summaries,
+            "per_robot": {m.name: {k: np.asarray(v[0, i]).tolist()
+                                   for k, v in per_robot.items()}
+                          for i, m in enumerate(loaded)},
+            "failures": failures,
+            "run_s": evaluator.run_s, "compile_s": evaluator.compile_s})
+        print(f"wrote {args.json}")
+    return EXIT_FAILURE if failures else EXIT_OK
+
+
+def summarize(per_robot: dict, loaded: list) -> dict:
+    """Per map: the metrics' means and spreads, and their intervals (the stuck robots'
+    stand-ins taken from every map)."""
+    every_map = {k: v[0] for k, v in per_robot.items()}
+    summaries = {}
+    for i, m in enumerate(loaded):
+        summaries[m.name] = metrics.summarize({k: v[0, i] for k, v in per_robot.items()})
+        summaries[m.name] |= stats.single_summary({k: v[i] for k, v in every_map.items()},
+                                                  every_map)
+    return summaries

@@ -1,0 +1,218 @@
+"""One 100 ms control cycle of one robot: a pure function of pytrees, vmapped and jitted
+from outside (`mjxbot.sim.batch`) and run alone in the single-robot replay.
+
+A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
+
+1. the move the last cycle proposed is made, unless MuJoCo found the robot touching a
+   solid at the new pose while it translates: then, as in Stage, the robot stays where it
+   was, its velocity is zeroed and ARIA sees a stall; MobileSim's odometry follows;
+2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm);
+3. the controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
+   ARIA's clock in ms);
+4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
+5. MobileSim's update applies the command ARIA sent two cycles ago (for stretches, the
+   last one: `peoplebot.EARLY_REGIME_ENTER`): the velocity ramps toward it, and the new
+   pose is the old one moved by velocity x 0.1 s;
+6. the solids nearest that pose go into the contact slots; metrics accumulate.
+
+MuJoCo then computes the contacts at the new pose (kinematics and collision). `cycle` is
+the same code for the MJX batch and for the single robot in C MuJoCo
+(`mjxbot.sim.replay`); only who computes the contacts differs.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from mjxbot import controllers, metrics, units, world
+from mjxbot.config import CONTROL_PERIOD_S
+from mjxbot.robot import aria, mjcf, motion
+from mjxbot.robot import peoplebot as pb
+from mjxbot.world import sonar
+
+
+class MobileSimTiming(NamedTuple):
+    """How ARIA and MobileSim share time (measured; see `mjxbot.peoplebot`)."""
+
+    latency_cycles: int = pb.COMMAND_LATENCY_CYCLES
+    early_enter: float = pb.EARLY_REGIME_ENTER
+    early_stay: float = pb.EARLY_REGIME_STAY
+    cycle_ms: float = pb.CYCLE_MS
+    odometry_error: bool = True
+
+
+class SimConfig(NamedTuple):
+    """Everything static about a simulation; changing it recompiles."""
+
+    physics: mjcf.PhysicsConfig = mjcf.PhysicsConfig()
+    controller: str = "seed"  # a name for `mjxbot.controllers.get`
+    sonar_noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM
+    start_mode: str = "free"
+    limits: motion.MotionLimits = motion.MotionLimits()
+    timing: MobileSimTiming = MobileSimTiming()
+
+
+class Move(NamedTuple):
+    """The move a cycle proposes for the coming update."""
+
+    start: jnp.ndarray  # (3,) pose before: x m, y m, heading rad
+    target: jnp.ndarray  # (3,) pose after
+    vel: jnp.ndarray  # (2,) forward m/s, turn rad/s that Stage computed for it
+    target_clearance_mm: jnp.ndarray  # gap between the robot at the target and a solid
+
+
+class Carry(NamedTuple):
+    """One robot's state between cycles."""
+
+    fsm: object  # the controller's state
+    queue: aria.RobotCommand  # commands sent but not yet acted on, oldest first
+    early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
+    move: Move
+    odom: jnp.ndarray  # (3,) MobileSim's odometric pose (m, rad), zero at the start
+    clearance_mm: jnp.ndarray  # gap between the robot where it is and the nearest solid
+    key: jax.Array
+    cycle: jnp.ndarray  # int32
+    metrics: metrics.Accumulator
+
+
+class CycleInfo(NamedTuple):
+    """A cycle's trace, for plots and tests."""
+
+    pose: jnp.ndarray  # (3,) true pose the cycle sensed from
+    mode: jnp.ndarray  # FSM state the cycle started in
+    command: controllers.Command
+    readings: controllers.Readings
+    sonar_mm: jnp.ndarray  # (32,)
+    stalled: jnp.ndarray  # bool: the last move was blocked
+
+
+class Actuation(NamedTuple):
+    """What a cycle asks the physics: contacts at ``qpos`` with these slots."""
+
+    qpos: jnp.ndarray  # (3,)
+    slots: mjcf.SlotGeometry
+
+
+def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
+         start: jnp.ndarray | None = None, srand=None) -> tuple[Carry, jnp.ndarray]:
+    """A robot at a start pose drawn from ``key`` (or at ``start``, unless it is NaN),
+    standing still, its controller's ``rand()`` seeded with ``srand`` (else a value drawn
+    from ``key``). Returns its carry and the 'touched' of the (empty) last move."""
+    k_start, k_fsm, k_run = jax.random.split(key, 3)
+    if srand is None:
+        srand = jax.random.bits(k_fsm, dtype=jnp.uint32)
+    pose = world.sample_start(scn, k_start, cfg.start_mode)
+    if start is not None:
+        start = jnp.asarray(start, jnp.float32)
+        pose = jnp.where(jnp.isnan(start), pose, start)
+    pose = jnp.asarray(pose, jnp.float32)
+    still = aria.initial_command()
+    queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
+    zeros = jnp.zeros(2, jnp.float32)
+    solids, _ = world.nearest_solids(world.surroundings(w, scn, pose[0], pose[1]), pose)
+    clearance = world.clearance_mm(solids, pose, world.separations(solids, pose))
+    carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
+                  early=jnp.bool_(False), move=Move(pose, pose, zeros, clearance),
+                  odom=jnp.zeros(3, jnp.float32), clearance_mm=clearance, key=k_run,
+                  cycle=jnp.int32(0), metrics=metrics.init())
+    return carry, jnp.bool_(False)
+
+
+def observe(odom, sonar_mm, cycle, stalled,
+            timing: MobileSimTiming) -> controllers.Observation:
+    """The controller's view: ARIA's odometry (mm, deg), ARIA's clock (ms) and its stall
+    flags (the last move was refused)."""
+    x_mm, y_mm, th_deg = aria.odometry(odom)
+    return controllers.Observation(
+        sonar_mm=sonar_mm, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
+        time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32), stalled=stalled)
+
+
+def _failure(pose, vel, clearance_mm):
+    finite = jnp.all(jnp.isfinite(pose)) & jnp.all(jnp.isfinite(vel))
+    inside_wall = clearance_mm < -units.m_to_mm(metrics.INSIDE_WALL_M)
+    flung = (jnp.abs(vel[0]) > metrics.FLUNG_SPEED_M_S) | (jnp.abs(vel[1])
+                                                             > metrics.FLUNG_TURN_RAD_S)
+    return jnp.select([~finite, inside_wall, flung], [1, 2, 3], 0).astype(jnp.int32)
+
+
+def _odometry(odom, vel, key, enabled: bool):
+    """MobileSim's odometry after an update with velocity ``vel``: each update's distance
+    and turn off by a relative error drawn uniformly, as Stage's random_each_update."""
+    if enabled:
+        e = jax.random.uniform(key, (2,), minval=-1.0, maxval=1.0)
+        e = e * jnp.array([pb.ODOM_ERROR_XY, pb.ODOM_ERROR_TH])
+    else:
+        e = jnp.zeros(2)
+    step = vel[0] * CONTROL_PERIOD_S * (1.0 + e[0])
+    return jnp.stack([odom[0] + step * jnp.cos(odom[2]), odom[1] + step * jnp.sin(odom[2]),
+                      motion.wrap_angle(odom[2] + vel[1] * CONTROL_PERIOD_S * (1.0 + e[1]))])
+
+
+def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controllers.Params,
+          carry: Carry, touched) -> tuple[Carry, Actuation, CycleInfo]:
+    """One 100 ms control cycle of one robot (pure; jit and vmap it from outside).
+
+    ``touched``: whether MuJoCo found the robot in contact at the last move's target. The
+    move is refused as well where the octagon itself overlaps a solid there (its exact
+    clearance is negative): a convex corner can reach into the octagon's cut corners
+    without touching MuJoCo's two crossed boxes, and Stage tests the octagon.
+    """
+    key, k_noise, k_early, k_odom = jax.random.split(carry.key, 4)
+    move = carry.move
+    overlaps = touched | (move.target_clearance_mm < 0.0)
+    blocked = overlaps & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
+    pose = jnp.where(blocked, move.start, move.target)
+    vel = jnp.where(blocked, 0.0, move.vel)
+    clearance = jnp.where(blocked, carry.clearance_mm, move.target_clearance_mm)
+    odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error)
+
+    origins, headings = sonar.transducer_poses(pose[0], pose[1], pose[2])
+    sonar_mm = sonar.measure(w.field, scn.grid, origins, headings, k_noise,
+                             cfg.sonar_noise_mm)
+    obs = observe(odom, sonar_mm, carry.cycle, blocked, cfg.timing)
+    ctl = controllers.get(cfg.controller)
+    fsm, command, readings = ctl.step(gains, carry.fsm, obs)
+    sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
+
+    # This update acts on the oldest command in flight, or for stretches on the next one.
+    t = cfg.timing
+    early = jax.random.uniform(k_early) < jnp.where(carry.early, t.early_stay, t.early_enter)
+    acting = jax.tree.map(lambda q: jnp.where(early & (q.shape[0] > 1), q[-1], q[0]),
+                          carry.queue)
+    queue = jax.tree.map(lambda q, s: jnp.concatenate([q[1:], s[None]]), carry.queue, sent)
+    vel_next = motion.velocity(
+        units.mm_to_m(acting.vel_mm_s.astype(jnp.float32)),
+        units.deg_to_rad(acting.heading_deg.astype(jnp.float32)), acting.rot_stopped,
+        odom[2], vel, CONTROL_PERIOD_S, cfg.limits)
+    target = motion.move(pose, vel_next, CONTROL_PERIOD_S)
+
+    near = world.surroundings(w, scn, pose[0], pose[1])
+    solids, crowded = world.nearest_solids(near, target)
+    seps = world.separations(solids, target)
+    slots = mjcf.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
+    true_left_mm, true_right_mm = world.true_distances(near, pose)
+    record = metrics.CycleRecord(
+        mode=ctl.mode(carry.fsm), readings=readings,
+        true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
+        turn_rate_deg_s=units.rad_to_deg(vel[1]), overflow=crowded,
+        failure=_failure(pose, vel, clearance), stalled=blocked,
+        pose=jnp.stack([units.m_to_mm(pose[0]), units.m_to_mm(pose[1]),
+                        units.rad_to_deg(pose[2])]), outside=world.outside_map(pose, scn.bounds))
+    acc = metrics.account_contact(carry.metrics, blocked)
+    acc = metrics.update(acc, record, ctl.fsm.follow_wall_distance_mm)
+
+    move = Move(pose, target, vel_next, world.clearance_mm(solids, target, seps))
+    carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
+                  clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
+    info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
+    return carry, Actuation(target, slots), info
+
+
+def finish(cfg: SimConfig, carry: Carry) -> dict:
+    """Per-robot metrics after the last cycle."""
+    setpoint = controllers.get(cfg.controller).fsm.follow_wall_distance_mm
+    return metrics.finalize(carry.metrics, setpoint, CONTROL_PERIOD_S)
