@@ -6,9 +6,10 @@ import dataclasses
 
 from mjxbot import units
 from mjxbot.errors import InputError, SettingError
-from mjxbot.robot.peoplebot import CONTROL_PERIOD_MS
 
-CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)  # ARIA's cycle, MobileSim's update
+# ARIA's cycle and MobileSim's update: a pose moves by velocity x 0.1 s.
+CONTROL_PERIOD_MS = 100
+CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)
 # The built-in controllers (`mjxbot.controllers`), named here so the command line can list
 # them without importing JAX.
 CONTROLLER_NAMES = ("seed", "fixed", "robust")

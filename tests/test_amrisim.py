@@ -9,10 +9,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from mjxbot import controllers, maps, sim, units
 from mjxbot.errors import InputError
-from mjxbot.mobilesim import runner, tools
+from mjxbot.mobilesim import runlog, runner, tools
+from mjxbot.sim import replay
+
+CYCLES = 18  # 1.8 s: under 0.5 m from the start, so no random turn yet
 
 
 def _fake_simulator(folder: Path, name: str) -> Path:
@@ -65,6 +70,7 @@ def _amrisim_or_skip() -> tools.Toolchain:
         pytest.skip(f"no AMRISim here ({err})")
 
 
+@pytest.mark.slow
 def test_a_live_amrisim_run_completes_and_is_scored(tmp_path):
     toolchain = _amrisim_or_skip()
     out = tmp_path / "amrisim.json"
@@ -82,3 +88,15 @@ def test_a_live_amrisim_run_completes_and_is_scored(tmp_path):
     assert run["error"] is None and 95 <= run["cycles"] <= 100
     assert 0.0 <= run["metrics"]["follow_fraction"] <= 1.0
     assert "map1" in result["maps"] and result["maps"]["map1"]["rows"]
+    # AMRISim's robot and mjxbot's, from the same start with the same controller, drive
+    # the same path until the first random turn (the earliest is 1 s after the start).
+    logged = runlog.load(run["log"]).true_pose()[:CYCLES]
+    x, y, th = run["start"]
+    start = np.array([units.mm_to_m(x), units.mm_to_m(y), units.deg_to_rad(th)], np.float32)
+    _, trace = replay.Replay(sim.SimConfig(), maps.load_map("map1"), controllers.SEED_GAINS,
+                             0, start).run(CYCLES)
+    ours = units.m_to_mm(trace.pose[:, :2])
+    assert np.hypot(*(logged[-1, :2] - logged[0, :2])) > 200  # it moved
+    assert np.abs(ours - logged[:, :2]).max() < 15.0
+    heading = (units.rad_to_deg(trace.pose[:, 2]) - logged[:, 2] + 180.0) % 360.0 - 180.0
+    assert np.abs(heading).max() < 2.0

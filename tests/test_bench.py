@@ -23,11 +23,11 @@ ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")], sim.SimC
 out = ev.run(evaluate.gain_sets_of([controllers.SEED_GAINS]), 3.0, 4)
 print(json.dumps({"devices": len(jax.devices()),
                   "used": len(ev.sharding.device_set),
-                  "pose": np.asarray(out["pose"]).tolist(),
-                  "rmse": np.asarray(out["rmse_mm"]).tolist()}))
+                  "per_robot": {k: np.asarray(v).tolist() for k, v in out.items()}}))
 """
 
 
+@pytest.mark.slow
 def test_batch_is_sharded_over_all_local_devices_with_the_same_results():
     """6 robots padded to 8 over 4 devices: every device works, results unchanged."""
     done = subprocess.run([sys.executable, "-c", SHARDED], capture_output=True, text=True,
@@ -40,9 +40,14 @@ def test_batch_is_sharded_over_all_local_devices_with_the_same_results():
     ev = evaluate.Evaluator([maps.load_map("map1"), maps.load_map("map3")],
                             sim.SimConfig(), 3, "mjx")
     single = ev.run(evaluate.gain_sets_of([controllers.SEED_GAINS]), 3.0, 4)
-    np.testing.assert_allclose(sharded["pose"], single["pose"], atol=1e-5)
+    assert set(sharded["per_robot"]) == set(single)
+    for name, values in single.items():  # every metric of every robot, not only poses
+        np.testing.assert_allclose(np.asarray(sharded["per_robot"][name], float),
+                                   np.asarray(values, float), rtol=1e-5, atol=1e-5,
+                                   equal_nan=True, err_msg=name)
 
 
+@pytest.mark.slow
 def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
     out, png = tmp_path / "bench.json", tmp_path / "bench.png"
     assert cli.main(["bench", "--robots", "1,6", "--seconds", "1", "--repeats", "1",
@@ -71,6 +76,7 @@ def test_bench_reports_throughput_baselines_and_memory(tmp_path, capsys):
     assert "baselines (same run):" in printed and "robot-cycles/s" in printed
 
 
+@pytest.mark.slow
 def test_bench_measures_mobilesim_where_present(tmp_path, capsys):
     """Where ARIA and MobileSim are found, two robots keep real time and count as about
     20 robot-cycles/s; where they are not, one line says so and the bench still runs."""

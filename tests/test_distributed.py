@@ -30,6 +30,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_two_processes_split_the_batch_and_both_get_the_single_process_results(tmp_path):
     port = free_port()
     cluster = {"MJXBOT_COORDINATOR": f"localhost:{port}", "MJXBOT_NUM_PROCESSES": "2"}

@@ -68,6 +68,7 @@ def test_a_100_m_map_with_100000_points_loads(tmp_path):
     assert info["bytes"] < 128 * 2**20
 
 
+@pytest.mark.slow
 def test_maps_of_very_different_sizes_batch_without_changing_each_other(office):
     """map1's robots alone and beside the office: the same cycles, bit for bit."""
     small = maps.load_map("map1")

@@ -214,6 +214,7 @@ def _alive(pids: set[int]) -> set[int]:
     return alive
 
 
+@pytest.mark.slow
 def test_a_live_30_s_run_logs_every_cycle_and_leaves_no_process(tmp_path):
     toolchain = _toolchain_or_skip()
     out = tmp_path / "ms.json"

@@ -68,7 +68,8 @@ def test_a_turn_rate_flipping_from_positive_to_negative_jumps_at_once():
 
 def test_heading_error_wraps_the_short_way():
     _, w = velocity(0.0, np.deg2rad(-170.0), np.deg2rad(170.0), rate=np.deg2rad(20.0))
-    assert w > 0  # +20 deg the short way round, not -340
+    # +20 deg the short way round (not -340): a rate of 20 deg/s at the gain of 1/s.
+    assert np.rad2deg(w) == pytest.approx(20.0, abs=1e-3)
 
 
 def test_close_enough_heading_stops_turning_and_rotation_stop_decelerates():

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 import yaml
 
-from mjxbot import cli, controllers, gains, maps, sim, world
+from mjxbot import cli, controllers, gains, maps, sim, units, world
 from mjxbot.errors import InputError
 from mjxbot.maps import raster
+from mjxbot.robot import peoplebot
 from mjxbot.sim import evaluate
 
 FREE, OCC, UNKNOWN = 254, 0, 205
@@ -288,9 +289,15 @@ def test_a_ros_map_runs_in_a_batch(room):
     batch = evaluate.Evaluator([m], sim.SimConfig(), 2, "mujoco")
     out = batch.run(evaluate.gain_sets_of([controllers.SEED_GAINS]), 3.0, 1)
     assert np.all(out["failure"] == 0)
-    # The robots started in the room's free space and stayed inside the image.
-    x, y = out["pose"][0, 0][..., 0], out["pose"][0, 0][..., 1]
-    assert np.all((x > -1.0) & (x < 4.5) & (y > -2.0) & (y < 2.5))
+    # The robots started in the room's free space and stayed in it: inside the inner
+    # walls (free x -0.65..4.15 m, y -1.65..2.15 m) by at least half the robot's width,
+    # and clear of every wall and the block.
+    half_width = units.mm_to_m(peoplebot.WIDTH_MM) / 2
+    for x, y, th in out["pose"][0, 0]:
+        assert -0.65 + half_width < x < 4.15 - half_width
+        assert -1.65 + half_width < y < 2.15 - half_width
+        assert world.start_clearance_mm(m, units.m_to_mm(x), units.m_to_mm(y),
+                                        units.rad_to_deg(th)) > 0
 
 
 def big_office(n: int = 4000, building: int = 2600, seed: int = 0) -> np.ndarray:

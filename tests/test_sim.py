@@ -138,6 +138,7 @@ DATA
 """
 
 
+@pytest.mark.slow
 def test_slots_beyond_the_nearest_solid_change_no_robot(three_maps, batches, tmp_path):
     """MuJoCo tests the robot against the solids least separated from it; with 8 slots
     instead of the default 1, every robot of the batch and the robots wedged against a

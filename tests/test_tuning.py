@@ -274,9 +274,11 @@ def test_the_answer_averages_the_estimates_of_the_last_third(tuned, tmp_path):
 def test_each_generation_scores_the_seed_gains_beside_the_candidates(tuned):
     history = json.loads(tuned.read_text())["tuning"]["history"]
     for record in history:
-        # relative error: the seed gains score 100 on their own seeds, plus penalties
-        assert record["reference"] >= 100.0
-        assert record["best"] <= record["median"]
+        # Relative error: the seed gains' error is 100 per error metric on their own seeds
+        # (three by default), their objective that plus their penalties.
+        assert record["reference_error"] == pytest.approx(300.0, rel=1e-9)
+        assert record["reference"] >= record["reference_error"]
+        assert record["failed_candidates"] == 0  # no candidate's robot failed numerically
     assert len({record["seed"] for record in history}) == len(history)
 
 
@@ -411,6 +413,7 @@ def test_a_second_tune_does_not_overwrite_a_checkpoint(tuned, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "term"])
 def test_interrupt_keeps_finished_generations_and_resume_finishes(tmp_path, stop):
     """Interrupt a real tune after a checkpoint, then resume it."""
@@ -618,6 +621,7 @@ def test_verify_says_where_no_mobilesim_run_got_stuck():
     assert not tables.verification_lines(record)[-1].startswith("note:")
 
 
+@pytest.mark.slow
 def test_verify_live_runs_both_gain_sets_in_mobilesim(tmp_path):
     from mjxbot.errors import InputError
     from mjxbot.mobilesim import tools

@@ -31,11 +31,11 @@ from mjxbot.tuning import optimizers, space
 from mjxbot.tuning.settings import TuneSettings
 
 from mjxbot import config, controllers, files, gains, metrics, provenance, sim, stats
+from mjxbot.config import CONTROL_PERIOD_MS
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 from mjxbot.maps.raster import RES_M
-from mjxbot.robot.peoplebot import CONTROL_PERIOD_MS
 from mjxbot.sim import evaluate
 
 CHECKPOINT_SCHEMA = "mjxbot-tune-checkpoint"
@@ -254,6 +254,8 @@ class Tuner:
             "failed_candidates": int((~valid).sum()),
             "estimate": float(scores["objective"][at.estimate]),
             "reference": float(scores["objective"][at.reference]),
+            # Its wall-follow error alone (relative: 100 per error metric, by definition).
+            "reference_error": float(scores["error"][at.reference]),
             "best_rmse_mm": float(scores["rmse_mm"][best]),
             "best_follow_fraction": float(scores["follow_fraction"][best]),
             "estimate_follow_fraction": float(scores["follow_fraction"][at.estimate]),

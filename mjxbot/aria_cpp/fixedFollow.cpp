@@ -1,10 +1,8 @@
 // mjxbot's "fixed" controller (see fixedFollow.h). Compiled against ARIA (or the test
-// stand-in). Its gains start at the seed's (P=0.02, I=0, D=2, clamp 0); an `mjxbot export`
-// header named by -DMJXBOT_GAINS_HEADER="file" at compile time replaces them, and
-// setParameter() at run time.
-#include <cmath>
+// stand-in) with seedFsm.cpp. Its gains start at the seed's (P=0.02, I=0, D=2, clamp 0); an
+// `mjxbot export` header named by -DMJXBOT_GAINS_HEADER="file" at compile time replaces
+// them, and setParameter() at run time.
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 
 #include <Aria.h>
@@ -14,16 +12,7 @@
 #include MJXBOT_GAINS_HEADER
 #endif
 
-namespace {
-
-// The seed's randomBetween: rand() % (max - min + 1) + min.
-int fixedRandomBetween(int min, int max) {
-    return rand() % (max - min + 1) + min;
-}
-
-}  // namespace
-
-FixedFSM::FixedFSM() : ArAction("FixedFSM") {
+FixedFSM::FixedFSM() : SeedFsm("FixedFSM") {
     pGain = 0.02;
     iGain = 0.0;
     dGain = 2.0;
@@ -36,14 +25,6 @@ FixedFSM::FixedFSM() : ArAction("FixedFSM") {
     iMin = MJXBOT_I_MIN;
     iMax = MJXBOT_I_MAX;
 #endif
-    currentState = WANDER;
-    startWanderX = 0;
-    startWanderY = 0;
-    wanderDistance = fixedRandomBetween(500, 1500);
-    speed = FULL_SPEED;
-    deltaHeading = 0;
-    leftSonar = rightSonar = frontSonar = 0;
-    obstacleLeft = false;
     for (int side = 0; side < 2; side++) {
         dState[side] = 0;
         iState[side] = 0;
@@ -71,104 +52,22 @@ void FixedFSM::printParameters(FILE *out) const {
             iMin, iMax);
 }
 
-// The seed's updatePID on one side's state; a wall's first cycle has no derivative.
-double FixedFSM::updatePID(int side, double error, double position) {
-    double previous = primed[side] ? dState[side] : position;
+// The report's updatePID on one side's state; a wall's first cycle has no derivative.
+double FixedFSM::followTurn(int side, double reading) {
+    double error = FOLLOW_WALL_DISTANCE - reading;
+    double previous = primed[side] ? dState[side] : reading;
     iState[side] += error;
     if (iState[side] > iMax) {
         iState[side] = iMax;
     } else if (iState[side] < iMin) {
         iState[side] = iMin;
     }
-    double output = pGain * error + iGain * iState[side] - dGain * (position - previous);
-    dState[side] = position;
+    double output = pGain * error + iGain * iState[side] - dGain * (reading - previous);
+    dState[side] = reading;
     primed[side] = true;
     return output;
 }
 
-void FixedFSM::restartWander() {
-    currentState = WANDER;
-    startWanderX = myRobot->getX();
-    startWanderY = myRobot->getY();
-}
-
-ArActionDesired *FixedFSM::fire(ArActionDesired) {
-    leftSonar = myRobot->getClosestSonarRange(-20, 100);
-    rightSonar = myRobot->getClosestSonarRange(-100, 20);
-    frontSonar = myRobot->getClosestSonarRange(-20, 20);
-    double dx = myRobot->getX() - startWanderX, dy = myRobot->getY() - startWanderY;
-    double currentDistance = sqrt(dx * dx + dy * dy);
-
-    switch (currentState) {
-    case WANDER:
-        speed = FULL_SPEED;
-        deltaHeading = 0;
-        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
-            currentState = OBSTACLE_INFRONT;
-            obstacleLeft = leftSonar < rightSonar;
-        } else if (leftSonar < FIND_WALL_DISTANCE) {
-            currentState = FOLLOW_WALL_LEFT;
-        } else if (rightSonar < FIND_WALL_DISTANCE) {
-            currentState = FOLLOW_WALL_RIGHT;
-        }
-        if (currentState == WANDER && currentDistance > wanderDistance) {
-            currentState = TURN_RANDOMLY;
-            startedRandom.setToNow();
-        }
-        break;
-
-    case OBSTACLE_INFRONT:
-        speed = 0;
-        deltaHeading = obstacleLeft ? -30 : 30;
-        if (frontSonar >= OBSTACLE_DISTANCE + 1000) {
-            restartWander();
-        }
-        break;
-
-    case TURN_RANDOMLY:
-        speed = 0;
-        deltaHeading = fixedRandomBetween(20, 160);
-        if (fixedRandomBetween(0, 1) == 0) {
-            deltaHeading = -deltaHeading;
-        }
-        if (startedRandom.mSecSince() > 2000) {
-            restartWander();
-            wanderDistance = fixedRandomBetween(500, 1500);
-        }
-        break;
-
-    case FOLLOW_WALL_LEFT:
-    case FOLLOW_WALL_RIGHT: {
-        bool left = currentState == FOLLOW_WALL_LEFT;
-        double reading = left ? leftSonar : rightSonar;
-        speed = FULL_SPEED;
-        if (reading < 2 * FOLLOW_WALL_DISTANCE) {
-            double output = updatePID(left ? 0 : 1, FOLLOW_WALL_DISTANCE - reading, reading);
-            deltaHeading = left ? -output : output;
-        } else {
-            restartWander();
-            wanderDistance = fixedRandomBetween(500, 1500);
-        }
-        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
-            currentState = OBSTACLE_INFRONT;
-            speed = 0;
-            deltaHeading = 0;
-            obstacleLeft = leftSonar < rightSonar;
-        }
-        break;
-    }
-    }
-
-    // A wall's derivative memory is forgotten when its FOLLOW episode ends.
-    if (currentState != FOLLOW_WALL_LEFT) {
-        primed[0] = false;
-    }
-    if (currentState != FOLLOW_WALL_RIGHT) {
-        primed[1] = false;
-    }
-
-    desiredState.reset();
-    desiredState.setVel(speed);
-    desiredState.setDeltaHeading(deltaHeading);
-    return &desiredState;
+void FixedFSM::forgetWall(int side) {
+    primed[side] = false;
 }

@@ -1,5 +1,5 @@
 // mjxbot's "robust" wall-follower (see robustFollow.h). Compiled against ARIA (or the test
-// stand-in). Its parameters start at mjxbot's defaults; an `mjxbot export` header named by
+// stand-in) with seedFsm.cpp. Its parameters start at mjxbot's defaults; an `mjxbot export` header named by
 // -DMJXBOT_GAINS_HEADER="file" at compile time replaces them, and setParameter() at run
 // time.
 #include <cmath>
@@ -15,11 +15,6 @@
 #endif
 
 namespace {
-
-// The seed's randomBetween: rand() % (max - min + 1) + min.
-int robustRandomBetween(int min, int max) {
-    return rand() % (max - min + 1) + min;
-}
 
 double clampTo(double value, double low, double high) {
     return value < low ? low : (value > high ? high : value);
@@ -52,7 +47,7 @@ bool RobustFSM::wallSlope(int side, double *slope) const {
            fabs(dy) < tan(60 * DEG) * dx;
 }
 
-RobustFSM::RobustFSM() : ArAction("RobustFSM") {
+RobustFSM::RobustFSM() : SeedFsm("RobustFSM") {
     pGain = 0.2;
     iGain = 0.0;
     dGain = 2.0;
@@ -83,16 +78,9 @@ RobustFSM::RobustFSM() : ArAction("RobustFSM") {
     backoffSpeedMmS = MJXBOT_BACKOFF_SPEED_MM_S;
     recoverTurnDeg = MJXBOT_RECOVER_TURN_DEG;
 #endif
-    currentState = WANDER;
-    startWanderX = 0;
-    startWanderY = 0;
-    wanderDistance = robustRandomBetween(500, 1500);
-    speed = FULL_SPEED;
-    deltaHeading = 0;
-    leftSonar = rightSonar = frontSonar = 0;
-    obstacleLeft = false;
     recoverLeft = false;
     recoverSpin = false;
+    stalled = false;
     stallCount = 0;
     for (int side = 0; side < 2; side++) {
         filtered[side] = 0;
@@ -133,7 +121,7 @@ void RobustFSM::printParameters(FILE *out) const {
 
 // The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
 // reading's change; the first cycle of a wall starts the filter (no derivative kick).
-double RobustFSM::followPid(int side, double reading) {
+double RobustFSM::followTurn(int side, double reading) {
     double old = filtered[side];
     double now = primed[side] ? old + smoothing * (reading - old) : reading;
     double rate = primed[side] ? now - old : 0.0;
@@ -153,117 +141,42 @@ double RobustFSM::followPid(int side, double reading) {
     return clampTo(output, -maxTurnDeg, maxTurnDeg);
 }
 
-// Whether a wall found on one side (0 left, 1 right) may be followed: once the side sonar
-// (+-90 deg) sees it within entryMm, not while only the oblique ones see it ahead.
-bool RobustFSM::beside(int side) const {
-    return myRobot->getSonarRange(SIDE_SONAR[side]) <= entryMm;
+void RobustFSM::forgetWall(int side) {
+    primed[side] = false;
 }
 
-void RobustFSM::restartWander() {
-    currentState = WANDER;
-    startWanderX = myRobot->getX();
-    startWanderY = myRobot->getY();
-}
-
-ArActionDesired *RobustFSM::fire(ArActionDesired) {
-    leftSonar = myRobot->getClosestSonarRange(-20, 100);
-    rightSonar = myRobot->getClosestSonarRange(-100, 20);
-    frontSonar = myRobot->getClosestSonarRange(-20, 20);
-    double dx = myRobot->getX() - startWanderX, dy = myRobot->getY() - startWanderY;
-    double currentDistance = sqrt(dx * dx + dy * dy);
-
-    bool stalled = myRobot->isLeftMotorStalled() || myRobot->isRightMotorStalled();
+// A recovery starts after stallCycles stalled cycles in a row, turning toward the more
+// open side.
+void RobustFSM::beforeStates() {
+    stalled = myRobot->isLeftMotorStalled() || myRobot->isRightMotorStalled();
     stallCount = stalled ? stallCount + 1 : 0;
     if (currentState != RECOVER && stallCount >= stallCycles) {
         currentState = RECOVER;
         stallCount = 0;
         startedRecover.setToNow();
-        recoverLeft = leftSonar > rightSonar;  // toward the more open side
+        recoverLeft = leftSonar > rightSonar;
         recoverSpin = false;
     }
+}
 
-    switch (currentState) {
-    case WANDER:
-        speed = FULL_SPEED;
-        deltaHeading = 0;
-        if (frontSonar < OBSTACLE_DISTANCE + 1000) {
-            currentState = OBSTACLE_INFRONT;
-            obstacleLeft = leftSonar < rightSonar;
-        } else if (leftSonar < FIND_WALL_DISTANCE && beside(0)) {
-            currentState = FOLLOW_WALL_LEFT;
-        } else if (rightSonar < FIND_WALL_DISTANCE && beside(1)) {
-            currentState = FOLLOW_WALL_RIGHT;
-        }
-        if (currentState == WANDER && currentDistance > wanderDistance) {
-            currentState = TURN_RANDOMLY;
-            startedRandom.setToNow();
-        }
-        break;
+// Whether a wall found on one side (0 left, 1 right) may be followed: once the side sonar
+// (+-90 deg) sees it within entryMm, not while only the oblique ones see it ahead.
+bool RobustFSM::mayFollow(int side) const {
+    return myRobot->getSonarRange(SIDE_SONAR[side]) <= entryMm;
+}
 
-    case OBSTACLE_INFRONT:
-        speed = 0;
-        deltaHeading = obstacleLeft ? -30 : 30;
-        if (frontSonar >= OBSTACLE_DISTANCE + 1000) {
-            restartWander();
-        }
-        break;
+// A wall ahead: stop and turn where the next wall will be at the setpoint.
+double RobustFSM::followFrontLimit() const {
+    return cornerMm;
+}
 
-    case TURN_RANDOMLY:
-        speed = 0;
-        deltaHeading = robustRandomBetween(20, 160);
-        if (robustRandomBetween(0, 1) == 0) {
-            deltaHeading = -deltaHeading;
-        }
-        if (startedRandom.mSecSince() > 2000) {
-            restartWander();
-            wanderDistance = robustRandomBetween(500, 1500);
-        }
-        break;
-
-    case FOLLOW_WALL_LEFT:
-    case FOLLOW_WALL_RIGHT: {
-        bool left = currentState == FOLLOW_WALL_LEFT;
-        double reading = left ? leftSonar : rightSonar;
-        speed = FULL_SPEED;
-        if (reading < 2 * FOLLOW_WALL_DISTANCE) {
-            double turn = followPid(left ? 0 : 1, reading);
-            deltaHeading = left ? -turn : turn;
-        } else {
-            restartWander();
-            wanderDistance = robustRandomBetween(500, 1500);
-        }
-        // A wall ahead: stop and turn where the next wall will be at the setpoint.
-        if (frontSonar < cornerMm) {
-            currentState = OBSTACLE_INFRONT;
-            speed = 0;
-            deltaHeading = 0;
-            obstacleLeft = leftSonar < rightSonar;
-        }
-        break;
+// Back off turning toward the open side; once backing off has stalled too, only turn. It
+// ends on a cycle without a stall.
+void RobustFSM::otherState() {
+    recoverSpin = recoverSpin || stallCount >= stallCycles;
+    speed = recoverSpin ? 0 : -static_cast<int>(backoffSpeedMmS);
+    deltaHeading = recoverLeft ? recoverTurnDeg : -recoverTurnDeg;
+    if (startedRecover.mSecSince() > backoffMs && !stalled) {
+        restartWander();
     }
-
-    case RECOVER:
-        // Back off turning toward the open side; once backing off has stalled too, only
-        // turn. It ends on a cycle without a stall.
-        recoverSpin = recoverSpin || stallCount >= stallCycles;
-        speed = recoverSpin ? 0 : -static_cast<int>(backoffSpeedMmS);
-        deltaHeading = recoverLeft ? recoverTurnDeg : -recoverTurnDeg;
-        if (startedRecover.mSecSince() > backoffMs && !stalled) {
-            restartWander();
-        }
-        break;
-    }
-
-    // A wall's filter and integrator are forgotten when its FOLLOW episode ends.
-    if (currentState != FOLLOW_WALL_LEFT) {
-        primed[0] = false;
-    }
-    if (currentState != FOLLOW_WALL_RIGHT) {
-        primed[1] = false;
-    }
-
-    desiredState.reset();
-    desiredState.setVel(speed);
-    desiredState.setDeltaHeading(deltaHeading);
-    return &desiredState;
 }

@@ -1,30 +1,17 @@
-// mjxbot's "robust" wall-follower for ARIA: the seed's FSM (wanderAndAvoid.cpp) with stall
+// mjxbot's "robust" wall-follower for ARIA: the report's FSM (seedFsm.h) with stall
 // recovery, a filtered derivative and a clamped capture. It is the C++ twin of
 // mjxbot/controllers/robust.py, cycle for cycle (tests/test_robust_faithful.py).
 // Units are ARIA's: mm, degrees, ms.
 #ifndef MJXBOT_ROBUST_FOLLOW_H
 #define MJXBOT_ROBUST_FOLLOW_H
 
-class RobustFSM : public ArAction {
+#include "seedFsm.h"
+
+class RobustFSM : public SeedFsm {
 public:
     RobustFSM();
-    virtual ~RobustFSM() {}
-    virtual ArActionDesired *fire(ArActionDesired currentDesired);
-    // Sets a parameter by its mjxbot name; false for an unknown name.
-    bool setParameter(const char *name, double value);
-    // Writes "name=value" for every parameter, separated by spaces.
-    void printParameters(FILE *out) const;
-
-    ArActionDesired desiredState;
-
-    enum state {
-        WANDER,
-        FOLLOW_WALL_LEFT,
-        FOLLOW_WALL_RIGHT,
-        OBSTACLE_INFRONT,
-        TURN_RANDOMLY,
-        RECOVER
-    };
+    virtual bool setParameter(const char *name, double value);
+    virtual void printParameters(FILE *out) const;
 
     // Parameters (mjxbot's names in the comments).
     double pGain;  // p
@@ -36,39 +23,33 @@ public:
     double maxTurnDeg;  // max_turn_deg: the heading change while following is clamped
     double angleWeight;  // angle_weight: share of the derivative from the wall's angle
     double entryMm;  // entry_mm: a wall is followed once the side sonar reads under this
-    double cornerMm;  // corner_mm: a following robot stops to turn once the front reads under this
+    double cornerMm;  // corner_mm: a following robot stops to turn once the front reads
+                      // under this
     double stallCycles;  // stall_cycles: stalled cycles in a row that start a recovery
     double backoffMs;  // backoff_ms: how long a recovery lasts
     double backoffSpeedMmS;  // backoff_speed_mm_s: reverse speed while recovering
     double recoverTurnDeg;  // recover_turn_deg: heading change a cycle while recovering
 
-    int speed;  // mm/s
-    double deltaHeading;  // deg
-    double leftSonar, rightSonar, frontSonar;
-    state currentState;
-    double startWanderX, startWanderY;
-    double wanderDistance;
-    ArTime startedRandom;
     ArTime startedRecover;
-    bool obstacleLeft;
     bool recoverLeft;  // the recovery turns left (counter-clockwise)
     bool recoverSpin;  // backing off stalled too: the recovery turns on the spot
+    bool stalled;  // this cycle: ARIA reports a stall
     int stallCount;  // stalled cycles in a row
     // Per side (0 left, 1 right): filtered reading, integrator, filter holds this wall.
     double filtered[2];
     double iState[2];
     bool primed[2];
 
-    static const int FULL_SPEED = 500;
-    static const int OBSTACLE_DISTANCE = 100;
-    static const int FIND_WALL_DISTANCE = 1000;
-    static const int FOLLOW_WALL_DISTANCE = 500;
+protected:
+    virtual double followTurn(int side, double reading);
+    virtual void forgetWall(int side);
+    virtual void beforeStates();
+    virtual bool mayFollow(int side) const;
+    virtual double followFrontLimit() const;
+    virtual void otherState();
 
 private:
-    double followPid(int side, double reading);
     bool wallSlope(int side, double *slope) const;
-    bool beside(int side) const;
-    void restartWander();
 };
 
 #endif  // MJXBOT_ROBUST_FOLLOW_H

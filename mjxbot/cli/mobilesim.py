@@ -155,7 +155,7 @@ def _plans(args: argparse.Namespace, loaded: list, logs: Path
     """The chosen gains' runs and, with ``--baseline``, the baseline's from the same
     starts; and the folders their logs go to."""
     chosen, controller = common.resolve_gains(args)
-    if controllers.get(controller).cpp_source is None:
+    if controllers.get(controller).cpp_sources == ():
         raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
                          "so it cannot run in MobileSim")
     chosen = chosen._replace(controller=controller)
@@ -167,7 +167,7 @@ def _plans(args: argparse.Namespace, loaded: list, logs: Path
     plans, folders = [plan], [logs]
     if args.baseline:
         baseline = gains.resolve(args.baseline)
-        if controllers.get(baseline.controller).cpp_source is None:
+        if controllers.get(baseline.controller).cpp_sources == ():
             raise InputError(f"--baseline {args.baseline} is for the {baseline.controller} "
                              "controller, which has no C++ twin to run in MobileSim")
         plans.append(dataclasses.replace(plan, chosen=baseline, gains_label=args.baseline))

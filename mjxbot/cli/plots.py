@@ -13,8 +13,8 @@ import numpy as np
 from matplotlib.collections import LineCollection
 
 from mjxbot import controllers, files, units
+from mjxbot.config import CONTROL_PERIOD_MS
 from mjxbot.maps import Map
-from mjxbot.robot.peoplebot import CONTROL_PERIOD_MS
 
 STATE_COLOURS = ("#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#ff7f0e", "#9467bd")  # by state
 

@@ -340,7 +340,7 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
 
     logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
     chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content)
-    if controllers.get(chosen.controller).cpp_source is None:
+    if controllers.get(chosen.controller).cpp_sources == ():
         record = verify.unavailable(f"the {chosen.controller} controller has no C++ twin "
                                     "to run in MobileSim")
         sys.stderr.write(f"mjxbot tune: {record['how']}\n")

@@ -8,7 +8,7 @@ builds its state (`init`) and runs one 100 ms cycle as a pure function of pytree
 sector `Readings` out. Parameters are a dict of arrays (one value per robot in a batch),
 traced, so new values never recompile. `mode` says which FSM state a controller's state
 is in, for the metrics; `header` writes its parameters as an ARIA C++ header, and
-`cpp_source` names its C++ twin in ``mjxbot/aria_cpp/`` where it has one.
+`cpp_sources` names its C++ twin's files in ``mjxbot/aria_cpp/`` where it has one.
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ class Controller:
     name: str = ""
     parameters: tuple[Parameter, ...] = ()
     fsm: FsmParams = FsmParams()
-    cpp_source: str | None = None  # its C++ twin in mjxbot/aria_cpp/, if it has one
+    cpp_sources: tuple[str, ...] = ()  # its C++ twin's files in mjxbot/aria_cpp/, if any
     cpp_define: str | None = None  # the macro that selects it in mobilesim_controller.cpp
 
     # --- parameters --------------------------------------------------------------------

@@ -202,7 +202,7 @@ def _recover(params: Params, state: RobustState, obs: Observation):
 class RobustController(Controller):
     name = "robust"
     parameters = PARAMETERS
-    cpp_source = "robustFollow.cpp"
+    cpp_sources = ("seedFsm.cpp", "robustFollow.cpp")
     cpp_define = "MJXBOT_ROBUST"
 
     def init(self, srand, dtype=jnp.float32) -> RobustState:

@@ -279,7 +279,8 @@ class SeedController(Controller):
         if variant not in ("seed", "fixed"):
             raise ValueError(variant)
         self.variant = self.name = variant
-        self.cpp_source = "wanderAndAvoid.cpp" if variant == "seed" else "fixedFollow.cpp"
+        self.cpp_sources = (("wanderAndAvoid.cpp",) if variant == "seed"
+                            else ("seedFsm.cpp", "fixedFollow.cpp"))
         self.cpp_define = None if variant == "seed" else "MJXBOT_FIXED"
 
     def derive(self, values):

@@ -108,7 +108,7 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
         header = logs / f"tuned_{ctl.name}.h"
         files.write_atomic(header, aria_header.aria_header(plan.chosen, plan.gains_label)
                            .encode())
-    controller = tools.build_controller(toolchain, logs / "build", ctl.cpp_source,
+    controller = tools.build_controller(toolchain, logs / "build", ctl.cpp_sources,
                                         ctl.cpp_define, header)
     expected = {k: float(v) for k, v in plan.chosen.gains.items()}
     runtime = expected if plan.runtime_gains else None

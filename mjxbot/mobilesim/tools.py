@@ -38,8 +38,8 @@ SIMULATORS = ("mobilesim", "amrisim")
 _SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
               "amrisim": ("AMRISim", "AMRISIM", OFFICIAL_AMRISIM)}
 CONTROLLER_MAIN = "mobilesim_controller.cpp"
-HEADERS = ("wanderAndAvoid.h", "robustFollow.h", "fixedFollow.h", "mjxbot_sim.h",
-           "linux_prelude.h")
+HEADERS = ("wanderAndAvoid.h", "seedFsm.h", "robustFollow.h", "fixedFollow.h",
+           "mjxbot_sim.h", "linux_prelude.h")
 HIDE = "MJXBOT_HIDE_TOOLS"
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "
                 "scripts/build_amrisim.sh DIR ARIA_DIR), or install the official packages")
@@ -231,13 +231,13 @@ def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...
     return exe
 
 
-def build_controller(tools: Toolchain, build_dir: Path, source: str,
+def build_controller(tools: Toolchain, build_dir: Path, sources: tuple[str, ...],
                      define: str | None = None, gains_header: Path | None = None) -> Path:
-    """A controller's C++ (``source`` in aria_cpp/, compiled with ``define``) in the
+    """A controller's C++ (``sources`` in aria_cpp/, compiled with ``define``) in the
     MobileSim program, linked against ARIA, with the parameters of an `mjxbot export`
     header compiled in (or the controller's own defaults without one)."""
-    return _build(tools, build_dir, f"controller-{Path(source).stem}",
-                  (CONTROLLER_MAIN, source), gains_header, (define,) if define else ())
+    return _build(tools, build_dir, f"controller-{Path(sources[-1]).stem}",
+                  (CONTROLLER_MAIN, *sources), gains_header, (define,) if define else ())
 
 
 def build_probe(tools: Toolchain, build_dir: Path) -> Path:

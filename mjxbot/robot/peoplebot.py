@@ -80,7 +80,6 @@ LEFT_SIDE_SONAR = 0
 RIGHT_SIDE_SONAR = 7
 
 # --- Motion (MobileSim's PeopleBot after ARIA's connect-time SETA/SETRA/SETRV) -------------
-CONTROL_PERIOD_MS = 100  # Stage's update interval; a pose moves by velocity x 0.1 s
 MAX_TRANS_VEL_MM_S = 750.0
 TRANS_ACCEL_MM_S2 = 300.0
 TRANS_DECEL_MM_S2 = 300.0

@@ -1,6 +1,7 @@
-// Drives one of mjxbot's C++ twins (mjxbot/aria_cpp/robustFollow.cpp, or with -DMJXBOT_FIXED
-// fixedFollow.cpp, compiled as-is against the Aria.h stand-in) one cycle per input line,
-// for tests/test_robust_faithful.py and tests/test_fixed_faithful.py. Usage:
+// Drives one of mjxbot's C++ twins (mjxbot/aria_cpp/robustFollow.cpp, or with
+// -DMJXBOT_FIXED fixedFollow.cpp, each with seedFsm.cpp, compiled as-is against the Aria.h
+// stand-in) one cycle per input line, for tests/test_robust_faithful.py and
+// tests/test_fixed_faithful.py. Usage:
 //   twin_harness SRAND [NAME=VALUE]...   glibc's srand(SRAND) before the constructor, then
 //       the parameters given; stdin per cycle: 32 sonar ranges, x_mm, y_mm, th_deg, time_ms,
 //       stalled (0/1; the fixed controller does not look at stalls). Writes "P
@@ -15,6 +16,7 @@
 #include <cstring>
 
 #include "Aria.h"
+#include "seedFsm.cpp"
 #ifdef MJXBOT_FIXED
 #include "fixedFollow.cpp"
 typedef FixedFSM Twin;
