@@ -34,7 +34,7 @@ from mujoco import batch as mj_batch
 
 from mjxbot import config, controllers, sim
 from mjxbot.maps import Map
-from mjxbot.robot import mjcf
+from mjxbot.robot import mjcf, models
 from mjxbot.sim import engines, evaluate
 
 ROBOTS = {"cpu": "1,8,64,512,2048", "gpu": "1,64,1024,8192,32768,131072,262144"}
@@ -92,9 +92,10 @@ def measure(maps: list[Map], n: int, cfg: sim.SimConfig, cycles: int, repeats: i
     return out
 
 
-def _contact_model() -> tuple[mujoco.MjModel, np.ndarray]:
-    rb = mjcf.build()
-    model = mujoco.MjModel.from_xml_string(mjcf.xml(rb.physics, contact_sensor=True))
+def _contact_model(robot: str) -> tuple[mujoco.MjModel, np.ndarray]:
+    rb = mjcf.build(models.get(robot))
+    model = mujoco.MjModel.from_xml_string(mjcf.xml(rb.robot, rb.physics,
+                                                    contact_sensor=True))
     return model, rb.slot_geoms
 
 
@@ -109,9 +110,9 @@ def _scene(n: int, slots: int, seed: int = 0):
     return qpos, pos, size
 
 
-def physics_one_core(cycles: int) -> dict:
+def physics_one_core(cycles: int, robot: str = models.DEFAULT) -> dict:
     """One robot's per-cycle physics (pose, kinematics, collision) in a loop, here."""
-    model, slot_ids = _contact_model()
+    model, slot_ids = _contact_model(robot)
     data = mujoco.MjData(model)
     qpos, pos, size = _scene(cycles, len(slot_ids))
     began = time.perf_counter()
@@ -126,9 +127,9 @@ def physics_one_core(cycles: int) -> dict:
             "robot_cycles_per_s": cycles / elapsed}
 
 
-def physics_batch(n: int, cycles: int) -> dict:
+def physics_batch(n: int, cycles: int, robot: str = models.DEFAULT) -> dict:
     """The same for ``n`` robots on MuJoCo's thread pool over all cores."""
-    model, slot_ids = _contact_model()
+    model, slot_ids = _contact_model(robot)
     b = mj_batch.Batch(model, nsim=n, nthread=0)
     geom_pos, geom_size = b.expand("geom_pos"), b.expand("geom_size")
     qpos_field = b.bind("qpos")
@@ -144,12 +145,14 @@ def physics_batch(n: int, cycles: int) -> dict:
             "threads": b.nthread, "robot_cycles_per_s": n * cycles / elapsed}
 
 
-def replay_one_robot(map_spec: str, cycles: int) -> dict:
+def replay_one_robot(map_spec: str, cycles: int, robot: str = models.DEFAULT) -> dict:
     """One robot through `mjxbot replay`'s path, after a warm-up (compile apart)."""
     from mjxbot.sim import replay
     from mjxbot.world import load_maps
 
-    runner = replay.Replay(sim.SimConfig(), load_maps(map_spec)[0], controllers.SEED_GAINS, 0)
+    model = models.get(robot)
+    runner = replay.Replay(sim.SimConfig(robot=model), load_maps(map_spec, 0, model)[0],
+                           controllers.SEED_GAINS, 0)
     runner.run(20)
     began = time.perf_counter()
     runner.run(cycles)
@@ -171,11 +174,12 @@ def on_one_core(function: str, *args) -> dict:
 
 
 def variant_in_process(env: dict, map_specs: list[str], n: int, cycles: int, repeats: int,
-                       engine: str) -> dict:
+                       engine: str, robot: str = models.DEFAULT) -> dict:
     """`measure` with the default settings in a fresh process with ``env`` set."""
-    code = ("import json; from mjxbot import bench, maps, sim;"
+    code = ("import json; from mjxbot import bench, maps, sim; from mjxbot.robot import models;"
             f"ms = [maps.load_map(s) for s in {map_specs!r}];"
-            f"print(json.dumps(bench.measure(ms, {n}, sim.SimConfig(), {cycles}, {repeats},"
+            f"cfg = sim.SimConfig(robot=models.get({robot!r}));"
+            f"print(json.dumps(bench.measure(ms, {n}, cfg, {cycles}, {repeats},"
             f" {engine!r})))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, **env})
@@ -201,7 +205,8 @@ def variants(loaded: list[Map], map_specs: list[str], n: int, cfg: sim.SimConfig
         default = default or row
         yield _variant_row(name, expected, row, default)
     for name, (env, expected) in PROCESS_VARIANTS.items():
-        row = variant_in_process(env, map_specs, n, cycles, repeats, engine)
+        row = variant_in_process(env, map_specs, n, cycles, repeats, engine,
+                                 models.spec_of(cfg.robot))
         yield _variant_row(name, expected, row, default)
 
 

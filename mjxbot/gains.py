@@ -2,11 +2,13 @@
 JSON). This module owns the format both ways: `record` and `write` make one, `load` reads
 one.
 
-Required fields: ``schema`` ("mjxbot-gains"), ``schema_version`` (2; version 1 files,
-which held the seed's five PID gains, read as they are), ``controller`` (a built-in
-controller's name or a controller file) and ``gains``: every parameter of that controller
-by name, a finite number within the range it declares (for the seed's PID: ``p``, ``i``,
-``d``, ``i_min``, ``i_max`` in degrees of heading change per cycle per mm of error).
+Required fields: ``schema`` ("mjxbot-gains"), ``schema_version`` (3; versions 1 and 2,
+from before other robots, read as the PeopleBot-SH's), ``controller`` (a built-in
+controller's name or a controller file), ``robot`` (the robot the gains are for, as
+`mjxbot.robot.models.get` takes it: a model's name or FILE:NAME) and ``gains``: every
+parameter of that controller by name, a finite number within the range it declares (for
+the seed's PID: ``p``, ``i``, ``d``, ``i_min``, ``i_max`` in degrees of heading change per
+cycle per mm of error).
 Everything else (`FIELDS`) is a record of provenance (setpoint, FSM parameters, units, how
 the gains were tuned, their evaluation, whether and how they were verified in
 MobileSim, software, device, date, command). Files are written atomically.
@@ -24,9 +26,10 @@ from mjxbot import controllers, files
 from mjxbot.errors import InputError
 
 SCHEMA = "mjxbot-gains"
-SCHEMA_VERSION = 2
-READS_VERSIONS = (1, 2)
-FIELDS = ("schema", "schema_version", "controller", "gains", "units", "setpoint_mm",
+SCHEMA_VERSION = 3
+READS_VERSIONS = (1, 2, 3)
+ROBOT_BEFORE_VERSION_3 = "peoplebot-sh"  # files from before other robots are its
+FIELDS = ("schema", "schema_version", "controller", "robot", "gains", "units", "setpoint_mm",
           "control_period_ms", "fsm", "tuning", "evaluation", "verification", "software",
           "device",
           "created", "command", "resumed_with")
@@ -36,6 +39,7 @@ class GainsFile(NamedTuple):
     gains: dict[str, float]  # every parameter of the controller, by name
     controller: str  # the controller's name (`mjxbot.controllers.get`)
     record: dict[str, Any]
+    robot: str | None = None  # the robot they are for (None: any, as the seed's gains)
 
 
 def resolve(spec: str, controller: str | None = None) -> GainsFile:
@@ -56,6 +60,19 @@ def check_controller(chosen: GainsFile, name: str, source: str | Path) -> None:
     if controllers.get(name).names != controllers.get(chosen.controller).names:
         raise InputError(f"holds gains for the {chosen.controller} controller, not for "
                          f"{name}", source)
+
+
+def check_robot(chosen: GainsFile, robot: str, explicit: bool, source: str | Path) -> None:
+    """Refuses gains made for another robot than ``robot`` (as `models.get` takes it),
+    unless the robot was named on purpose (``explicit``): then a warning says so."""
+    if chosen.robot is None or chosen.robot == robot:
+        return
+    if not explicit:
+        raise InputError(f"holds gains for the {chosen.robot} robot, not for {robot} (the "
+                         f"default robot): give `robot` {chosen.robot}, or `robot` {robot} "
+                         "to run them on it anyway", source)
+    warnings.warn(f"{source}: gains tuned for the {chosen.robot} robot, run on {robot} as "
+                  "`robot` asks", stacklevel=2)
 
 
 def load(path: str | Path) -> GainsFile:
@@ -88,6 +105,10 @@ def load(path: str | Path) -> GainsFile:
         ctl = controllers.get(name)
     except InputError as err:
         raise InputError(f"'controller': {err}", path) from None
+    robot = record.get("robot", ROBOT_BEFORE_VERSION_3 if version < 3 else None)
+    if not isinstance(robot, str) or not robot.strip():
+        raise InputError(f"'robot' must name the robot the gains are for, got {robot!r}",
+                         path)
     values = record.get("gains")
     if not isinstance(values, dict):
         raise InputError("missing 'gains' object with " + ", ".join(ctl.names), path)
@@ -109,19 +130,20 @@ def load(path: str | Path) -> GainsFile:
     if unknown:
         warnings.warn(f"{path}: ignoring unknown field(s) {', '.join(unknown)}",
                       stacklevel=2)
-    return GainsFile(gains, name, record)
+    return GainsFile(gains, name, record, robot)
 
 
-def record(values: dict[str, float], controller: str, control_period_ms: int,
+def record(values: dict[str, float], controller: str, robot: str, control_period_ms: int,
            tuning: dict | None, evaluation: dict | None, provenance: dict[str, Any],
            command: str, resumed_with: list[str], verification: dict | None = None) -> dict:
-    """A gains file's content. ``provenance`` holds ``software``, ``device``, ``created``;
-    ``verification`` says whether and how the gains were checked in MobileSim."""
+    """A gains file's content for ``robot`` (as `models.get` takes it). ``provenance``
+    holds ``software``, ``device``, ``created``; ``verification`` says whether and how the
+    gains were checked in MobileSim."""
     ctl = controllers.get(controller)
     fsm = ctl.fsm
     content = {
         "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "controller": controller,
-        "gains": {p.name: float(values[p.name]) + 0.0 for p in ctl.parameters},
+        "robot": robot, "gains": {p.name: float(values[p.name]) + 0.0 for p in ctl.parameters},
         "units": {p.name: p.unit for p in ctl.parameters},
         "setpoint_mm": fsm.follow_wall_distance_mm, "control_period_ms": control_period_ms,
         "fsm": fsm._asdict(), "tuning": tuning, "evaluation": evaluation,

@@ -45,8 +45,9 @@ def _round(maps, engine: str, n: int, cycles: int) -> dict:
     pose = jnp.copy(box[0].carry.move.start)
     grids = world.scenario(eng.world, eng.map_index).grid
     field = jnp.asarray(eng.world.field)
+    robot = sim.SimConfig().robot
     alone = jax.jit(jax.vmap(lambda g, p: sonar.cast(
-        field, g, *sonar.transducer_poses(p[0], p[1], p[2]), 5.0)))
+        field, g, *sonar.transducer_poses(p, robot), 5.0)))
     jax.block_until_ready(alone(grids, pose))
     s_wall, s_cpu = _best(lambda: [jax.block_until_ready(alone(grids, pose))
                                    for _ in range(10)])
@@ -62,7 +63,7 @@ def main() -> None:
     parser.add_argument("--cycles", type=int, default=100)
     parser.add_argument("--maps", default=",".join(config.DEFAULT_MAPS))
     args = parser.parse_args()
-    maps = load_maps(args.maps)
+    maps = load_maps(args.maps, 0, sim.SimConfig().robot)
     march = sonar.cast
     rows = {"loop": [], "march": []}
     try:

@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         entries = [resolve(e) for e in args.entries]
-        loaded = load_maps(args.maps, args.seed)
+        loaded = load_maps(args.maps, args.seed, sim.SimConfig().robot)
     except gains.InputError as err:
         sys.stderr.write(f"compare_controllers: {err}\n")
         return 2

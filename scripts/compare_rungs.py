@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     schedules = args.schedules.split(";")
     seeds = [int(s) for s in args.seeds.split(",")]
-    maps = load_maps(",".join(config.DEFAULT_MAPS), 0)
+    maps = load_maps(",".join(config.DEFAULT_MAPS), 0, sim.SimConfig().robot)
     first = tune_settings.rung_lengths(schedules[0])[0]
     search(f"{first:g}x1", seeds[0], maps)  # compiles
     found = []

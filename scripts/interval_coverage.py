@@ -126,7 +126,7 @@ def main() -> None:
                         help="take the per-robot results from an earlier --save "
                              "instead of simulating (--robots is then theirs)")
     args = parser.parse_args()
-    loaded = load_maps(args.maps)
+    loaded = load_maps(args.maps, 0, sim.SimConfig().robot)
     if args.load:
         with np.load(args.load) as saved:
             data = dict(saved)

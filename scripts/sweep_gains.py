@@ -35,6 +35,7 @@ from mjxbot.tuning import objective, settings
 
 from mjxbot import config, controllers, files, gains, provenance, sim
 from mjxbot.errors import InputError
+from mjxbot.robot import models
 from mjxbot.sim import evaluate
 from mjxbot.world import load_maps
 
@@ -110,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", required=True)
     parser.add_argument("--out", help="write the best candidate as a gains file")
     args = parser.parse_args(argv)
-    maps = load_maps(args.maps)
+    maps = load_maps(args.maps, 0, sim.SimConfig().robot)
     candidate_gains = candidates(_floats(args.p), _floats(args.d), _floats(args.i),
                                  _floats(args.clamp))
     try:
@@ -209,7 +210,7 @@ def write_best(path: str, best: dict, seed: dict, settings: dict,
     tuning = {"method": "sweep", "settings": settings, "objective": RANKINGS[key],
               "best_objective": best[key], "seed_objective": seed[key]}
     gains.write(path, gains.record(
-        best["gains"], "seed", config.CONTROL_PERIOD_MS,
+        best["gains"], "seed", models.DEFAULT, config.CONTROL_PERIOD_MS,
         tuning, {"maps": best["maps"], "seed_gains": seed["maps"]}, provenance.stamp(),
         provenance.command_line("python scripts/sweep_gains.py", sys.argv[1:]), []))
 

@@ -1,13 +1,14 @@
 """ARIA's angle helpers, sonar sectors and state reflector."""
 
+import dataclasses
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot.robot import aria
-from mjxbot.robot.peoplebot import SONAR_TABLE
+from mjxbot.robot import aria, models
 
-TH = jnp.asarray(SONAR_TABLE[:, 2])
+TH = jnp.asarray(models.builtin("peoplebot-sh").sonar.th_deg)
 
 
 @pytest.mark.parametrize("angle, wrapped", [
@@ -75,6 +76,23 @@ def test_round_is_arias_floor_of_x_plus_0_49():
     (0.0, 0.0), (90.0, 89.6788), (-90.0, -89.6788), (45.4, 44.7956), (179.8, 179.4452),
     (-179.8, -179.4452), (10.2, 9.9059)])
 def test_aria_sees_odometry_in_whole_degrees_and_its_own_units(odom_deg, aria_deg):
-    x, y, th = aria.odometry(jnp.array([1.2344, -0.0005, np.deg2rad(odom_deg)]))
+    conv = models.builtin("peoplebot-sh").odometry
+    (x, y, th), units = aria.odometry(jnp.array([1.2344, -0.0005, np.deg2rad(odom_deg)]),
+                                      jnp.zeros(2), conv)
     assert float(th) == pytest.approx(aria_deg, abs=1e-3)
     assert (float(x), float(y)) == (1234.0, -1.0)  # floor(-0.5 + 0.49)
+    assert np.asarray(units).tolist() == [1234.0, -1.0]  # a distance factor of 1: mm
+
+
+def test_positions_travel_in_the_packets_units_and_accumulate():
+    """MobileSim moves its count of units by the whole units the position is off
+    (truncated); ARIA multiplies them back by its factor: with a factor of 2 mm a unit,
+    1235 mm is 617 units, read as 1234 mm, and the remainder is not lost on the way."""
+    conv = dataclasses.replace(models.builtin("p3dx").odometry, sip_dist_conv=2.0,
+                               aria_dist_conv=2.0)
+    units = jnp.zeros(2)
+    seen = []
+    for x_m in (1.235, 1.236, 1.2371, 0.0):
+        (x, _, _), units = aria.odometry(jnp.array([x_m, 0.0, 0.0]), units, conv)
+        seen.append((float(x), float(units[0])))
+    assert seen == [(1234.0, 617.0), (1236.0, 618.0), (1236.0, 618.0), (0.0, 0.0)]

@@ -25,8 +25,10 @@ from mjxbot.controllers import (
 )
 from mjxbot.errors import InputError
 from mjxbot.export import aria_header
+from mjxbot.robot import models
 
 ROOT = Path(__file__).parent.parent
+SONAR = models.builtin(models.DEFAULT).sonar
 EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
 
 
@@ -80,7 +82,7 @@ def run(params, sonar, stalled, time_ms):
     """ROBUST over cycles with fixed odometry; per cycle: mode, speed, heading change."""
     def body(state, xs):
         s, st, t = xs
-        obs = Observation(s, jnp.float32(0), jnp.float32(0), jnp.float32(0), t, st)
+        obs = Observation(s, SONAR, jnp.float32(0), jnp.float32(0), jnp.float32(0), t, st)
         state, cmd, _ = ROBUST.step(params, state, obs)
         return state, (state.mode, cmd.speed_mm_s, cmd.delta_heading_deg)
 
@@ -183,7 +185,7 @@ def test_a_following_robot_turns_a_corner_at_corner_mm():
 
 def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
     values = ROBUST.defaults() | {"p": 0.31, "capture_mm": 123.0, "stall_cycles": 7.0}
-    record = gains.record(values, "robust", 100, None, None,
+    record = gains.record(values, "robust", "peoplebot-sh", 100, None, None,
                           {"software": {}, "device": "test", "created": "now"}, "test", [])
     path = tmp_path / "robust.json"
     gains.write(path, record)
@@ -199,14 +201,14 @@ def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
                     "-I", str(ROOT / "tests" / "seed_cpp"), "-I",
                     str(ROOT / "mjxbot" / "aria_cpp"), "-o", str(exe),
                     str(ROOT / "tests" / "seed_cpp" / "twin_harness.cpp")], check=True)
-    first = subprocess.run([str(exe), "1"], input="", capture_output=True, text=True,
-                           check=True).stdout.splitlines()[0]
+    first = subprocess.run([str(exe), "1"], input="0\n", capture_output=True, text=True,
+                           check=True).stdout.splitlines()[0]  # an empty sonar table
     compiled = {k: float(v) for k, v in (item.split("=") for item in first[2:].split())}
     assert compiled == values
 
 
 def test_a_robust_gains_file_missing_a_parameter_names_it(tmp_path):
-    record = gains.record(ROBUST.defaults(), "robust", 100, None, None,
+    record = gains.record(ROBUST.defaults(), "robust", "peoplebot-sh", 100, None, None,
                           {"software": {}, "device": "test", "created": "now"}, "test", [])
     del record["gains"]["backoff_ms"]
     path = tmp_path / "bad.json"

@@ -13,7 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from test_robust_faithful import compile_harness, run_cpp, with_stalls
-from test_seed_faithful import BATCH, LENGTH, random_batch
+from test_seed_faithful import BATCH, LENGTH, PEOPLEBOT, random_batch
 
 from mjxbot.controllers import FIXED, FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT, Observation
 
@@ -21,6 +21,7 @@ OUTPUTS = ("state", "speed", "delta_heading", "d_left", "d_right", "i_left", "i_
            "obstacle_left", "start_x", "start_y", "wander_distance", "left", "right",
            "front")
 TOLERANCE = {"delta_heading": 1e-3, "i_left": 1e-3, "i_right": 1e-3}
+SONAR = PEOPLEBOT.sonar
 LIVE = {"p": 0.2, "i": 0.002, "d": 2.0, "i_min": -120.0, "i_max": 120.0}
 
 
@@ -34,7 +35,7 @@ def run_ours(params, srands, sonar, x, y, th, time_ms, stalled):
     def one(srand, *xs):
         def body(state, cycle):
             s, xx, yy, tt, ms, st = cycle
-            new, cmd, rd = FIXED.step(params, state, Observation(s, xx, yy, tt, ms, st))
+            new, cmd, rd = FIXED.step(params, state, Observation(s, SONAR, xx, yy, tt, ms, st))
             return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg,
                          new.pid.d_state[0], new.pid.d_state[1], new.pid.i_state[0],
                          new.pid.i_state[1], new.obstacle_left, new.start_wander_x_mm,

@@ -16,7 +16,10 @@ from office_map import office_map_text
 
 from mjxbot import controllers, maps, sim, units, world
 from mjxbot.maps import raster
+from mjxbot.robot import models
 from mjxbot.sim import evaluate, replay
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 CFG = sim.SimConfig()
@@ -31,7 +34,7 @@ def office(tmp_path_factory) -> maps.Map:
 
 def test_a_50_m_office_with_60000_points_builds_what_a_cycle_reads_small(office):
     assert len(office.points_mm) == 60_000 and len(office.walls_mm) >= 500
-    g = world.map_geometry(office)
+    g = world.map_geometry(office, PEOPLEBOT)
     info = world.summary(office, g)
     assert 50.0 <= info["size_m"][0] < 50.1
     assert info["overfull_cells"] == 0
@@ -60,7 +63,7 @@ def test_a_100_m_map_with_100000_points_loads(tmp_path):
     path = tmp_path / "big.map"
     path.write_text(text)
     m = maps.load_map(str(path))
-    g = world.map_geometry(m)
+    g = world.map_geometry(m, PEOPLEBOT)
     info = world.summary(m, g)
     assert info["points"] == 100_000 and info["grid_cells"][0] > 5000
     np.testing.assert_array_equal(m.points_mm, points)
@@ -79,7 +82,7 @@ def test_maps_of_very_different_sizes_batch_without_changing_each_other(office):
     single = alone.run(gains, 8.0, 5)
     np.testing.assert_array_equal(together["pose"][0, 0], single["pose"][0, 0])
     np.testing.assert_array_equal(together["rmse_mm"][0, 0], single["rmse_mm"][0, 0])
-    w = world.build([small, office])
+    w = world.build([small, office], PEOPLEBOT)
     # per robot, the index rows are as wide as the most crowded cell, not the wall count
     assert w.solid_index.shape[1] < len(w.solids.lo) / 40
     assert not together["overflow_cycles"].any() and not together["failure"].any()
@@ -113,7 +116,7 @@ def test_the_real_aria_maps_at_hand_load_and_drive(source, tmp_path):
         assert paths, "AriaCoda's source has maps/"
     for path in paths:
         m = maps.load_map(str(path))
-        g = world.map_geometry(m)
+        g = world.map_geometry(m, PEOPLEBOT)
         assert g.overfull_cells == 0 and len(g.free_mm) > 100, path
         result, _ = replay.Replay(CFG, m, controllers.SEED_GAINS, 0).run(100)
         assert result["overflow_cycles"] == 0 and result["failure"] == 0, path

@@ -15,6 +15,9 @@ import pytest
 from mjxbot import maps, world
 from mjxbot.errors import InputError
 from mjxbot.maps import ariamap, mjxmap
+from mjxbot.robot import models
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 DATA = Path(__file__).parent / "data" / "maps"
 
@@ -48,7 +51,7 @@ def edit(text: str, line: int, new: str | None) -> str:
 def load(path: Path | str) -> maps.Map:
     """A map as the commands load it: parsed, then its world built and its starts checked."""
     m = maps.load_map(str(path))
-    world.map_geometry(m)
+    world.map_geometry(m, PEOPLEBOT)
     return m
 
 
@@ -79,7 +82,7 @@ def test_builtin_maps_load(name):
     assert len(m.wall_lines) == len(m.walls_mm) and all(m.wall_lines)
     assert len(m.start_lines) == len(m.starts) and all(m.start_lines)
     assert m.points_mm.shape == (0, 2)
-    assert len(world.map_geometry(m).free_mm) > 100
+    assert len(world.map_geometry(m, PEOPLEBOT).free_mm) > 100
     assert re.search(r"\b10 m x 8 m\b", m.description), m.description
     assert m.notes == ()
 
@@ -99,7 +102,7 @@ def test_fixture_room_comments_blank_lines_several_starts():
     assert m.wall_lines == (12, 13, 14, 15, 17, 18, 19, 20)
     assert m.bounds_mm == (0.0, 0.0, 5000.0, 4000.0)
     # free space all around the block, none inside it
-    free = world.map_geometry(m).free_mm
+    free = world.map_geometry(m, PEOPLEBOT).free_mm
     assert len(free) > 100
     inside = (free[:, 0] > 2000) & (free[:, 0] < 3000) & (free[:, 1] > 1500) & (
         free[:, 1] < 2500)
@@ -547,7 +550,7 @@ def _check_loaded(m: maps.Map, path: Path) -> None:
     assert np.abs(m.walls_mm).max(initial=0) <= maps.MAX_COORD_MM
     assert len(m.wall_lines) == len(m.walls_mm)
     assert len(m.start_lines) == len(m.starts)
-    assert len(world.map_geometry(m).free_mm) > 0
+    assert len(world.map_geometry(m, PEOPLEBOT).free_mm) > 0
     assert maps.NAME_PATTERN.fullmatch(m.name)
     assert m.source == str(path)
 

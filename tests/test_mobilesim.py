@@ -32,7 +32,10 @@ from mjxbot.cli import tables
 from mjxbot.cli.flags import name_flags
 from mjxbot.errors import InputError, SettingError
 from mjxbot.mobilesim import compare, probe, runlog, session, tools
+from mjxbot.robot import models
 from mjxbot.sim import evaluate
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 DATA = Path(__file__).parent / "data" / "mobilesim"
 SHORT_LOG = DATA / "map1-seed-30s.log"
@@ -53,7 +56,7 @@ def test_a_real_log_parses_with_its_header_and_every_cycle():
 def test_metrics_of_a_real_log_are_the_ones_its_cycles_give():
     """The scored metrics against the same definitions computed here from the columns."""
     log = runlog.load(SHORT_LOG)
-    scores = runlog.score(log, maps.load_map("map1"))
+    scores = runlog.score(log, maps.load_map("map1"), PEOPLEBOT)
     c = log.columns
     mode = np.concatenate([[controllers.WANDER], c["state"][:-1]])
     side = np.where(mode == controllers.FOLLOW_WALL_LEFT, c["left"],
@@ -92,7 +95,8 @@ def test_cut_short_and_broken_logs(tmp_path):
 
 @pytest.mark.parametrize("name", ["map1", "map2", "map3"])
 def test_mjxbot_sonar_reads_what_mobilesim_read_at_the_same_poses(name):
-    result = probe.agreement(maps.load_map(name), probe.load(DATA / f"{name}-probe.log"))
+    result = probe.agreement([maps.load_map(name)], [probe.load(DATA / f"{name}-probe.log")],
+                             PEOPLEBOT)
     print(probe.describe(name, result, DATA / f"{name}-probe.log"))
     assert result["rays"] == 60 * 24 and result["echoes"] > 600
     assert result["within_1_mm"] >= 0.99
@@ -168,7 +172,8 @@ class _RecordingEvaluator(evaluate.Evaluator):
 @pytest.mark.parametrize("engine", ["mjx", "mujoco"])
 def test_the_prediction_runs_on_the_engine_asked_for(monkeypatch, engine):
     m = maps.load_map("map1")
-    plan = session.Plan(maps=[m], starts=[np.array(m.starts[:1], np.float64)], repeats=1,
+    plan = session.Plan(robot=PEOPLEBOT, maps=[m], starts=[np.array(m.starts[:1], np.float64)],
+                        repeats=1,
                         seconds=1.0, chosen=gains.resolve("seed"), gains_label="seed")
     monkeypatch.setattr(session.evaluate, "Evaluator", _RecordingEvaluator)
     with pytest.raises(_Built) as built:
@@ -316,7 +321,8 @@ def test_comparison_where_every_run_got_stuck_is_over_all_runs():
 def test_paired_ratios_of_chosen_over_baseline_runs_and_robots():
     from mjxbot.mobilesim import session
 
-    plan = session.Plan(maps=[maps.load_map("map1")], starts=[np.zeros((3, 3))], repeats=2,
+    plan = session.Plan(robot=PEOPLEBOT, maps=[maps.load_map("map1")],
+                        starts=[np.zeros((3, 3))], repeats=2,
                         seconds=10.0, chosen=None, gains_label="x")
     runs = plan.runs()
     rng = np.random.default_rng(0)

@@ -5,9 +5,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot.robot import motion
+from mjxbot.robot import models, motion
 
-LIMITS = motion.MotionLimits()
+LIMITS = motion.limits_of(models.builtin("peoplebot-sh"))
 DT = 0.1
 
 

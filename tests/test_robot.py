@@ -1,5 +1,6 @@
-"""The MuJoCo model of the PeopleBot, and contact: both engines say the robot touches a
-box exactly where the octagon's geometry does."""
+"""The MuJoCo model of a robot, and contact: both engines say the robot touches a box
+exactly where its footprint's geometry does, for the PeopleBot's octagon and the Pioneer
+LX's twelve-sided outline."""
 
 import jax
 import jax.numpy as jnp
@@ -8,21 +9,27 @@ import numpy as np
 import pytest
 
 from mjxbot import sim, units
-from mjxbot.robot import mjcf
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot import mjcf, models
 from mjxbot.sim import engines
 from mjxbot.world import planar
 
-
-@pytest.fixture(scope="module")
-def rb():
-    return mjcf.build()
+ROBOTS = ("peoplebot-sh", "p3dx", "p3at", "amigo", "powerbot", "patrolbot-sh", "pioneer-lx")
 
 
-def test_model_carries_the_sonar_table(rb):
-    m, d = rb.model, mujoco.MjData(rb.model)
+@pytest.fixture(scope="module", params=("peoplebot-sh", "pioneer-lx"))
+def rb(request):
+    return mjcf.build(models.builtin(request.param))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_model_carries_the_sonar_ring(name):
+    robot = models.builtin(name)
+    m = mjcf.build(robot).model
+    d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    for i, (x, y, th) in enumerate(pb.SONAR_TABLE[: pb.NUM_SIMULATED_SONARS]):
+    assert m.nsite == len(robot.ring)
+    for i, t in enumerate(robot.ring):
+        x, y, th = t.x_mm, t.y_mm, t.th_deg
         site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"sonar{i}")
         assert np.allclose(d.site_xpos[site][:2], [x / 1000, y / 1000], atol=1e-6)
         axis = d.site_xmat[site].reshape(3, 3)[:, 0]
@@ -30,23 +37,26 @@ def test_model_carries_the_sonar_table(rb):
                            atol=1e-6)
 
 
-def test_collision_boxes_meet_a_wall_where_the_octagon_would(rb):
-    """The two chassis boxes' support in every direction equals the octagon's, centred on
+@pytest.mark.parametrize("name", ROBOTS)
+def test_collision_boxes_meet_a_wall_where_the_footprint_would(name):
+    """The chassis boxes' support in every direction equals the footprint's, centred on
     the centre of rotation as Stage tests it."""
-    m = rb.model
+    robot = models.builtin(name)
+    m = mjcf.build(robot).model
     corners = []
     for g in range(m.ngeom):
         if m.geom_bodyid[g] == 1 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
             hx, hy = m.geom_size[g][:2]
             corners += [m.geom_pos[g][:2] + np.array([sx * hx, sy * hy])
                         for sx in (-1, 1) for sy in (-1, 1)]
-    assert len(corners) == 8
+    assert len(corners) == len(robot.footprint_mm)  # a box per two vertices: 4 corners
     corners = np.array(corners)
-    octagon = units.mm_to_m(pb.footprint_polygon_mm())
+    outline = robot.footprint_m()[0]
     for angle in np.linspace(0, 2 * np.pi, 73):
         n = np.array([np.cos(angle), np.sin(angle)])
-        assert (corners @ n).max() == pytest.approx((octagon @ n).max(), abs=1e-6)
-    assert np.allclose(corners.max(0) - corners.min(0), [0.513, 0.425], atol=1e-6)
+        assert (corners @ n).max() == pytest.approx((outline @ n).max(), abs=1e-6)
+    size = units.mm_to_m(np.array([robot.length_mm, robot.width_mm]))
+    assert np.allclose(corners.max(0) - corners.min(0), size, atol=1e-6)
     assert np.allclose(corners.mean(0), 0.0, atol=1e-9)
 
 
@@ -58,16 +68,16 @@ def scene(n, seed=0):
     return qpos.astype(np.float32), lo.astype(np.float32), hi.astype(np.float32)
 
 
-def cross_m():
-    """The chassis: two boxes' corners (2, 4, 2), counter-clockwise."""
+def boxes_m(robot):
+    """The chassis: the boxes' corners (K, 4, 2), counter-clockwise."""
     return np.stack([units.mm_to_m(np.array([(hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)]))
-                     for hx, hy in pb.collision_boxes_mm()])
+                     for hx, hy in robot.collision_boxes_mm()])
 
 
 def test_both_engines_touch_exactly_where_the_geometry_says(rb):
     """Random poses against a random box each: C MuJoCo and MJX report contact where the
-    chassis boxes overlap the box (gaps of +-2 mm aside). Where MuJoCo's cross and Stage's
-    octagon differ (a corner in a chamfer: up to 76 mm deep), a few cases."""
+    chassis boxes overlap the box (gaps of +-2 mm aside). Where MuJoCo's boxes and Stage's
+    footprint differ (a corner in a chamfer: up to 76 mm deep), a few cases."""
     n = 400
     qpos, lo, hi = scene(n)
 
@@ -76,20 +86,20 @@ def test_both_engines_touch_exactly_where_the_geometry_says(rb):
         return np.asarray(jax.vmap(lambda q, a, b: planar.footprint_box_gaps(
             planar.transform(outline, *q), a[None], b[None])[0])(qpos, lo, hi))
 
-    cross, octagon = gaps(cross_m()), gaps(pb.footprint_m())
+    boxes, outline = gaps(boxes_m(rb.robot)), gaps(rb.robot.footprint_m())
     slots = jax.vmap(lambda a, b: mjcf.slots_for(a[None], b[None], jnp.zeros(1), 1))(
         jnp.asarray(lo), jnp.asarray(hi))
     act = sim.Actuation(jnp.asarray(qpos), slots)
     touched_c = engines.MujocoContacts(rb, n).contacts(act)
     physics = sim.put_physics(rb)
     touched_x = np.asarray(jax.jit(jax.vmap(lambda a: sim.contact_mjx(physics, a)))(act))
-    clear = np.abs(cross) > 0.002
-    assert clear.sum() > 300 and 50 < (cross < 0).sum() < 350
-    np.testing.assert_array_equal(touched_c[clear], cross[clear] < 0)
-    np.testing.assert_array_equal(touched_x[clear], cross[clear] < 0)
+    clear = np.abs(boxes) > 0.002
+    assert clear.sum() > 300 and 50 < (boxes < 0).sum() < 350
+    np.testing.assert_array_equal(touched_c[clear], boxes[clear] < 0)
+    np.testing.assert_array_equal(touched_x[clear], boxes[clear] < 0)
     assert (touched_c == touched_x).mean() > 0.99
-    assert (cross >= octagon - 1e-6).all()  # the cross lies inside the octagon
-    assert ((cross > 0) & (octagon < 0)).sum() <= 0.02 * n
+    assert (boxes >= outline - 1e-6).all()  # the boxes lie inside the outline
+    assert ((boxes > 0) & (outline < 0)).sum() <= 0.02 * n
 
 
 def test_slots_take_the_nearest_solids_and_park_the_rest():

@@ -12,6 +12,7 @@ turn on the spot when backing off stalls too, and end.
 
 from __future__ import annotations
 
+import functools
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -20,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_seed_faithful import BATCH, LENGTH, NUM_SONAR, random_batch
+from test_seed_faithful import BATCH, LENGTH, PEOPLEBOT, random_batch, sonar_table_line
 from toolcheck import program_or_skip
 
 from mjxbot.controllers import (
@@ -32,6 +33,8 @@ from mjxbot.controllers import (
     WANDER,
     Observation,
 )
+from mjxbot.robot import models
+from mjxbot.robot.model import SonarTable
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
 SOURCE_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
@@ -41,6 +44,7 @@ OUTPUTS = ("state", "speed", "delta_heading", "filtered_left", "filtered_right",
 # float32 against double: the filter and the output carry rounding; states never do.
 TOLERANCE = {"delta_heading": 1e-2, "filtered_left": 1e-2, "filtered_right": 1e-2}
 MIN_COUNT = 300
+SONAR = PEOPLEBOT.sonar
 OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "capture_mm": 90.0, "max_turn_deg": 12.0, "angle_weight": 0.6, "entry_mm": 800.0,
          "corner_mm": 850.0, "stall_cycles": 3.0,
@@ -83,10 +87,14 @@ def with_stalls(seqs: dict, seed: int) -> dict:
 
 
 def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None,
-            outputs: tuple[str, ...] = OUTPUTS) -> tuple[dict, dict]:
+            outputs: tuple[str, ...] = OUTPUTS, sonar: SonarTable = SONAR
+            ) -> tuple[dict, dict]:
+    """One sequence through a twin for a robot with ``sonar`` (its table)."""
+    n = len(sonar)
     table = np.concatenate([seq["sonar"], seq["x"][:, None], seq["y"][:, None]], axis=1)
-    lines = [" ".join(map(str, row[:NUM_SONAR + 2])) + f" {th:.3f} {t} {int(s)}"
-             for row, th, t, s in zip(table.tolist(), seq["th"], seq["time"], seq["stalled"])]
+    lines = [sonar_table_line(sonar)]
+    lines += [" ".join(map(str, row[:n + 2])) + f" {th:.3f} {t} {int(s)}"
+              for row, th, t, s in zip(table.tolist(), seq["th"], seq["time"], seq["stalled"])]
     args = [str(harness), str(srand)]
     args += [f"{k}={v!r}" for k, v in (params or {}).items()]
     proc = subprocess.run(args, input="\n".join(lines) + "\n", capture_output=True,
@@ -100,12 +108,12 @@ def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None,
     return {name: rows[:, k] for k, name in enumerate(outputs)}, declared
 
 
-@jax.jit
-def run_ours(params, srands, sonar, x, y, th, time_ms, stalled):
+@functools.partial(jax.jit, static_argnames="table")
+def run_ours(params, srands, sonar, x, y, th, time_ms, stalled, table: SonarTable = SONAR):
     def one(srand, *xs):
         def body(state, cycle):
             s, xx, yy, tt, ms, st = cycle
-            new, cmd, rd = ROBUST.step(params, state, Observation(s, xx, yy, tt, ms, st))
+            new, cmd, rd = ROBUST.step(params, state, Observation(s, table, xx, yy, tt, ms, st))
             return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg,
                          new.pid.filtered[0], new.pid.filtered[1], new.pid.i_state[0],
                          new.pid.i_state[1], new.stall_count, new.obstacle_left,
@@ -117,15 +125,18 @@ def run_ours(params, srands, sonar, x, y, th, time_ms, stalled):
     return jax.vmap(one)(srands, sonar, x, y, th, time_ms, stalled)
 
 
-def compare(harness, seqs: dict, params: dict, srands: np.ndarray) -> dict:
+def compare(harness, seqs: dict, params: dict, srands: np.ndarray,
+            table: SonarTable = SONAR) -> dict:
     f32 = {k: jnp.float32(v) for k, v in params.items()}
     ours = run_ours(f32, jnp.asarray(srands, jnp.uint32),
                     *(jnp.asarray(seqs[k], dtype) for k, dtype in (
                         ("sonar", jnp.float32), ("x", jnp.float32), ("y", jnp.float32),
-                        ("th", jnp.float32), ("time", jnp.int32), ("stalled", bool))))
+                        ("th", jnp.float32), ("time", jnp.int32), ("stalled", bool))),
+                    table=table)
     ours = {name: np.asarray(v, np.float64) for name, v in zip(OUTPUTS, ours)}
     given = None if params == ROBUST.defaults() else params
-    runs = [run_cpp(harness, {k: v[b] for k, v in seqs.items()}, int(srands[b]), given)
+    runs = [run_cpp(harness, {k: v[b] for k, v in seqs.items()}, int(srands[b]), given,
+                    sonar=table)
             for b in range(len(srands))]
     cpp = {name: np.stack([r[0][name] for r in runs]) for name in OUTPUTS}
     for declared in (r[1] for r in runs):
@@ -167,3 +178,24 @@ def test_robust_matches_its_cpp_twin_cycle_by_cycle(harness, params):
     turns = np.abs(ours["delta_heading"][following])
     assert np.isclose(turns, params["max_turn_deg"]).sum() > 50  # the turn clamp is live
     assert (turns < params["max_turn_deg"] - 1).sum() > MIN_COUNT
+
+
+@pytest.mark.parametrize("name", ["p3dx", "amigo", "powerbot", "pioneer-lx"])
+def test_the_twin_finds_its_sonars_by_angle_in_any_robots_table(harness, name):
+    """On another robot's sonar table, its transducers listed in a shuffled order, the
+    twin reads the side and oblique sonars where the JAX controller does: both find them
+    by their headings (the Pioneer LX has none: its side sectors hold no sonar, read -1,
+    and it never follows a wall)."""
+    units = models.builtin(name).sonar.units
+    order = np.random.default_rng(len(units)).permutation(len(units))
+    table = SonarTable(tuple(units[k] for k in order))
+    assert (table.side(0) is None) == (name == "pioneer-lx")
+    seqs = with_stalls(random_batch(seed=99), 9)
+    # Each transducer reads what the PeopleBot's sonar of the nearest heading read.
+    nearest = [int(np.argmin(np.abs((PEOPLEBOT.sonar.th_deg - th + 180) % 360 - 180)))
+               for _, _, th in table.units]
+    short = {k: v[:6, :1500] for k, v in seqs.items()}
+    short["sonar"] = seqs["sonar"][:6, :1500][:, :, nearest]
+    ours = compare(harness, short, OTHER, np.arange(6) + 11, table)
+    following = np.isin(ours["state"], [FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT]).sum()
+    assert following == 0 if name == "pioneer-lx" else following > 200

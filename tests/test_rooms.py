@@ -6,6 +6,9 @@ import pytest
 from mjxbot import world
 from mjxbot.errors import InputError
 from mjxbot.maps import rooms
+from mjxbot.robot import models
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 
 def test_rooms_are_reproducible_and_differ_between_seeds():
@@ -23,7 +26,7 @@ def test_rooms_have_walls_obstacles_angles_and_room_to_drive():
     for m in drawn:
         x0, y0, x1, y1 = m.bounds_mm
         assert 5000 <= x1 - x0 <= 13000 and 4000 <= y1 - y0 <= 10000
-        free = world.map_geometry(m).free_mm
+        free = world.map_geometry(m, PEOPLEBOT).free_mm
         assert len(free) > 500  # free space reachable from the starts
         d = m.walls_mm[:, 2:] - m.walls_mm[:, :2]
         angles |= set(np.round(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 90).astype(int))

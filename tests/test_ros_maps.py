@@ -16,8 +16,10 @@ import yaml
 from mjxbot import cli, controllers, gains, maps, sim, units, world
 from mjxbot.errors import InputError
 from mjxbot.maps import raster
-from mjxbot.robot import peoplebot
+from mjxbot.robot import models
 from mjxbot.sim import evaluate
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 FREE, OCC, UNKNOWN = 254, 0, 205
 
@@ -59,7 +61,7 @@ def room(tmp_path) -> Path:
 
 
 def occupied_cells(m: maps.Map) -> set[tuple[int, int]]:
-    g = world.map_geometry(m).grid
+    g = world.map_geometry(m, PEOPLEBOT).grid
     return {tuple(c) for c in (np.argwhere(g.occupied) + np.array(g.origin)).tolist()}
 
 
@@ -119,8 +121,8 @@ def test_a_map_saver_map_loads_with_a_start_near_its_centre(room):
     x, y, th = m.starts[0]
     # The image's centre: x = -1 + 110 * 0.05 / 2, y = -2 + 90 * 0.05 / 2 (m).
     assert np.hypot(x - 1750, y - 250) < 300 and th == 0
-    assert world.start_clearance_mm(m, x, y, th) > 0
-    g = world.map_geometry(m)
+    assert world.start_clearance_mm(m, PEOPLEBOT, x, y, th) > 0
+    g = world.map_geometry(m, PEOPLEBOT)
     # Free space reaches the whole room (4.8 m x 3.8 m inside its walls).
     assert np.ptp(g.free_mm[:, 0]) > 3500 and np.ptp(g.free_mm[:, 1]) > 2500
     # The pillar (one 50 mm cell at column 82, row 60) covers 3 x 3 cells of 20 mm; the
@@ -266,7 +268,7 @@ def test_any_map_exports_as_a_map_server_pair_and_reads_back(tmp_path):
     back = maps.load_map(out)
     original = occupied_cells(m)
     again = occupied_cells(back)
-    grid = world.map_geometry(m).grid
+    grid = world.map_geometry(m, PEOPLEBOT).grid
     # Every cell read back was occupied, apart from the image's edge (a wall around the
     # image), and every occupied cell beside free space is there (only cells inside walls,
     # which nothing meets, may be left out).
@@ -292,11 +294,11 @@ def test_a_ros_map_runs_in_a_batch(room):
     # The robots started in the room's free space and stayed in it: inside the inner
     # walls (free x -0.65..4.15 m, y -1.65..2.15 m) by at least half the robot's width,
     # and clear of every wall and the block.
-    half_width = units.mm_to_m(peoplebot.WIDTH_MM) / 2
+    half_width = units.mm_to_m(models.builtin(models.DEFAULT).width_mm) / 2
     for x, y, th in out["pose"][0, 0]:
         assert -0.65 + half_width < x < 4.15 - half_width
         assert -1.65 + half_width < y < 2.15 - half_width
-        assert world.start_clearance_mm(m, units.m_to_mm(x), units.m_to_mm(y),
+        assert world.start_clearance_mm(m, PEOPLEBOT, units.m_to_mm(x), units.m_to_mm(y),
                                         units.rad_to_deg(th)) > 0
 
 
@@ -328,7 +330,7 @@ def test_a_4000_by_4000_map_at_5_cm_loads_like_a_large_aria_map(tmp_path):
     write_pgm(tmp_path / "big.pgm", big_office())
     path = write_yaml(tmp_path / "big.yaml", "big.pgm", origin=[-100.0, -100.0, 0.0])
     m = maps.load_map(path)
-    g = world.map_geometry(m)
+    g = world.map_geometry(m, PEOPLEBOT)
     info = world.summary(m, g)
     assert 129 < info["size_m"][0] < 131
     assert info["bytes"] < 128 * 2**20 and info["overfull_cells"] == 0

@@ -39,8 +39,7 @@ from mjxbot.controllers import (
 )
 from mjxbot.controllers.base import Draws, random_between
 from mjxbot.controllers.seed import SEED
-from mjxbot.robot import aria
-from mjxbot.robot.peoplebot import SONAR_TABLE
+from mjxbot.robot import aria, models
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
 SEED_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
@@ -68,7 +67,8 @@ TRANSITIONS = (
 )
 # Sonar groups by mounting heading: front (+-10, in all three sectors), left-only (30, 50,
 # 90: left sector), right-only (-30, -50, -90: right sector), rear (+-130..170: none).
-TH = SONAR_TABLE[:, 2]
+PEOPLEBOT = models.builtin("peoplebot-sh")
+TH = PEOPLEBOT.sonar.th_deg
 FRONT = np.flatnonzero(np.abs(TH) < 20)
 LEFT = np.flatnonzero((TH > 20) & (TH < 100))
 RIGHT = np.flatnonzero((TH < -20) & (TH > -100))
@@ -93,6 +93,11 @@ def harness(tmp_path_factory) -> Path:
     return exe
 
 
+def sonar_table_line(table) -> str:
+    """A robot's sonar table as the harnesses read it: N, then x y th of each."""
+    return " ".join([str(len(table)), *(f"{v:g}" for unit in table.units for v in unit)])
+
+
 def _run_harness(harness: Path, args: list[str], stdin: str) -> str:
     proc = subprocess.run([str(harness), *args], input=stdin, capture_output=True, text=True,
                           check=False)
@@ -109,7 +114,8 @@ def run_cpp(harness: Path, seq: dict, initial_raw: int, gains=None) -> dict:
     rows = rows.astype(np.int64).astype(object)
     tail = np.concatenate([seq["time"][:, None], seq["draws"]], axis=1).astype(np.int64)
     table = np.concatenate([rows, seq["th"][:, None].astype(object), tail.astype(object)], 1)
-    stdin = f"{initial_raw}\n" + "\n".join(_ROW_FORMAT % tuple(r) for r in table.tolist())
+    stdin = (f"{sonar_table_line(PEOPLEBOT.sonar)}\n{initial_raw}\n"
+             + "\n".join(_ROW_FORMAT % tuple(r) for r in table.tolist()))
     args = ["run"] if gains is None else ["run", *(repr(float(g)) for g in gains)]
     lines = _run_harness(harness, args, stdin + "\n").splitlines()
 
@@ -142,7 +148,7 @@ TRACES = Counter()
 def _run_one(gains, state0, sonar, x, y, th, time_ms, draws):
     def body(state, xs):
         s, xx, yy, tt, ms, d = xs
-        obs = controllers.Observation(s, xx, yy, tt, ms, jnp.bool_(False))
+        obs = controllers.Observation(s, PEOPLEBOT.sonar, xx, yy, tt, ms, jnp.bool_(False))
         new, cmd, rd = SEED.transition(gains, state, obs, Draws(d[0], d[1], d[2]))
         return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
                      new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
@@ -393,7 +399,7 @@ def branch_details(seqs, ours, initial) -> dict:
 
 def test_harness_sectors_match_reference(harness):
     """The stand-in's getClosestSonarRange selects the sonars the reference lists."""
-    expected = {  # ARIA's PeopleBot-SH sonar sectors (peoplebot.SONAR_TABLE's headings)
+    expected = {  # ARIA's PeopleBot-SH sonar sectors (its sonar table's headings)
         (-20, 20): [3, 4, 19, 20], (80, 100): [0, 15, 16, 31], (-100, -80): [7, 8, 23, 24],
         (-90, 90): [1, 2, 3, 4, 5, 6, 17, 18, 19, 20, 21, 22],
         (20, 100): [0, 1, 2, 15, 16, 17, 18, 31], (-100, -20): [5, 6, 7, 8, 21, 22, 23, 24],
@@ -403,7 +409,8 @@ def test_harness_sectors_match_reference(harness):
         (-20, 100): [0, 1, 2, 3, 4, 15, 16, 17, 18, 19, 20, 31],
         (-100, 20): [3, 4, 5, 6, 7, 8, 19, 20, 21, 22, 23, 24],
     }
-    out = _run_harness(harness, ["sectors"], "".join(f"{a} {b}\n" for a, b in expected))
+    out = _run_harness(harness, ["sectors"], sonar_table_line(PEOPLEBOT.sonar) + "\n"
+                       + "".join(f"{a} {b}\n" for a, b in expected))
     for (start, end), line in zip(expected, out.splitlines(), strict=True):
         value, *members = (int(v) for v in line.split())
         assert members == expected[start, end], (start, end)
@@ -603,8 +610,8 @@ def _run_stepping(gains, state0, sonar, x, y, th, time_ms):
     """`SEED.step` over cycles: its draws from (and consumed in) its own rand()."""
     def body(state, xs):
         s, xx, yy, tt, ms = xs
-        new, cmd, rd = SEED.step(gains, state,
-                                 controllers.Observation(s, xx, yy, tt, ms, jnp.bool_(False)))
+        obs = controllers.Observation(s, PEOPLEBOT.sonar, xx, yy, tt, ms, jnp.bool_(False))
+        new, cmd, rd = SEED.step(gains, state, obs)
         return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
                      new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
                      new.start_wander_y_mm, new.wander_distance_mm, rd.left, rd.right,

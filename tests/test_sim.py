@@ -14,7 +14,10 @@ import numpy as np
 import pytest
 
 from mjxbot import cli, config, controllers, maps, metrics, sim, world
+from mjxbot.robot import models
 from mjxbot.sim import evaluate, replay
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 CFG = sim.SimConfig()
 SEED = 7
@@ -169,7 +172,7 @@ def test_a_map_whose_lines_all_have_zero_length_is_an_empty_world(tmp_path):
     path.write_text(EMPTY_WORLD)
     m = maps.load_map(path)
     assert any("2 zero-length line(s)" in note for note in m.notes)
-    assert world.build([m]).solids.lo.shape == (1, 2)  # one row, which no index lists
+    assert world.build([m], PEOPLEBOT).solids.lo.shape == (1, 2)  # one row, which no index lists
     runner = replay.Replay(CFG, m, controllers.SEED_GAINS, 0, np.array([1.5, 1.5, 0.0]))
     result, trace = runner.run(30)
     assert result["failure"] == 0 and result["collisions"] == 0
@@ -250,12 +253,12 @@ def test_robots_start_where_asked_with_the_rand_seeds_asked(three_maps, batches)
 
 
 def test_start_poses_are_clear_of_walls_and_from_the_map_when_asked(three_maps):
-    w = world.build(three_maps[2:])
+    w = world.build(three_maps[2:], PEOPLEBOT)
     scn = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios)
     keys = jax.random.split(jax.random.key(0), 256)
     free = jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys)
     for x, y, th in np.asarray(free)[:64]:
-        assert world.start_clearance_mm(three_maps[2], x * 1000, y * 1000,
+        assert world.start_clearance_mm(three_maps[2], PEOPLEBOT, x * 1000, y * 1000,
                                         np.rad2deg(th)) > 50
     listed = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "map"))(keys))
     expected = np.array([[x / 1000, y / 1000, np.deg2rad(t)]

@@ -14,7 +14,10 @@ from office_map import office_map_text
 
 from mjxbot import maps, world
 from mjxbot.maps import rooms
+from mjxbot.robot import models
 from mjxbot.world import sonar
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 ROBOTS, RAYS = 512, 24  # rays per map set: 12,288
 
@@ -48,7 +51,7 @@ def _casters(field_size: int):
 
 
 def _compare(map_list: list[maps.Map], seeds) -> int:
-    w = world.build(map_list)
+    w = world.build(map_list, PEOPLEBOT)
     field = jnp.asarray(w.field)
     march, loop = _casters(field.size)
     hits = 0
@@ -82,7 +85,7 @@ def test_overflowing_buffers_and_lone_calls_read_the_same(monkeypatch):
     and unbatched, and under two vmaps, `cast` gives the loop's ranges too (marched,
     although these batches are small enough to loop)."""
     monkeypatch.setattr(sonar, "MARCH_MIN_RAYS", 0)
-    w = world.build([maps.load_map("map2")])
+    w = world.build([maps.load_map("map2")], PEOPLEBOT)
     field = jnp.asarray(w.field)
     grid = jax.tree.map(lambda a: jnp.asarray(a)[0], w.scenarios.grid)
     x0, y0, x1, y1 = np.asarray(w.scenarios.bounds)[0]
@@ -116,7 +119,7 @@ def test_overflowing_buffers_and_lone_calls_read_the_same(monkeypatch):
 
 @pytest.mark.parametrize("max_range", [0.3, 5.0])
 def test_the_march_stops_at_the_range_as_the_loop_does(max_range):
-    w = world.build([maps.load_map("map3")])
+    w = world.build([maps.load_map("map3")], PEOPLEBOT)
     field = jnp.asarray(w.field)
     grids, origins, headings = _rays(w, 1, 5)
 

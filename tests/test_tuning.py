@@ -213,7 +213,8 @@ def tuned(tmp_path_factory):
 
 def test_tune_writes_a_complete_gains_file(tuned):
     record = json.loads(tuned.read_text())
-    assert record["schema"] == gains.SCHEMA and record["schema_version"] == 2
+    assert record["schema"] == gains.SCHEMA and record["schema_version"] == 3
+    assert record["robot"] == "peoplebot-sh" == record["tuning"]["robot"]
     for field in ("gains", "units", "setpoint_mm", "control_period_ms", "fsm", "tuning",
                   "evaluation", "software", "device", "created", "command"):
         assert field in record, field
@@ -452,7 +453,9 @@ GOOD = {"schema": "mjxbot-gains", "schema_version": 1, "controller": "seed",
 
 @pytest.mark.parametrize("change, words", [
     ({"schema": "something"}, ["schema"]),
-    ({"schema_version": 3}, ["schema_version 3"]),
+    ({"schema_version": 9}, ["schema_version 9"]),
+    ({"schema_version": 3}, ["'robot'"]),  # version 3 names its robot
+    ({"schema_version": 3, "robot": 5}, ["'robot'"]),
     ({"controller": "magic"}, ["controller"]),
     ({"gains": None}, ["gains"]),
     ({"gains": {"p": 0.1, "i": 0.0, "d": 2.0, "i_min": 0.0}}, ["gains.i_max", "missing"]),

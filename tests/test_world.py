@@ -8,7 +8,9 @@ import pytest
 
 from mjxbot import maps, world
 from mjxbot.errors import InputError
-from mjxbot.robot import peoplebot
+from mjxbot.robot import models
+
+PEOPLEBOT = models.builtin(models.DEFAULT)
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +19,7 @@ def map3():
 
 
 def test_solids_are_exactly_the_occupied_cells(map3):
-    g = world.map_geometry(map3)
+    g = world.map_geometry(map3, PEOPLEBOT)
     covered = np.zeros_like(g.grid.occupied)
     res, (i0, j0) = g.grid.res, g.grid.origin
     for lo, hi in zip(g.solids.lo, g.solids.hi):
@@ -27,12 +29,12 @@ def test_solids_are_exactly_the_occupied_cells(map3):
         covered[a[0]:b[0], a[1]:b[1]] = True
     np.testing.assert_array_equal(covered, g.grid.occupied)
     # Axis-aligned walls are one solid each; the angled ones are staircases of runs.
-    assert len(world.map_geometry(maps.load_map("map1")).solids.lo) == 8
+    assert len(world.map_geometry(maps.load_map("map1"), PEOPLEBOT).solids.lo) == 8
     assert len(g.solids.lo) > 100
 
 
 def test_the_index_lists_every_solid_and_surface_within_reach(map3):
-    g = world.map_geometry(map3)
+    g = world.map_geometry(map3, PEOPLEBOT)
     rng = np.random.default_rng(1)
     nx, ny = g.index.shape
     for _ in range(200):
@@ -41,7 +43,7 @@ def test_the_index_lists_every_solid_and_surface_within_reach(map3):
         row = cell[0] * ny + cell[1]
         listed = set(g.index.solids[row][g.index.solids[row] >= 0].tolist())
         gap = np.hypot(*np.maximum(0, np.maximum(g.solids.lo - p, p - g.solids.hi)).T)
-        near = set(np.flatnonzero(gap <= peoplebot.turning_radius_m() + world.REACH_M).tolist())
+        near = set(np.flatnonzero(gap <= PEOPLEBOT.turning_radius_m() + world.REACH_M).tolist())
         assert near <= listed
         listed = set(g.index.surfaces[row][g.index.surfaces[row] >= 0].tolist())
         seg = np.stack([g.surfaces.a, g.surfaces.b], 1)
@@ -52,11 +54,11 @@ def test_the_index_lists_every_solid_and_surface_within_reach(map3):
 
 
 def test_free_space_is_clear_and_reachable_from_the_start(map3):
-    g = world.map_geometry(map3)
+    g = world.map_geometry(map3, PEOPLEBOT)
     assert len(g.free_mm) > 3000
     for x, y in g.free_mm[::97]:
         for th in (0.0, 90.0, 45.0):
-            assert world.start_clearance_mm(map3, x, y, th) > 0
+            assert world.start_clearance_mm(map3, PEOPLEBOT, x, y, th) > 0
     inside_block = (4900, 4000)  # the middle of map3's turned obstacle
     assert np.hypot(*(g.free_mm - inside_block).T).min() > 500
 
@@ -67,7 +69,7 @@ def test_a_map_without_room_to_turn_is_refused(tmp_path):
                     "wall: 600 0 600 600\nwall: 600 600 0 600\nwall: 0 600 0 0\n")
     m = maps.load_map(path)
     with pytest.raises(InputError, match="no room to turn") as info:
-        world.map_geometry(m)
+        world.map_geometry(m, PEOPLEBOT)
     assert info.value.line == 3  # the start's line
 
 
@@ -76,7 +78,7 @@ def test_a_shifted_map_is_the_same_room_on_other_cells():
     moved = maps.shifted(m, 7.0, 13.0)
     np.testing.assert_allclose(moved.walls_mm - m.walls_mm, np.tile([7.0, 13.0], 2)[None]
                                .repeat(len(m.walls_mm), 0))
-    a, b = world.map_geometry(m), world.map_geometry(moved)
+    a, b = world.map_geometry(m, PEOPLEBOT), world.map_geometry(moved, PEOPLEBOT)
     assert a.grid.occupied.sum() == b.grid.occupied.sum()
     assert moved.name != m.name
 
@@ -86,8 +88,8 @@ def test_maps_of_different_sizes_batch_without_padding_to_the_largest():
                             "wall: 0 0 40000 0\nwall: 40000 0 40000 30000\n"
                             "wall: 40000 30000 0 30000\nwall: 0 30000 0 0\n", "hall.mjxmap")
     small = maps.load_map("map1")
-    w = world.build([small, big])
-    sizes = [world.map_geometry(m).field.size for m in (small, big)]
+    w = world.build([small, big], PEOPLEBOT)
+    sizes = [world.map_geometry(m, PEOPLEBOT).field.size for m in (small, big)]
     assert w.field.size == sum(sizes)  # laid end to end, not padded to the largest
     assert w.scenarios.grid.offset.tolist() == [0, sizes[0]]
     # Each map keeps its own results in a mixed batch.
@@ -99,8 +101,8 @@ def test_maps_of_different_sizes_batch_without_padding_to_the_largest():
 def test_memory_per_map_is_stated():
     """The bytes `mjxbot maps` states for a map are those its batch's world holds for it."""
     m = maps.load_map("map1")
-    g = world.map_geometry(m)
-    w = world.build([m])
+    g = world.map_geometry(m, PEOPLEBOT)
+    w = world.build([m], PEOPLEBOT)
     held = sum(np.asarray(a).nbytes for a in (w.field, *w.solids, *w.surfaces,
                                               w.solid_index, w.surface_index))
     info = world.summary(m, g)
@@ -114,7 +116,7 @@ def test_a_map_too_large_for_memory_is_refused_in_one_line(tmp_path):
     path.write_text("mjxbot-map 1\nname: huge\nstart: 1000 1000 0\n"
                     "wall: 0 0 250000 0\nwall: 0 0 0 250000\n")  # 250 m x 250 m
     with pytest.raises(InputError) as err:
-        world.map_geometry(maps.load_map(str(path)))
+        world.map_geometry(maps.load_map(str(path)), PEOPLEBOT)
     assert "million cells, more than 110 million" in str(err.value)
     assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
 
@@ -130,9 +132,9 @@ def test_more_solids_in_reach_than_the_exact_tests_take_is_an_overflow():
         lo = jnp.asarray(centres - 0.005, jnp.float32)
         near = world.Surroundings(lo, lo + 0.01, jnp.ones(n, bool), jnp.zeros((1, 2)),
                                   jnp.zeros((1, 2)), jnp.zeros(1), jnp.zeros(1, bool))
-        picked, flag = world.nearest_solids(near, jnp.zeros(3))
+        picked, flag = world.nearest_solids(near, jnp.zeros(3), PEOPLEBOT)
         assert picked.lo.shape == (world.NEAREST_SOLIDS, 2)
         return bool(flag)
 
-    reach = peoplebot.turning_radius_m()
+    reach = PEOPLEBOT.turning_radius_m()
     assert crowded(0.9 * reach) and not crowded(reach + 0.1)

@@ -18,6 +18,7 @@ from mjxbot.tuning import objective as scoring
 from mjxbot import config, controllers
 from mjxbot.config import PhysicsConfig
 from mjxbot.errors import InputError, SettingError
+from mjxbot.robot import models
 
 OPTIMIZERS = ("es", "cmaes", "grid")
 DEFAULT_OPTIMIZER = OPTIMIZERS[0]
@@ -50,6 +51,7 @@ class TuneSettings:
     population: int
     seed: int = 0
     controller: str = "seed"
+    robot: str = models.DEFAULT  # as `mjxbot.robot.models.get` takes it
     objective: str = DEFAULT_OBJECTIVE
     relative_error: bool = True
     weights: scoring.Weights = scoring.Weights()
@@ -102,6 +104,12 @@ class TuneSettings:
             ctl = controllers.get(self.controller)
         except InputError as err:
             raise SettingError("controller", str(err)) from None
+        try:
+            robot = models.get(self.robot)
+        except InputError as err:
+            raise SettingError("robot", str(err)) from None
+        if ctl.unfit(robot):
+            raise SettingError("robot", ctl.unfit(robot))
         if self.start is not None and set(self.start) != set(ctl.names):
             raise SettingError("start", f"holds {', '.join(sorted(self.start))}, not the "
                                         f"{ctl.name} controller's {', '.join(ctl.names)}")

@@ -36,6 +36,7 @@ from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError
 from mjxbot.maps import Map
 from mjxbot.maps.raster import RES_M
+from mjxbot.robot import models
 from mjxbot.sim import evaluate
 
 CHECKPOINT_SCHEMA = "mjxbot-tune-checkpoint"
@@ -182,8 +183,9 @@ class Tuner:
         self.space = space.Space(self.controller)
         self.optimizer = make_optimizer(settings, self.space)
         self.reference = self.controller.defaults()
+        self.robot = models.get(settings.robot)
         self.cfg = sim.SimConfig(physics=settings.physics, controller=settings.controller,
-                                 start_mode="free")
+                                 robot=self.robot, start_mode="free")
         self.engine = engine
         self.evaluator = evaluate.Evaluator(self.tune_maps, self.cfg, settings.robots, engine)
         self.state = self.optimizer.init(self.space.encode(settings.start_values))
@@ -482,5 +484,5 @@ class Tuner:
             "history": result.history,
         }
         return gains.record(
-            result.tuned, s.controller, CONTROL_PERIOD_MS, tuning, comparison,
+            result.tuned, s.controller, s.robot, CONTROL_PERIOD_MS, tuning, comparison,
             provenance.stamp(), self.commands[0], self.commands[1:])

@@ -40,7 +40,7 @@ class PFollower(Controller):
 
     def step(self, params, state, obs):
         fsm = self.fsm  # the seed's thresholds: 500 mm setpoint, 1 m to find a wall
-        readings = read_sectors(obs.sonar_mm, fsm)
+        readings = read_sectors(obs, fsm)
         left_nearer = readings.left <= readings.right
         side = jnp.where(left_nearer, readings.left, readings.right)
         blocked = readings.front < fsm.obstacle_distance_mm + fsm.obstacle_lookahead_mm

@@ -12,10 +12,11 @@
 // (an `mjxbot export` header), then -mjxbotParam. Without -mjxbotSrand, rand() keeps its
 // default seed, as in the report.
 //
-// The log is text: '#' lines (format, parameters, the -mjxbotHeader texts, the columns),
-// one line per cycle, and "# end" after the last cycle. A cycle line is written by a user
+// The log is text: '#' lines (format, parameters, the robot ARIA connected to, the
+// -mjxbotHeader texts, the columns), one line per cycle, and "# end" after the last cycle. A cycle line is written by a user
 // task, after the action handler and the state reflector, so it holds this cycle's sonar
-// and odometry, the FSM's state after fire(), its sector readings and its command.
+// and odometry, the FSM's state after fire(), its sector readings, its command and the
+// range of every transducer of ARIA's sonar table for the robot.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -43,8 +44,6 @@ extern double pGain, iGain, dGain, iMin, iMax;
 #endif
 
 namespace {
-
-const int LOGGED_SONARS = 24;  // the transducers MobileSim simulates
 
 #if defined(MJXBOT_ROBUST) || defined(MJXBOT_FIXED)
 bool setParameter(Controller *fsm, const char *name, double value) {
@@ -87,17 +86,18 @@ public:
     long count() const { return myCount; }
 
     void header(const std::vector<std::string> &notes) {
-        fprintf(myOut, "# mjxbot-mobilesim-log 1\n");
+        fprintf(myOut, "# mjxbot-mobilesim-log 2\n");
         fprintf(myOut, "# gains: ");
         printParameters(myFsm, myOut);
         fprintf(myOut, "\n");
+        fprintf(myOut, "# subtype: %s\n", myRobot->getRobotSubType());
         for (const std::string &note : notes) {
             fprintf(myOut, "# %s\n", note.c_str());
         }
         fprintf(myOut, "# columns: cycle t_ms odom_x odom_y odom_th true_x true_y true_th "
                        "sim_stats state left right front speed delta_heading vel rot_vel "
                        "stall_left stall_right");
-        for (int i = 0; i < LOGGED_SONARS; i++) {
+        for (int i = 0; i < myRobot->getNumSonar(); i++) {
             fprintf(myOut, " sonar%d", i);
         }
         fprintf(myOut, "\n");
@@ -121,7 +121,7 @@ private:
                 myFsm->rightSonar, myFsm->frontSonar, myFsm->speed, myFsm->deltaHeading,
                 myRobot->getVel(), myRobot->getRotVel(),
                 myRobot->isLeftMotorStalled() ? 1 : 0, myRobot->isRightMotorStalled() ? 1 : 0);
-        for (int i = 0; i < LOGGED_SONARS; i++) {
+        for (int i = 0; i < myRobot->getNumSonar(); i++) {
             fprintf(myOut, " %d", myRobot->getSonarRange(i));
         }
         fprintf(myOut, "\n");

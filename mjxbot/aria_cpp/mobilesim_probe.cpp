@@ -1,11 +1,21 @@
 // Places a robot in MobileSim at given poses and logs what its sonar reads there, for
 // checking mjxbot's sonar against MobileSim's (`mjxbot mobilesim --probe`).
 //
-// usage: mobilesim_probe -mjxbotPoses FILE -mjxbotLog FILE [ARIA options]
+// usage: mobilesim_probe -mjxbotPoses FILE -mjxbotLog FILE [-mjxbotRobot NAME]
+//            [ARIA options]
 //   FILE of poses: one "x_mm y_mm th_deg" line each (whole numbers, map frame).
+//   NAME: the robot model MobileSim was started with (its -r), for the log's header;
+//   without it the header names the subtype MobileSim reported to ARIA.
 // For each pose: SIM_SET_POSE, then wait until three SIM_STAT packets report that pose
 // (the sonar of a packet is cast after the update that moved the robot), then log the
-// true pose and the 24 simulated sonar ranges. The robot's motors stay off.
+// true pose and every sonar range ARIA holds (getNumSonar(), from the robot's parameter
+// file: a transducer MobileSim does not simulate keeps ARIA's initial 5000, as sonars
+// 24-31 of the PeopleBot do). The robot's motors stay off.
+//
+// Log format 2: "# mjxbot-mobilesim-probe 2", "# robot: NAME sonars: N", "# aria: type
+// TYPE subtype SUBTYPE", "# columns: x_mm y_mm th_deg sonar0 .. sonar{N-1}", then one
+// line of N + 3 whole numbers per pose. (Format 1 had no robot or aria line and always 24
+// sonars.)
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -25,7 +35,7 @@ class Prober {
 public:
     Prober(ArRobot *robot, mjxbot::SimStat *sim, const std::vector<Pose> &poses, FILE *out)
         : myRobot(robot), mySim(sim), myPoses(poses), myOut(out), myNext(0), mySettled(-1),
-          myTask(this, &Prober::cycle) {}
+          mySonars(robot->getNumSonar()), myTask(this, &Prober::cycle) {}
 
     ArFunctor *task() { return &myTask; }
     bool done() const { return myNext >= myPoses.size(); }
@@ -51,7 +61,7 @@ private:
             return;
         }
         fprintf(myOut, "%d %d %d", pose.x, pose.y, pose.th);
-        for (int i = 0; i < 24; i++) {
+        for (int i = 0; i < mySonars; i++) {
             fprintf(myOut, " %d", myRobot->getSonarRange(i));
         }
         fprintf(myOut, "\n");
@@ -66,6 +76,7 @@ private:
     FILE *myOut;
     size_t myNext;
     int mySettled;
+    int mySonars;
     ArFunctorC<Prober> myTask;
 };
 
@@ -74,19 +85,22 @@ private:
 int main(int argc, char **argv) {
     const char *posesPath = NULL;
     const char *logPath = NULL;
+    const char *robotName = NULL;
     std::vector<char *> ariaArgs(1, argv[0]);
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "-mjxbotPoses") == 0 && i + 1 < argc) {
             posesPath = argv[++i];
         } else if (strcmp(argv[i], "-mjxbotLog") == 0 && i + 1 < argc) {
             logPath = argv[++i];
+        } else if (strcmp(argv[i], "-mjxbotRobot") == 0 && i + 1 < argc) {
+            robotName = argv[++i];
         } else {
             ariaArgs.push_back(argv[i]);
         }
     }
     if (posesPath == NULL || logPath == NULL) {
         fprintf(stderr, "usage: mobilesim_probe -mjxbotPoses FILE -mjxbotLog FILE "
-                        "[ARIA options]\n");
+                        "[-mjxbotRobot NAME] [ARIA options]\n");
         return 2;
     }
     std::vector<Pose> poses;
@@ -103,12 +117,6 @@ int main(int argc, char **argv) {
         fprintf(stderr, "mobilesim_probe: no poses read, or the log cannot be written\n");
         return 2;
     }
-    fprintf(out, "# mjxbot-mobilesim-probe 1\n# columns: x_mm y_mm th_deg");
-    for (int i = 0; i < 24; i++) {
-        fprintf(out, " sonar%d", i);
-    }
-    fprintf(out, "\n");
-
     Aria::init();
     int ariaArgc = static_cast<int>(ariaArgs.size());
     ariaArgs.push_back(NULL);
@@ -122,6 +130,19 @@ int main(int argc, char **argv) {
         fprintf(stderr, "mobilesim_probe: could not connect to the robot\n");
         Aria::exit(3);
     }
+    // The header needs the connection: the sonar count comes with the parameter file.
+    robot.lock();
+    int sonars = robot.getNumSonar();
+    fprintf(out, "# mjxbot-mobilesim-probe 2\n# robot: %s sonars: %d\n",
+            robotName != NULL ? robotName : robot.getRobotSubType(), sonars);
+    fprintf(out, "# aria: type %s subtype %s\n# columns: x_mm y_mm th_deg",
+            robot.getRobotType(), robot.getRobotSubType());
+    for (int i = 0; i < sonars; i++) {
+        fprintf(out, " sonar%d", i);
+    }
+    fprintf(out, "\n");
+    fflush(out);
+    robot.unlock();
     mjxbot::SimStat sim(&robot);
     Prober prober(&robot, &sim, poses, out);
     robot.lock();

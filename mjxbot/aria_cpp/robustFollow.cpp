@@ -20,28 +20,65 @@ double clampTo(double value, double low, double high) {
     return value < low ? low : (value > high ? high : value);
 }
 
-// Where the PeopleBot-SH's side (+-90 deg) and oblique (+-50 deg) sonars sit (mm, deg,
-// robot frame; ARIA's peoplebot-sh.p), for the left side; the right side is its mirror.
-const int SIDE_SONAR[2] = {0, 7};
-const int OBLIQUE_SONAR[2] = {1, 6};
-const double SIDE_AT[3] = {69, 136, 90};
-const double OBLIQUE_AT[3] = {114, 119, 50};
 const double ANGLE_RANGE_MM = 2000;  // beyond this a hit is too uncertain for the angle
 const double DEG = 3.14159265358979323846 / 180.0;
 
+// The sonar of the robot's table whose heading is nearest `heading` and within `within`
+// (deg): the front-most of those equally near, the lowest index of those equally far
+// forward; -1 where none is within.
+int facing(const ArRobot *robot, double heading, double within) {
+    int best = -1;
+    double bestOff = 0, bestX = 0;
+    for (int i = 0; i < robot->getNumSonar(); i++) {
+        const ArSensorReading *unit = robot->getSonarReading(i);
+        double off = fabs(ArMath::fixAngle(unit->getSensorTh() - heading));
+        double x = unit->getSensorX();
+        if (off <= within && (best == -1 || off < bestOff || (off == bestOff && x > bestX))) {
+            best = i;
+            bestOff = off;
+            bestX = x;
+        }
+    }
+    return best;
+}
+
 }  // namespace
 
+// The side (+-90 deg) and oblique (+-50 deg, not the side one) sonars of each side, by
+// their headings in the robot's sonar table (ARIA's, from its parameter file).
+void RobustFSM::findSonars() {
+    for (int side = 0; side < 2; side++) {
+        double sign = side == 0 ? 1.0 : -1.0;
+        sideSonar[side] = facing(myRobot, 90.0 * sign, 30.0);
+        obliqueSonar[side] = facing(myRobot, 50.0 * sign, 20.0);
+        if (obliqueSonar[side] == sideSonar[side]) {
+            obliqueSonar[side] = -1;
+        }
+    }
+    sonarsFound = true;
+}
+
 // The sine of the angle between the heading and the wall on `side` (positive where the
-// wall falls away ahead) from the side and oblique sonars' hits; false where they do not
-// both see one straight wall within 60 deg of the heading.
+// wall falls away ahead) from the side and oblique sonars' hits, the right side mirrored
+// onto the left; false where they do not both see one straight wall within 60 deg of the
+// heading, or the robot lacks either sonar.
 bool RobustFSM::wallSlope(int side, double *slope) const {
-    double r0 = myRobot->getSonarRange(SIDE_SONAR[side]);
-    double r1 = myRobot->getSonarRange(OBLIQUE_SONAR[side]);
-    double x0 = SIDE_AT[0] + r0 * cos(SIDE_AT[2] * DEG);
-    double y0 = SIDE_AT[1] + r0 * sin(SIDE_AT[2] * DEG);
-    double x1 = OBLIQUE_AT[0] + r1 * cos(OBLIQUE_AT[2] * DEG);
-    double y1 = OBLIQUE_AT[1] + r1 * sin(OBLIQUE_AT[2] * DEG);
-    double dx = x1 - x0, dy = y1 - y0;
+    if (sideSonar[side] < 0 || obliqueSonar[side] < 0) {
+        return false;
+    }
+    double mirror = side == 0 ? 1.0 : -1.0;
+    double hit[2][2];
+    const int sonars[2] = {sideSonar[side], obliqueSonar[side]};
+    for (int k = 0; k < 2; k++) {
+        const ArSensorReading *unit = myRobot->getSonarReading(sonars[k]);
+        double th = unit->getSensorTh() * mirror * DEG;
+        double r = myRobot->getSonarRange(sonars[k]);
+        hit[k][0] = unit->getSensorX() + r * cos(th);
+        hit[k][1] = unit->getSensorY() * mirror + r * sin(th);
+    }
+    double r0 = myRobot->getSonarRange(sonars[0]);
+    double r1 = myRobot->getSonarRange(sonars[1]);
+    double dx = hit[1][0] - hit[0][0], dy = hit[1][1] - hit[0][1];
     *slope = dy / sqrt(dx * dx + dy * dy + 1e-9);
     return r0 < ANGLE_RANGE_MM && r1 < ANGLE_RANGE_MM && dx > 0 &&
            fabs(dy) < tan(60 * DEG) * dx;
@@ -80,6 +117,11 @@ RobustFSM::RobustFSM() : SeedFsm("RobustFSM") {
 #endif
     recoverLeft = false;
     recoverSpin = false;
+    sonarsFound = false;
+    for (int side = 0; side < 2; side++) {
+        sideSonar[side] = -1;
+        obliqueSonar[side] = -1;
+    }
     stalled = false;
     stallCount = 0;
     for (int side = 0; side < 2; side++) {
@@ -148,6 +190,9 @@ void RobustFSM::forgetWall(int side) {
 // A recovery starts after stallCycles stalled cycles in a row, turning toward the more
 // open side.
 void RobustFSM::beforeStates() {
+    if (!sonarsFound) {
+        findSonars();
+    }
     stalled = myRobot->isLeftMotorStalled() || myRobot->isRightMotorStalled();
     stallCount = stalled ? stallCount + 1 : 0;
     if (currentState != RECOVER && stallCount >= stallCycles) {
@@ -160,9 +205,10 @@ void RobustFSM::beforeStates() {
 }
 
 // Whether a wall found on one side (0 left, 1 right) may be followed: once the side sonar
-// (+-90 deg) sees it within entryMm, not while only the oblique ones see it ahead.
+// (+-90 deg) sees it within entryMm, not while only the oblique ones see it ahead; always
+// on a robot without a side sonar.
 bool RobustFSM::mayFollow(int side) const {
-    return myRobot->getSonarRange(SIDE_SONAR[side]) <= entryMm;
+    return sideSonar[side] < 0 || myRobot->getSonarRange(sideSonar[side]) <= entryMm;
 }
 
 // A wall ahead: stop and turn where the next wall will be at the setpoint.

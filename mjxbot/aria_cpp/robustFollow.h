@@ -49,7 +49,13 @@ protected:
     virtual void otherState();
 
 private:
+    void findSonars();
     bool wallSlope(int side, double *slope) const;
+
+    // Per side: the sonars facing it and ahead to it (-1: none), once connected.
+    bool sonarsFound;
+    int sideSonar[2];
+    int obliqueSonar[2];
 };
 
 #endif  // MJXBOT_ROBUST_FOLLOW_H

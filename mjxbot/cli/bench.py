@@ -10,6 +10,7 @@ from mjxbot import bench, config, files, provenance, sim, world
 from mjxbot.cli import common, options, plots
 from mjxbot.cli.flags import EXIT_OK, describe
 from mjxbot.errors import InputError
+from mjxbot.robot import models
 from mjxbot.sim import engines
 
 EXAMPLES = """examples:
@@ -30,6 +31,7 @@ def add_parser(sub) -> None:
     p.add_argument("--maps", default=options.DEFAULT_MAPS,
                    help="maps the robots are spread over (default: the built-in three)")
     options.add_map_loading(p)
+    options.add_robot(p)
     p.add_argument("--seconds", type=options.positive_float, default=10.0,
                    help="simulated seconds per timed run (default 10)")
     p.add_argument("--repeats", type=options.positive_int, default=2,
@@ -79,16 +81,18 @@ def run(args: argparse.Namespace) -> int:
     sizes = _int_list(args.robots or bench.ROBOTS[backend], "--robots")
     engine_names = ["mjx", "mujoco"] if args.engine == "both" else [
         engines.resolve(args.engine)]
-    loaded = world.load_maps(args.maps, 0, common.map_options(args))
-    cfg = sim.SimConfig(physics=common.physics_config(args))
+    robot = common.robot(args)
+    loaded = world.load_maps(args.maps, 0, robot, common.map_options(args))
+    cfg = sim.SimConfig(physics=common.physics_config(args), robot=robot)
     cycles = config.cycles(args.seconds)
     result = {**provenance.stamp(), "command": args.command_line,
-              "settings": {"maps": [m.name for m in loaded], "seconds_per_run": args.seconds,
-                           "repeats": args.repeats, "engines": engine_names,
+              "settings": {"robot": models.spec_of(robot), "maps": [m.name for m in loaded],
+                           "seconds_per_run": args.seconds, "repeats": args.repeats,
+                           "engines": engine_names,
                            "physics": dataclasses.asdict(cfg.physics)}}
     slots = cfg.physics.contact_slots
-    print(f"bench: full pipeline on {result['device']}, {args.seconds:g} s per run, best "
-          f"of {args.repeats}, {slots} contact slot{'s' * (slots != 1)}", flush=True)
+    print(f"bench: full pipeline, {robot.name}, on {result['device']}, {args.seconds:g} s "
+          f"per run, best of {args.repeats}, {slots} contact slot{'s' * (slots != 1)}", flush=True)
     result["sweep"] = sweep = _sweep(loaded, sizes, engine_names, cfg, cycles, args.repeats)
     if args.baseline_seconds:
         result["baselines"] = _baselines(args, max(sizes))
@@ -135,9 +139,10 @@ def _baselines(args: argparse.Namespace, largest: int) -> list[dict]:
     """MuJoCo's contact check alone (one robot on one core; the batch on all cores) and
     one robot through the replay, in the same run."""
     base_cycles = config.cycles(args.baseline_seconds, "baseline_seconds")
-    baselines = [bench.on_one_core("physics_one_core", base_cycles),
-                 bench.physics_batch(largest, max(1, base_cycles // 10)),
-                 bench.on_one_core("replay_one_robot", args.maps, base_cycles)]
+    robot = args.robot or models.DEFAULT
+    baselines = [bench.on_one_core("physics_one_core", base_cycles, robot),
+                 bench.physics_batch(largest, max(1, base_cycles // 10), robot),
+                 bench.on_one_core("replay_one_robot", args.maps, base_cycles, robot)]
     print("baselines (same run):", flush=True)
     for row in baselines:
         print(_line(f"{row['baseline']} ({row['robots']})", row), flush=True)

@@ -10,6 +10,9 @@ from collections.abc import Callable, Iterator
 
 from mjxbot import controllers, gains, maps, sim, world
 from mjxbot.config import PhysicsConfig
+from mjxbot.errors import InputError
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 
 PHYSICS_OPTIONS = ("contact_slots",)
 OVERFLOW = (f"had more than {world.NEAREST_SOLIDS} solids within the robot's reach; "
@@ -30,20 +33,41 @@ def map_options(args: argparse.Namespace) -> maps.LoadOptions:
     return maps.LoadOptions(ros_unknown=getattr(args, "ros_unknown", None) or "wall")
 
 
-def sim_config(args: argparse.Namespace, controller: str, start_mode: str) -> sim.SimConfig:
-    return sim.SimConfig(physics=physics_config(args), controller=controller,
+def robot(args: argparse.Namespace) -> RobotModel:
+    """The robot ``--robot`` names (default: the PeopleBot-SH)."""
+    return models.get(getattr(args, "robot", None) or models.DEFAULT)
+
+
+def robot_for(args: argparse.Namespace, chosen: gains.GainsFile, controller: str,
+              source: str) -> RobotModel:
+    """The run's robot, checked against the gains (made for it, unless ``--robot`` says
+    otherwise on purpose) and the controller (which needs the sensor it reads)."""
+    model = robot(args)
+    gains.check_robot(chosen, models.spec_of(model), bool(getattr(args, "robot", None)),
+                      source)
+    problem = controllers.get(controller).unfit(model)
+    if problem:
+        raise InputError(problem)
+    return model
+
+
+def sim_config(args: argparse.Namespace, controller: str, start_mode: str,
+               model: RobotModel) -> sim.SimConfig:
+    return sim.SimConfig(physics=physics_config(args), controller=controller, robot=model,
                          sonar_noise_mm=args.sonar_noise_mm, start_mode=start_mode)
 
 
-def resolve_gains(args: argparse.Namespace) -> tuple[gains.GainsFile, str]:
+def resolve_gains(args: argparse.Namespace
+                  ) -> tuple[gains.GainsFile, str, RobotModel]:
     """The gains given (default: the seed's for the seed controllers, else the chosen
-    controller's defaults) and the controller that runs them (default: the gains file's)."""
+    controller's defaults), the controller that runs them (default: the gains file's) and
+    the robot (`robot_for`)."""
     name = args.controller
     spec = args.gains or ("seed" if name in (None, "seed", "fixed") else "defaults")
     chosen = gains.resolve(spec, name)
     name = name or chosen.controller
     gains.check_controller(chosen, name, spec)
-    return chosen, name
+    return chosen, name, robot_for(args, chosen, name, spec)
 
 
 def describe_gains(values: controllers.Params, controller: str) -> str:

@@ -12,6 +12,7 @@ import numpy as np
 from mjxbot import config, files, metrics, provenance, stats, world
 from mjxbot.cli import common, options, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
+from mjxbot.robot import models
 from mjxbot.sim import evaluate
 
 EXAMPLES = """example:
@@ -36,13 +37,13 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    loaded = world.load_maps(args.maps, args.seed, common.map_options(args))
-    chosen, controller = common.resolve_gains(args)
-    cfg = common.sim_config(args, controller, args.starts)
+    chosen, controller, robot = common.resolve_gains(args)
+    loaded = world.load_maps(args.maps, args.seed, robot, common.map_options(args))
+    cfg = common.sim_config(args, controller, args.starts, robot)
     evaluator = evaluate.Evaluator(loaded, cfg, args.robots, args.engine)
     described = common.describe_gains(chosen.gains, controller)
-    print(f"eval: {args.robots} robots x {len(loaded)} map(s), {args.seconds:g} s each, "
-          f"{controller} controller with {described}, seed {args.seed}, "
+    print(f"eval: {args.robots} {robot.name} robots x {len(loaded)} map(s), "
+          f"{args.seconds:g} s each, {controller} controller with {described}, seed {args.seed}, "
           f"{evaluator.engine_name} engine on {provenance.device_description()}", flush=True)
     with common.cycle_bar(config.cycles(args.seconds), args.robots * len(loaded),
                           "simulating") as progress:
@@ -64,12 +65,13 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": args.command_line,
-            "settings": {"robots_per_map": args.robots, "seconds": args.seconds,
+            "settings": {"robot": models.spec_of(robot), "robots_per_map": args.robots,
+                         "seconds": args.seconds,
                          "seed": args.seed, "starts": args.starts, "controller": controller,
                          "gains": chosen.gains,
                          "physics": dataclasses.asdict(cfg.physics),
                          "engine": evaluator.engine_name,
-                         "sonar_noise_mm": args.sonar_noise_mm},
+                         "sonar_noise_mm": args.sonar_noise_mm},  # None: the model's
             "maps": summaries,
             "per_robot": {m.name: {k: np.asarray(v[0, i]).tolist()
                                    for k, v in per_robot.items()}

@@ -10,11 +10,13 @@ from mjxbot import files, maps, units, world
 from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_OK, name_flags
 from mjxbot.maps import raster, rosmap
+from mjxbot.robot.model import RobotModel
 
 EXAMPLES = """examples:
   mjxbot maps                    # list the built-in maps
   mjxbot maps --check my_lab.map # validate a map file and describe it
   mjxbot maps --check my_lab.map --plot my_lab.png   # and draw what mjxbot made of it
+  mjxbot maps --check my_lab.map --robot powerbot    # free space for a larger robot
   mjxbot maps --export map1 map1.map   # write a map as an ARIA .map for MobileSim
   mjxbot maps --check office.yaml --plot office.png   # a ROS map_server map
   mjxbot maps --export office.yaml office.map   # a ROS map as an ARIA map for MobileSim
@@ -35,19 +37,21 @@ def add_parser(sub) -> None:
                         "to a .yaml, as a ROS map_server pair (YAML and PGM of its 20 mm "
                         "grid)")
     options.add_map_loading(p)
+    options.add_robot(p)
 
 
 def run(args: argparse.Namespace) -> int:
     loading = common.map_options(args)
+    robot = common.robot(args)
     if args.export:
-        export(*args.export, loading)
+        export(*args.export, loading, robot)
         if not args.check:
             return EXIT_OK
     names = args.check or maps.builtin_names()
     for spec in names:
-        (m,) = world.load_maps(spec, 0, loading)
+        (m,) = world.load_maps(spec, 0, robot, loading)
         if args.check:
-            check(m, args.plot, several=len(names) > 1)
+            check(m, robot, args.plot, several=len(names) > 1)
         else:
             x0, y0, x1, y1 = m.bounds_mm
             print(f"{m.name}: {m.description} ({(x1 - x0) / 1000:.1f} m x "
@@ -55,9 +59,10 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def export(spec: str, out: str, loading: maps.LoadOptions) -> None:
-    """Writes map ``spec`` to ``out``: a ROS pair for a .yaml, else an ARIA .map."""
-    (m,) = world.load_maps(spec, 0, loading)
+def export(spec: str, out: str, loading: maps.LoadOptions, robot: RobotModel) -> None:
+    """Writes map ``spec`` to ``out``: a ROS pair for a .yaml, else an ARIA .map (its
+    starts checked for ``robot``)."""
+    (m,) = world.load_maps(spec, 0, robot, loading)
     if rosmap.is_ros_map(out):
         yaml_path, pgm_path = rosmap.write_ros_map(m, out)
         print(f"wrote {yaml_path} and {pgm_path}: {m.name} as a ROS map_server map "
@@ -69,18 +74,19 @@ def export(spec: str, out: str, loading: maps.LoadOptions) -> None:
               f"{len(aria.points_mm)} points), {len(m.starts)} start(s) as RobotHome")
 
 
-def check(m: maps.Map, plot: str | None, several: bool) -> None:
-    """Prints what the world made of ``m``; draws it to ``plot`` (named after the map
-    where ``several`` are checked)."""
-    g = world.map_geometry(m)
+def check(m: maps.Map, robot: RobotModel, plot: str | None, several: bool) -> None:
+    """Prints what the world made of ``m`` for ``robot``; draws it to ``plot`` (named
+    after the map where ``several`` are checked)."""
+    g = world.map_geometry(m, robot)
     info = world.summary(m, g)
-    print(name_flags("\n".join(tables.map_description(m, info))))
+    print(name_flags("\n".join(tables.map_description(m, info, robot))))
     if plot:
         out = Path(plot)
         if several:
             out = out.with_name(f"{out.stem}-{m.name}{out.suffix}")
         plots.map_overview(out, m, g.grid.occupied, g.grid.origin, g.grid.res, g.free_mm,
-                           f"{m.name}: {info['lines']} lines, {info['points']} points, "
+                           f"{m.name} for the {robot.name}: {info['lines']} lines, "
+                           f"{info['points']} points, "
                            f"{info['occupied_cells']} occupied cells of "
                            f"{info['cell_mm']:.0f} mm")
         print(f"wrote {out}")

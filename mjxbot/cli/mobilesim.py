@@ -11,16 +11,18 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controllers, files, gains, provenance, sim, world
+from mjxbot import config, controllers, files, gains, maps, provenance, sim, world
 from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
 from mjxbot.errors import InputError
-from mjxbot.mobilesim import compare, probe, session, tools
-from mjxbot.robot import peoplebot
+from mjxbot.mobilesim import compare, motion_probe, probe, session, tools
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 from mjxbot.sim import engines
 
 EXAMPLES = """examples:
   mjxbot mobilesim --maps map1 --seconds 60 --repeats 1     # a quick look
+  mjxbot mobilesim --robot p3dx --gains results/p3dx/robust-controller.json
   mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
       --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
   mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
@@ -41,6 +43,7 @@ def add_parser(sub) -> None:
     p.add_argument("--maps", default=options.DEFAULT_MAPS,
                    help="comma-separated maps (default: the three built-in maps)")
     options.add_map_loading(p)
+    options.add_robot(p)
     p.add_argument("--gains", default=None,
                    help="'seed' (the report's), 'defaults' or a gains file (default: seed "
                         "for the seed controller, else defaults)")
@@ -75,8 +78,12 @@ def add_parser(sub) -> None:
                         "compiling in the exported ARIA header")
     p.add_argument("--probe", type=options.positive_int, metavar="N",
                    help="instead: place the robot at N poses per map and compare "
-                        f"MobileSim's {peoplebot.NUM_SIMULATED_SONARS} sonar ranges with "
+                        "MobileSim's sonar ranges (every one of ARIA's table) with "
                         "mjxbot's")
+    p.add_argument("--motion-probe", action="store_true",
+                   help="instead: drive the robot through the motion probe's experiments "
+                        "(top speed, ramps, turn rates, stalls against walls at several "
+                        "headings) and set MobileSim's figures beside the model's")
     p.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
     p.add_argument("--plot", metavar="PATH.png",
                    help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
@@ -85,12 +92,20 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    loaded = world.load_maps(args.maps, args.seed, common.map_options(args))
+    if args.motion_probe:
+        robot = common.robot(args)
+        toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
+        return _motion_probe(toolchain, args, Path(args.logs), robot)
+    if args.probe:
+        robot = common.robot(args)
+        loaded = world.load_maps(args.maps, args.seed, robot, common.map_options(args))
+        toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
+        return _probe(toolchain, loaded, args, Path(args.logs), robot)
+    chosen, controller, robot = common.resolve_gains(args)
+    loaded = world.load_maps(args.maps, args.seed, robot, common.map_options(args))
     toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
     logs = Path(args.logs)
-    if args.probe:
-        return _probe(toolchain, loaded, args, logs)
-    plans, folders = _plans(args, loaded, logs)
+    plans, folders = _plans(args, loaded, logs, chosen, controller, robot)
     plan, chosen = plans[0], plans[0].chosen
     try:
         done = _run_simulator(args, toolchain, plans, folders)
@@ -105,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
     scores = session.score_runs(plan, runs, statuses)
     cfg = sim.SimConfig(physics=common.physics_config(args), controller=chosen.controller,
-                        start_mode="map")
+                        robot=robot, start_mode="map")
     engine = engines.resolve(args.engine)
     both = _predict(args, plans, cfg, engine)
     predicted = {k: v[0] for k, v in both.items()}
@@ -119,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": args.command_line,
-            "settings": {"maps": [m.name for m in loaded], "controller": chosen.controller,
+            "settings": {"robot": models.spec_of(robot), "maps": [m.name for m in loaded],
+                         "controller": chosen.controller,
                          "gains": args.gains, "gain_values": chosen.gains,
                          "baseline": args.baseline, "starts": args.starts,
                          "repeats": args.repeats, "seconds": args.seconds,
@@ -150,23 +166,24 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if failed else EXIT_OK
 
 
-def _plans(args: argparse.Namespace, loaded: list, logs: Path
-           ) -> tuple[list[session.Plan], list[Path]]:
+def _plans(args: argparse.Namespace, loaded: list, logs: Path, chosen: gains.GainsFile,
+           controller: str, robot: RobotModel) -> tuple[list[session.Plan], list[Path]]:
     """The chosen gains' runs and, with ``--baseline``, the baseline's from the same
     starts; and the folders their logs go to."""
-    chosen, controller = common.resolve_gains(args)
     if controllers.get(controller).cpp_sources == ():
         raise InputError(f"the {controller} controller has no C++ twin in mjxbot/aria_cpp/, "
                          "so it cannot run in MobileSim")
     chosen = chosen._replace(controller=controller)
     plan = session.Plan(
-        maps=loaded, starts=[session.choose_starts(m, args.starts, args.seed) for m in loaded],
+        robot=robot, maps=loaded,
+        starts=[session.choose_starts(m, args.starts, args.seed, robot) for m in loaded],
         repeats=args.repeats, seconds=args.seconds, chosen=chosen,
         gains_label=args.gains or ("seed" if controller in ("seed", "fixed") else "defaults"),
         runtime_gains=args.runtime_gains)
     plans, folders = [plan], [logs]
     if args.baseline:
         baseline = gains.resolve(args.baseline)
+        gains.check_robot(baseline, models.spec_of(robot), bool(args.robot), args.baseline)
         if controllers.get(baseline.controller).cpp_sources == ():
             raise InputError(f"--baseline {args.baseline} is for the {baseline.controller} "
                              "controller, which has no C++ twin to run in MobileSim")
@@ -184,8 +201,8 @@ def _run_simulator(args, toolchain, plans: list[session.Plan], folders: list[Pat
     against = (f", and {common.describe_gains(plans[1].chosen.gains, plans[1].chosen.controller)}"
                f" ({args.baseline}) from the same starts" if args.baseline else "")
     print(f"mobilesim: {n_runs} run(s) ({len(plan.maps)} map(s) x {args.starts} start(s) x "
-          f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s with "
-          f"the {chosen.controller} controller, "
+          f"{args.repeats} repeat(s) x {len(plans)} gain set(s)) of {args.seconds:g} s of "
+          f"the {plan.robot.name} robot with the {chosen.controller} controller, "
           f"{common.describe_gains(chosen.gains, chosen.controller)}{against}; "
           f"{toolchain.simulator_name} {toolchain.mobilesim}, ARIA {toolchain.aria}; logs in "
           f"{folders[0]}", flush=True)
@@ -237,16 +254,32 @@ def _print_report(per_map: dict, ratios: dict | None, args, simulator: str) -> N
         print(tables.paired_ratio_table(ratios, args.gains, args.baseline))
 
 
-def _probe(toolchain, loaded, args, logs: Path) -> int:
-    print(f"mobilesim probe: {args.probe} pose(s) per map drawn from free space; "
-          f"{toolchain.simulator_name} {toolchain.mobilesim}; logs in {logs}", flush=True)
+def _probe(toolchain, loaded, args, logs: Path, robot: RobotModel) -> int:
+    print(f"mobilesim probe: the {robot.name} robot at {args.probe} pose(s) per map drawn "
+          f"from free space; {toolchain.simulator_name} {toolchain.mobilesim}; logs in "
+          f"{logs}", flush=True)
     try:
-        done = probe.run(toolchain, loaded, args.probe, args.seed, logs)
+        done = probe.run(toolchain, loaded, args.probe, args.seed, logs, robot)
     except KeyboardInterrupt:
         sys.stderr.write("mjxbot mobilesim: interrupted; every process it started is "
                          "stopped\n")
         return EXIT_INTERRUPTED
     for m, log in done:
-        print(probe.describe(m.name, probe.agreement(m, probe.load(log)), log,
+        print(probe.describe(m.name, probe.agreement([m], [probe.load(log)], robot), log,
                              toolchain.simulator_name))
     return EXIT_OK
+
+
+def _motion_probe(toolchain, args, logs: Path, robot: RobotModel) -> int:
+    print(f"mobilesim motion probe: the {robot.name} robot, about 7 minutes of real time; "
+          f"{toolchain.simulator_name} {toolchain.mobilesim}; logs in {logs}", flush=True)
+    try:
+        found, room = motion_probe.run(toolchain, [robot], logs)
+    except KeyboardInterrupt:
+        sys.stderr.write("mjxbot mobilesim: interrupted; every process it started is "
+                         "stopped\n")
+        return EXIT_INTERRUPTED
+    rows = motion_probe.compare(motion_probe.load(found[robot.name]), robot,
+                                maps.load_map(room))
+    print(motion_probe.describe(rows, robot, toolchain.simulator_name))
+    return EXIT_OK if all(r.agrees for r in rows) else EXIT_FAILURE

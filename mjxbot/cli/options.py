@@ -9,7 +9,7 @@ import sys
 from mjxbot import config
 from mjxbot.cli.flags import EXIT_USAGE
 from mjxbot.config import CONTROLLER_NAMES, PhysicsConfig
-from mjxbot.robot import peoplebot
+from mjxbot.robot import models
 
 PHYSICS = PhysicsConfig()
 DEFAULT_MAPS = ",".join(config.DEFAULT_MAPS)
@@ -90,8 +90,9 @@ def add_gains(p: argparse.ArgumentParser) -> None:
 
 
 def add_simulation(p: argparse.ArgumentParser) -> None:
-    """What a simulated run takes: gains, controller, time, seed, sensor noise, physics and
-    engine."""
+    """What a simulated run takes: robot, gains, controller, time, seed, sensor noise,
+    physics and engine."""
+    add_robot(p)
     add_gains(p)
     add_controller(p, "the gains file's, else seed")
     p.add_argument("--seconds", type=positive_float, default=config.REPORT_SECONDS,
@@ -99,12 +100,17 @@ def add_simulation(p: argparse.ArgumentParser) -> None:
                         "in the report)")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="random seed for start poses and the controller's draws")
-    p.add_argument("--sonar-noise-mm", type=non_negative_float,
-                   default=peoplebot.MOBILESIM_SONAR_NOISE_MM,
-                   help="uniform sonar noise, peak to peak (default "
-                        f"{peoplebot.MOBILESIM_SONAR_NOISE_MM:g}, MobileSim's)")
+    p.add_argument("--sonar-noise-mm", type=non_negative_float, default=None,
+                   help="uniform sonar noise, peak to peak (default: the robot model's, "
+                        "as MobileSim's)")
     add_physics(p)
     add_engine(p)
+
+
+def add_robot(p: argparse.ArgumentParser, default: str = models.DEFAULT) -> None:
+    p.add_argument("--robot", metavar="NAME|FILE:NAME", default=None,
+                   help="the robot, by MobileSim's -r name ('mjxbot robots' lists them) or "
+                        f"model NAME of a MobileSim model file (default: {default})")
 
 
 def add_toolchain(p: argparse.ArgumentParser, purpose: str = "") -> None:

@@ -247,3 +247,59 @@ def throughput(path: str | Path, sweep: list[dict], baselines: list[dict],
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     save(fig, path)
+
+
+def robot_model(path: str | Path, robot) -> None:
+    """A robot model from above: its footprint (as Stage tests collisions), the collision
+    boxes MuJoCo uses, the body's drawn offset, each sonar transducer with its axis to
+    1 m or its range (dashed where ARIA lists it but MobileSim does not cast it) and the
+    laser's field of view."""
+    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    outline = np.array(robot.footprint_mm + robot.footprint_mm[:1]) / 1000.0
+    ax.fill(outline[:, 0], outline[:, 1], color="#dddddd", zorder=1)
+    ax.plot(outline[:, 0], outline[:, 1], color="black", linewidth=2, label="footprint")
+    for k, (hx, hy) in enumerate(robot.collision_boxes_mm()):
+        box = np.array([(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy), (hx, hy)]) / 1000.0
+        ax.plot(box[:, 0], box[:, 1], ":", color="#9467bd", linewidth=1,
+                label="collision boxes" if k == 0 else None)
+    ox, oy = (v / 1000.0 for v in robot.body_offset_mm)
+    if ox or oy:
+        ax.plot(ox, oy, "+", color="#7f7f7f", markersize=10, label="body offset (drawn)")
+    ax.plot(0, 0, "k+", markersize=12)
+    reach = 1.0
+    for i, (x, y, th) in enumerate(robot.sonar.units):
+        cast = i < len(robot.ring) and robot.ring[i].cast
+        a = np.deg2rad(th)
+        x, y = x / 1000.0, y / 1000.0
+        length = min(reach, robot.ring[i].max_mm / 1000.0) if cast else reach
+        ax.plot([x, x + length * np.cos(a)], [y, y + length * np.sin(a)],
+                "-" if cast else "--", color="#1f77b4" if cast else "#aaaaaa",
+                linewidth=0.8, zorder=2)
+        ax.annotate(str(i), (x + 0.12 * np.cos(a), y + 0.12 * np.sin(a)), fontsize=6,
+                    ha="center", va="center", color="#1f77b4" if cast else "#888888")
+    laser = robot.laser
+    if laser is not None:
+        start = np.deg2rad(laser.th_deg - laser.fov_deg / 2)
+        angles = start + np.linspace(0.0, np.deg2rad(laser.fov_deg), 60)
+        lx, ly = laser.x_mm / 1000.0, laser.y_mm / 1000.0
+        ax.plot(np.r_[lx, lx + 0.6 * np.cos(angles), lx],
+                np.r_[ly, ly + 0.6 * np.sin(angles), ly], color="#d62728", linewidth=0.8,
+                alpha=0.6, label=f"laser: {laser.kind} ({laser.samples} beams)")
+    ax.plot([], [], "-", color="#1f77b4", label="sonar (MobileSim casts)")
+    if any(not (i < len(robot.ring) and robot.ring[i].cast) for i in range(len(robot.sonar))):
+        ax.plot([], [], "--", color="#aaaaaa", label="sonar (ARIA lists, reads fixed)")
+    half = max(robot.length_mm, robot.width_mm) / 2000.0 + reach
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m), forward")
+    ax.set_ylabel("y (m), left")
+    lim = robot.limits
+    ax.set_title(f"{robot.name} (subtype {robot.subtype}): {robot.length_mm:.0f} x "
+                 f"{robot.width_mm:.0f} mm, {sum(t.cast for t in robot.ring)} sonars cast\n"
+                 f"{lim.max_speed * 1000:.0f} mm/s, {np.rad2deg(lim.max_rot_speed):.0f} deg/s, "
+                 f"accel {lim.accel * 1000:.0f} / decel {lim.decel * 1000:.0f} mm/s^2",
+                 fontsize=10)
+    ax.legend(loc="lower left", fontsize=7)
+    ax.grid(alpha=0.3)
+    save(fig, path)

@@ -16,6 +16,8 @@ from mjxbot.cli import common, options, plots
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
 from mjxbot.errors import InputError
 from mjxbot.metrics import registry
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 from mjxbot.sim import engines
 from mjxbot.sim import replay as replay_lib
 
@@ -43,7 +45,7 @@ def add_parser(sub) -> None:
                    help="watch in MuJoCo's viewer (needs a display)")
 
 
-def start_pose(spec: str, m: maps.Map) -> np.ndarray | None:
+def start_pose(spec: str, m: maps.Map, robot: RobotModel) -> np.ndarray | None:
     """SI start pose from ``--start`` (None: draw from free space)."""
     if spec == "free":
         return None
@@ -67,7 +69,7 @@ def start_pose(spec: str, m: maps.Map) -> np.ndarray | None:
         x0, y0, x1, y1 = m.bounds_mm
         if not (x0 <= x <= x1 and y0 <= y <= y1):
             raise InputError(f"--start {spec} is outside map '{m.name}'")
-        if world.start_clearance_mm(m, x, y, th) <= 0:
+        if world.start_clearance_mm(m, robot, x, y, th) <= 0:
             raise InputError(f"--start {spec}: the robot would overlap a wall")
     return np.array([units.mm_to_m(x), units.mm_to_m(y), units.deg_to_rad(th)], np.float32)
 
@@ -75,13 +77,13 @@ def start_pose(spec: str, m: maps.Map) -> np.ndarray | None:
 def run(args: argparse.Namespace) -> int:
     import jax
 
-    loaded = world.load_maps(args.map, args.seed, common.map_options(args))
+    chosen, controller, robot = common.resolve_gains(args)
+    loaded = world.load_maps(args.map, args.seed, robot, common.map_options(args))
     if len(loaded) != 1:
         raise InputError(f"--map takes one map; '{args.map}' gives {len(loaded)}")
     (m,) = loaded
-    chosen, controller = common.resolve_gains(args)
-    start = start_pose(args.start, m)
-    cfg = common.sim_config(args, controller, "free")
+    start = start_pose(args.start, m, robot)
+    cfg = common.sim_config(args, controller, "free", robot)
     cycles = config.cycles(args.seconds)
     # One robot: C MuJoCo unless MJX is asked for (auto means the C engine here).
     engine = "mujoco" if args.engine == "auto" else engines.resolve(args.engine)
@@ -92,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - began
     result = {k: np.asarray(v).tolist() for k, v in jax.device_get(result).items()}
     described = common.describe_gains(chosen.gains, controller)
-    print(f"replay: map {m.name}, {controller} controller with {described}, "
+    print(f"replay: {robot.name} on map {m.name}, {controller} controller with {described}, "
           f"{args.seconds:g} s, seed {args.seed} ({runner.engine.name} engine, "
           f"{elapsed:.1f} s wall)")
     for name in registry.SUMMARIZED:
@@ -104,7 +106,8 @@ def run(args: argparse.Namespace) -> int:
         warnings.warn(f"{result['overflow_cycles']} cycle(s) {common.OVERFLOW}", stacklevel=1)
     if args.plot:
         title = "\n".join([
-            f"{m.name}: {controller} controller, {args.seconds:g} s, seed {args.seed}",
+            f"{robot.name} on {m.name}: {controller} controller, {args.seconds:g} s, "
+            f"seed {args.seed}",
             textwrap.fill(described, 90),
             f"rmse {_fmt(result['rmse_mm'])} mm, follow {result['follow_fraction']:.2f}, "
             f"stalls {result['collisions']}"])
@@ -113,7 +116,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": args.command_line,
-            "map": m.name, "map_source": m.source, "controller": controller,
+            "robot": models.spec_of(robot), "map": m.name, "map_source": m.source,
+            "controller": controller,
             "gains": chosen.gains, "seconds": args.seconds, "seed": args.seed,
             "engine": runner.engine.name, "metrics": result})
         print(f"wrote {args.json}")

@@ -254,8 +254,8 @@ def verification_lines(record: dict) -> list[str]:
     return lines
 
 
-def map_description(m, info: dict) -> list[str]:
-    """A checked map: what the world made of a map, one fact per line."""
+def map_description(m, info: dict, robot) -> list[str]:
+    """A checked map: what the world made of a map for ``robot``, one fact per line."""
     w, h = info["size_m"]
     gx, gy = info["grid_cells"]
     ix, iy = info["index_cells"]
@@ -270,7 +270,8 @@ def map_description(m, info: dict) -> list[str]:
         f"surfaces; index {ix} x {iy} cells of {info['index_cell_m']:g} m, at most "
         f"{info['solids_per_cell']} boxes and {info['surfaces_per_cell']} surfaces per cell",
         f"  free space: {info['free_cells']} cells of {info['free_cell_m']:.2f} m "
-        "reachable from the starts",
+        f"reachable from the starts, where the {robot.name} (turning radius "
+        f"{robot.turning_radius_m():.3f} m) can turn in place",
         f"  memory: {info['bytes'] / 2**20:.1f} MiB per batch (distance field "
         f"{info['field_bytes'] / 2**20:.1f} MiB, index {info['index_bytes'] / 2**20:.1f} MiB)",
     ]

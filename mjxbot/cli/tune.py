@@ -16,12 +16,14 @@ from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, describe
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import verify
+from mjxbot.robot import models
 from mjxbot.tuning import objective as scoring
 from mjxbot.tuning import settings as tune_settings
 from mjxbot.tuning.tune import Interrupted, Tuner, TuneResult, read_checkpoint
 
 EXAMPLES = """examples:
   mjxbot tune --out gains.json                 # the three built-in maps, sized for this machine
+  mjxbot tune --robot p3dx --controller robust --out p3dx.json
   mjxbot tune --optimizer cmaes --generations 30 --out gains.json
   mjxbot tune --optimizer grid --population 32 --out grid.json   # 32 x 32 P x D heatmap
   mjxbot tune --maps random:64 --scale gpu --out rooms.json       # 64 procedural rooms
@@ -37,7 +39,7 @@ PHYSICS = ("contact_slots",)
 NOT_ASKED = {"verified": False,
              "how": "not verified in MobileSim (mjxbot tune ran without --verify)"}
 PLAIN = ("robots", "generations", "seconds", "rungs", "optimizer", "population", "seed",
-         "controller", "objective", "grid_offsets", "eval_robots", "eval_seconds",
+         "controller", "robot", "objective", "grid_offsets", "eval_robots", "eval_seconds",
          "eval_target", "eval_time")
 
 
@@ -96,6 +98,7 @@ def add_parser(sub) -> None:
     p.add_argument("--optimizer", choices=tune_settings.OPTIMIZERS, help=h["optimizer"])
     p.add_argument("--population", type=options.positive_int, help=h["population"])
     p.add_argument("--seed", type=options.non_negative_int, help=h["seed"])
+    options.add_robot(p)
     options.add_controller(p, "seed")
     p.add_argument("--objective", metavar="METRIC[+METRIC]", help=h["objective"])
     p.add_argument("--error-scale", choices=("relative", "mm"), help=h["relative_error"])
@@ -178,7 +181,10 @@ def given(args: argparse.Namespace) -> dict:
     if args.maps is not None:
         values["maps"] = tuple(s.strip() for s in args.maps.split(",") if s.strip())
     if args.start_gains is not None:
-        values["start"] = gains.resolve(args.start_gains, args.controller).gains
+        start = gains.resolve(args.start_gains, args.controller)
+        gains.check_robot(start, args.robot or models.DEFAULT, bool(args.robot),
+                          args.start_gains)
+        values["start"] = start.gains
     if args.error_scale is not None:
         values["relative_error"] = args.error_scale == "relative"
     return values
@@ -237,7 +243,8 @@ def _tuner(args: argparse.Namespace) -> Tuner:
         settings = tune_settings.resume(
             tune_settings.TuneSettings.from_json(data["settings"]), given(args),
             int(data["completed"]))
-        loaded = world.load_maps(",".join(settings.maps), settings.seed, loading)
+        loaded = world.load_maps(",".join(settings.maps), settings.seed,
+                                 models.get(settings.robot), loading)
         tuner = Tuner.resumed(data, settings, loaded, checkpoint, args.command_line,
                               args.engine)
         print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done", flush=True)
@@ -248,7 +255,8 @@ def _tuner(args: argparse.Namespace) -> Tuner:
     if checkpoint.exists():
         raise InputError(f"a checkpoint is already there: continue it with "
                          f"'mjxbot tune --resume {checkpoint}', or remove it", checkpoint)
-    loaded = world.load_maps(",".join(settings.maps), settings.seed, loading)
+    loaded = world.load_maps(",".join(settings.maps), settings.seed,
+                             models.get(settings.robot), loading)
     outputs = {"out": str(out), "plot": str(Path(args.plot or out.with_suffix(".png")))}
     return Tuner(settings, loaded, checkpoint, args.command_line, outputs, args.engine)
 
@@ -261,8 +269,9 @@ def _search(tuner: Tuner) -> TuneResult:
     n_sets = tuner.optimizer.population + 2
     searched = "a P x D grid" if settings.optimizer == "grid" else tuner.space.describe()
     print(f"tune: {settings.optimizer} over {searched} of the {settings.controller} "
-          f"controller; {n_sets} gain sets x {len(tuner.tune_maps)} map(s) x "
-          f"{settings.robots} robots x {settings.describe_episodes()} per generation, "
+          f"controller on the {settings.robot} robot; {n_sets} gain sets x "
+          f"{len(tuner.tune_maps)} map(s) x {settings.robots} robots x "
+          f"{settings.describe_episodes()} per generation, "
           f"{settings.generations} generations, seed {settings.seed}, on "
           f"{provenance.device_description()}", flush=True)
     bar = tqdm(total=settings.generations, initial=len(tuner.history), unit="gen",
@@ -285,7 +294,8 @@ def _plot(tuner: Tuner, result: TuneResult) -> None:
     settings = tuner.settings
     plot = Path(tuner.outputs["plot"])
     names = ", ".join(m.name for m in tuner.maps[:4]) + ("..." if len(tuner.maps) > 4 else "")
-    title = (f"{settings.controller} controller, {settings.optimizer} on {names}: "
+    title = (f"{settings.robot}, {settings.controller} controller, {settings.optimizer} on "
+             f"{names}: "
              f"{settings.robots} robots/map, {settings.describe_episodes()}, seed "
              f"{settings.seed}")
     reference = ("seed gains" if settings.controller in ("seed", "fixed")
@@ -339,7 +349,8 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
     from tqdm import tqdm
 
     logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
-    chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content)
+    chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content,
+                             content["robot"])
     if controllers.get(chosen.controller).cpp_sources == ():
         record = verify.unavailable(f"the {chosen.controller} controller has no C++ twin "
                                     "to run in MobileSim")
@@ -355,7 +366,8 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
     try:
         with bar:
             record = verify.verify(
-                chosen, str(out), loaded, comparison, args.verify_seconds,
+                chosen, str(out), models.get(settings.robot), loaded, comparison,
+                args.verify_seconds,
                 args.verify_starts, settings.seed, logs, args.aria, args.mobilesim,
                 repeats=args.verify_repeats,
                 progress=lambda done, total: bar.update(round(done) - bar.n))

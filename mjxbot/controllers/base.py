@@ -22,7 +22,7 @@ import jax.numpy as jnp
 
 from mjxbot.controllers import crand
 from mjxbot.robot import aria
-from mjxbot.robot.peoplebot import SONAR_TABLE
+from mjxbot.robot.model import RobotModel, SonarTable
 
 # The FSM states of the seed, and the one more that a controller may add (RECOVER: backing
 # off after a stall). Every controller reports its state as one of these.
@@ -88,7 +88,8 @@ class FsmParams(NamedTuple):
 class Observation(NamedTuple):
     """What a controller reads in one cycle (ARIA's view of the robot)."""
 
-    sonar_mm: jnp.ndarray  # (32,) latest range of every transducer, whole mm
+    sonar_mm: jnp.ndarray  # (N,) latest range of every transducer, whole mm
+    sonar: SonarTable  # ARIA's sonar table: each transducer's x, y (mm) and heading (deg)
     x_mm: jnp.ndarray  # odometric pose
     y_mm: jnp.ndarray
     th_deg: jnp.ndarray
@@ -131,12 +132,13 @@ def random_between(raw, low, high):
     return raw % (high - low + 1) + low
 
 
-def read_sectors(sonar_mm, params: FsmParams) -> Readings:
-    """``getClosestSonarRange`` for the seed's left, right and front sectors."""
-    th = jnp.asarray(SONAR_TABLE[:, 2], sonar_mm.dtype)
+def read_sectors(obs: Observation, params: FsmParams) -> Readings:
+    """``getClosestSonarRange`` for the seed's left, right and front sectors, over the
+    robot's sonar table."""
+    th = jnp.asarray(obs.sonar.th_deg, obs.sonar_mm.dtype)
 
     def sector(bounds):
-        return aria.closest_sonar_range(sonar_mm, th, bounds[0], bounds[1])
+        return aria.closest_sonar_range(obs.sonar_mm, th, bounds[0], bounds[1])
 
     return Readings(sector(params.left_sector), sector(params.right_sector),
                     sector(params.front_sector))
@@ -155,6 +157,7 @@ class Controller:
     fsm: FsmParams = FsmParams()
     cpp_sources: tuple[str, ...] = ()  # its C++ twin's files in mjxbot/aria_cpp/, if any
     cpp_define: str | None = None  # the macro that selects it in mobilesim_controller.cpp
+    sensor: str = "sonar"  # what it reads: a robot without one cannot run it
 
     # --- parameters --------------------------------------------------------------------
 
@@ -189,6 +192,16 @@ class Controller:
     def describe(self, values: dict[str, float]) -> str:
         """The values on one line."""
         return " ".join(f"{name}={float(values[name]) + 0.0:.4g}" for name in self.names)
+
+    def unfit(self, robot: RobotModel) -> str | None:
+        """Why the controller cannot run on ``robot`` (None: it can): it lacks the
+        sensor the controller reads."""
+        missing = ((self.sensor == "sonar" and not robot.has_sonar)
+                   or (self.sensor == "laser" and robot.laser is None))
+        if missing:
+            return (f"the {self.name} controller reads {self.sensor}, and the {robot.name} "
+                    "robot has none")
+        return None
 
     # --- the cycle ----------------------------------------------------------------------
 

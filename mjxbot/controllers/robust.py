@@ -71,11 +71,8 @@ from mjxbot.controllers.base import (
     read_sectors,
     where_tree,
 )
-from mjxbot.robot.peoplebot import SONAR_TABLE
 
 PER_MM = "deg of heading change per cycle per mm"
-SIDE_SONARS = (0, 7)  # +90 deg (left) and -90 deg (right)
-OBLIQUE_SONARS = (1, 6)  # +50 and -50 deg
 ANGLE_RANGE_MM = 2000.0  # beyond this a sonar's hit is too uncertain for the wall's angle
 TAN_60 = float(np.tan(np.deg2rad(60.0)))
 PARAMETERS = (
@@ -134,16 +131,20 @@ class RobustState(NamedTuple):
     rand: crand.State
 
 
-def wall_slope(sonar_mm, side: int):
+def wall_slope(obs: Observation, side: int):
     """The sine of the angle between the robot's heading and the wall on ``side`` (0 left,
     1 right), positive where the wall falls away ahead, from the hits of the side sonar
-    (+-90 deg) and the oblique one (+-50 deg); and whether both see one straight wall:
-    both under `ANGLE_RANGE_MM` and the wall within 60 deg of the heading."""
-    side_sonar, oblique = SIDE_SONARS[side], OBLIQUE_SONARS[side]
+    (facing +-90 deg) and the oblique one (+-50 deg) of the robot's table; and whether
+    both see one straight wall: both under `ANGLE_RANGE_MM` and the wall within 60 deg of
+    the heading. Never valid on a robot without both sonars."""
+    side_sonar, oblique = obs.sonar.side(side), obs.sonar.oblique(side)
+    if side_sonar is None or oblique is None:
+        return jnp.zeros((), obs.sonar_mm.dtype), jnp.bool_(False)
+    sonar_mm = obs.sonar_mm
     mirror = 1.0 if side == 0 else -1.0  # the right side, mirrored onto the left
     hits = []
     for k in (side_sonar, oblique):
-        x, y, th = (float(v) for v in SONAR_TABLE[k])
+        x, y, th = (float(v) for v in obs.sonar.units[k])
         th = np.deg2rad(th * mirror)
         r = sonar_mm[k]
         hits.append((x + r * float(np.cos(th)), y * mirror + r * float(np.sin(th))))
@@ -151,6 +152,13 @@ def wall_slope(sonar_mm, side: int):
     valid = ((sonar_mm[side_sonar] < ANGLE_RANGE_MM) & (sonar_mm[oblique] < ANGLE_RANGE_MM)
              & (dx > 0.0) & (jnp.abs(dy) < TAN_60 * dx))
     return dy / jnp.sqrt(dx * dx + dy * dy + 1e-9), valid
+
+
+def beside(obs: Observation, entry_mm, side: int):
+    """Whether a wall found on ``side`` may be followed: once the side sonar reads it
+    within ``entry_mm`` (always, on a robot without a side sonar)."""
+    k = obs.sonar.side(side)
+    return jnp.bool_(True) if k is None else obs.sonar_mm[k] <= entry_mm
 
 
 def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side: int):
@@ -163,7 +171,7 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     old = pid.filtered[side]
     filtered = jnp.where(primed, old + params["smoothing"] * (reading - old), reading)
     rate = jnp.where(primed, filtered - old, 0.0)
-    slope, valid = wall_slope(obs.sonar_mm, side)
+    slope, valid = wall_slope(obs, side)
     # The wall's angle gives the rate the reading changes at, at full speed, with no lag.
     along = fsm.full_speed_mm_s * CONTROL_PERIOD_S * slope
     rate = jnp.where(valid, params["angle_weight"] * along
@@ -220,7 +228,7 @@ class RobustController(Controller):
     def transition(self, params: Params, state: RobustState, obs: Observation, draws):
         """One call of the C++ twin's ``fire`` given the cycle's raw draws."""
         fsm = self.fsm
-        readings = read_sectors(obs.sonar_mm, fsm)
+        readings = read_sectors(obs, fsm)
         stall_count = jnp.where(obs.stalled, state.stall_count + 1, 0).astype(jnp.int32)
         enter = (state.mode != RECOVER) & (stall_count >= params["stall_cycles"])
         state = state._replace(
@@ -231,9 +239,9 @@ class RobustController(Controller):
                                    state.recover_left),
             recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
-        beside = tuple(obs.sonar_mm[k] <= params["entry_mm"] for k in SIDE_SONARS)
+        may_follow = tuple(beside(obs, params["entry_mm"], side) for side in (0, 1))
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
-                                       seed.wander_distance_squared(state, obs), beside)
+                                       seed.wander_distance_squared(state, obs), may_follow)
         branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
         branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, readings, 1)
         branches[OBSTACLE_INFRONT] = seed.obstacle_in_front(fsm, state, obs, readings)
@@ -258,6 +266,7 @@ class RobustController(Controller):
             f"// Parameters tuned by mjxbot for the {self.name} wall-follower",
             "// (mjxbot/aria_cpp/robustFollow.cpp). Generated from "
             f"{notes['source']}; do not edit by hand.",
+            f"//   robot: {notes['robot']} (MobileSim's -r {notes['robot']})",
             f"//   tuned with: {notes['command']}",
             f"//   created: {notes['created']}",
             "// Compile robustFollow.cpp with -DMJXBOT_GAINS_HEADER='\"this file\"': the",

@@ -237,6 +237,7 @@ SEED_HEADER = """\
 // PID gains tuned by mjxbot for the seed wall-follower (FSM + updatePID).
 // Generated from {source}; do not edit by hand.
 //   controller: {controller}
+//   robot: {robot} (MobileSim's -r {robot}; ARIA's parameter file for its subtype)
 //   units: degrees of heading change per 100 ms cycle per mm (as in the seed)
 //   tuned with: {command}
 //   created: {created}
@@ -303,7 +304,7 @@ class SeedController(Controller):
                    draws: Draws) -> tuple[FsmState, Command, Readings]:
         """One call of ``FSM::fire`` given the cycle's raw draws."""
         fsm, variant = self.fsm, self.variant
-        readings = read_sectors(obs.sonar_mm, fsm)
+        readings = read_sectors(obs, fsm)
         branches = [None] * 5
         branches[WANDER] = wander(fsm, state, obs, readings,
                                   wander_distance_squared(state, obs))

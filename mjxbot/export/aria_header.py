@@ -11,7 +11,8 @@ from mjxbot import controllers, files, gains
 def aria_header(chosen: gains.GainsFile, source: str) -> str:
     record = chosen.record
     notes = {"source": source, "command": record.get("command", "unknown"),
-             "created": record.get("created", "unknown")}
+             "created": record.get("created", "unknown"),
+             "robot": chosen.robot or "any (the gains name none)"}
     return controllers.get(chosen.controller).header(chosen.gains, notes)
 
 

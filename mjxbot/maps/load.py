@@ -21,7 +21,7 @@ from mjxbot.maps import rooms, rosmap
 from mjxbot.maps.ariamap import ARIA_HEADERS, parse_aria_map
 from mjxbot.maps.common import MAX_FILE_BYTES, Map, decode, text_lines
 from mjxbot.maps.mjxmap import SUFFIX, parse_mjxmap
-from mjxbot.robot import peoplebot
+from mjxbot.robot import models
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,10 +30,10 @@ class LoadOptions:
 
     ``ros_unknown``: what the unknown cells of a ROS map are, ``wall`` or ``free``;
     ``start_radius_m``: the radius a ROS map's start must leave free (the robot's
-    turning radius)."""
+    turning radius; None: the default robot's)."""
 
     ros_unknown: str = "wall"
-    start_radius_m: float = peoplebot.turning_radius_m()
+    start_radius_m: float | None = None
 
     def __post_init__(self):
         if self.ros_unknown not in rosmap.UNKNOWN_CHOICES:
@@ -63,7 +63,10 @@ def load_map(spec: str | Path, options: LoadOptions = LoadOptions()) -> Map:
         return parse_mjxmap(resource.read_text(encoding="utf-8"), f"maps/{spec}{SUFFIX}")
     path = Path(spec)
     if rosmap.is_ros_map(path):
-        return rosmap.load_ros_map(path, options.ros_unknown, options.start_radius_m)
+        radius = options.start_radius_m
+        if radius is None:
+            radius = models.builtin(models.DEFAULT).turning_radius_m()
+        return rosmap.load_ros_map(path, options.ros_unknown, radius)
     try:
         info = path.stat()
     except (FileNotFoundError, NotADirectoryError):

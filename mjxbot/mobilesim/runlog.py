@@ -1,10 +1,12 @@
 """The controller's per-cycle log from a MobileSim run, parsed and scored.
 
 The log (written by ``aria_cpp/mobilesim_controller.cpp``) is text: ``#`` lines first
-(``mjxbot-mobilesim-log 1``, ``gains: name=value ...``, ``key: value`` notes written by
-`mjxbot.mobilesim.runner`, ``columns: ...``), one whitespace-separated line per cycle, and
-``# end: N cycles`` once the run finished. A log without the end line is a run that was
-cut short; its cycles still count.
+(``mjxbot-mobilesim-log 2``, ``gains: name=value ...``, ``subtype: ...`` as ARIA
+connected, ``key: value`` notes written by `mjxbot.mobilesim.runner`, ``columns: ...``),
+one whitespace-separated line per cycle, and ``# end: N cycles`` once the run finished. A
+log without the end line is a run that was cut short; its cycles still count. The cycle
+columns end with one range per transducer of ARIA's sonar table (``sonar0`` ...); version
+1 logs, of the PeopleBot-SH only, hold its 24 simulated transducers.
 
 `records` turns a log into the `metrics.CycleRecord` that the simulator produces each
 cycle, from MobileSim's own view: the FSM state each cycle started in, the controller's
@@ -25,15 +27,21 @@ from mjxbot import controllers, metrics, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.maps import Map
-from mjxbot.robot.peoplebot import NUM_SIMULATED_SONARS
+from mjxbot.robot.model import RobotModel
 
 FORMAT = "mjxbot-mobilesim-log"
-VERSION = 1
+VERSIONS = (1, 2)
 COLUMNS = ("cycle", "t_ms", "odom_x", "odom_y", "odom_th", "true_x", "true_y", "true_th",
            "sim_stats", "state", "left", "right", "front", "speed", "delta_heading", "vel",
-           "rot_vel", "stall_left", "stall_right",
-           *(f"sonar{i}" for i in range(NUM_SIMULATED_SONARS)))
+           "rot_vel", "stall_left", "stall_right")
+VERSION_1_SONARS = 24  # the PeopleBot-SH's simulated transducers
+MAX_SONARS = 64
 MAX_LOG_BYTES = 256 * 2**20
+
+
+def columns_of(sonars: int) -> tuple[str, ...]:
+    """A log's columns with ``sonars`` ranges."""
+    return (*COLUMNS, *(f"sonar{i}" for i in range(sonars)))
 
 
 class RunLog(NamedTuple):
@@ -51,9 +59,9 @@ class RunLog(NamedTuple):
 
     @property
     def sonar_mm(self) -> np.ndarray:
-        """(T, 24) the ranges of the simulated transducers."""
-        return np.stack([self.columns[f"sonar{i}"] for i in range(NUM_SIMULATED_SONARS)],
-                        axis=1)
+        """(T, N) the logged ranges, transducer by transducer."""
+        logged = [k for k in self.columns if k.startswith("sonar")]
+        return np.stack([self.columns[k] for k in logged], axis=1).reshape(self.cycles, -1)
 
     def true_pose(self) -> np.ndarray:
         """(T, 3) MobileSim's true pose per cycle: x mm, y mm, heading deg in (-180, 180].
@@ -77,9 +85,13 @@ class RunLog(NamedTuple):
 def parse(text: str, source: str) -> RunLog:
     """Parses and validates a log; problems raise `InputError` with the line."""
     lines = text.split("\n")
-    if not lines or lines[0].strip() != f"# {FORMAT} {VERSION}":
+    first = lines[0].strip().split() if lines else []
+    if (len(first) != 3 or first[:2] != ["#", FORMAT]
+            or first[2] not in {str(v) for v in VERSIONS}):
         raise InputError(f"not an mjxbot MobileSim log: the first line must be "
-                         f"'# {FORMAT} {VERSION}'", source, 1)
+                         f"'# {FORMAT} N' with N one of "
+                         f"{', '.join(map(str, VERSIONS))}", source, 1)
+    version = int(first[2])
     header: dict[str, str] = {}
     gains = None
     columns = None
@@ -94,7 +106,9 @@ def parse(text: str, source: str) -> RunLog:
             key, value = key.strip(), value.strip()
             if key == "columns":
                 columns = tuple(value.split())
-                if columns != COLUMNS:
+                sonars = len(columns) - len(COLUMNS)
+                if ((version == 1 and sonars != VERSION_1_SONARS)
+                        or not 0 <= sonars <= MAX_SONARS or columns != columns_of(sonars)):
                     raise InputError("unexpected columns (written by another version of "
                                      "the controller?)", source, number)
             elif key == "gains":
@@ -109,10 +123,10 @@ def parse(text: str, source: str) -> RunLog:
         if complete:
             raise InputError("a cycle line after '# end'", source, number)
         fields = line.split()
-        if len(fields) != len(COLUMNS):
+        if len(fields) != len(columns):
             if number == len(lines) or (number == len(lines) - 1 and not lines[-1]):
                 break  # the last line of a run cut short may be incomplete
-            raise InputError(f"expected {len(COLUMNS)} fields, got {len(fields)}", source,
+            raise InputError(f"expected {len(columns)} fields, got {len(fields)}", source,
                              number)
         try:
             row = [float(v) for v in fields]
@@ -129,7 +143,7 @@ def parse(text: str, source: str) -> RunLog:
     table = np.array(rows)
     if not np.all(np.isfinite(table)):
         raise InputError("the log holds a value that is not finite", source)
-    data = {name: table[:, k] for k, name in enumerate(COLUMNS)}
+    data = {name: table[:, k] for k, name in enumerate(columns)}
     return RunLog(source, header, gains, data, complete)
 
 
@@ -192,13 +206,13 @@ def records(log: RunLog) -> tuple[metrics.CycleRecord, np.ndarray, np.ndarray]:
     return record, qpos, stalled
 
 
-@functools.partial(jax.jit, static_argnames=("setpoint_mm",))
+@functools.partial(jax.jit, static_argnames=("setpoint_mm", "robot"))
 def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
-           setpoint_mm: float) -> dict:
+           setpoint_mm: float, robot: RobotModel) -> dict:
     scn = world.scenario(w, 0)
 
     def truth(pose):
-        return world.ground_truth(world.surroundings(w, scn, pose[0], pose[1]), pose)
+        return world.ground_truth(world.surroundings(w, scn, pose[0], pose[1]), pose, robot)
 
     left, right, clearance = jax.vmap(truth)(qpos)
     outside = jax.vmap(world.outside_map, in_axes=(0, None))(qpos, scn.bounds)
@@ -207,10 +221,10 @@ def _score(w: world.World, record: metrics.CycleRecord, qpos, stalled,
     return metrics.over_cycles(record, stalled, setpoint_mm, CONTROL_PERIOD_S)
 
 
-def score(log: RunLog, m: Map) -> dict:
-    """mjxbot's metrics of a MobileSim run on map ``m``."""
+def score(log: RunLog, m: Map, robot: RobotModel) -> dict:
+    """mjxbot's metrics of a MobileSim run of ``robot`` on map ``m``."""
     record, qpos, stalled = records(log)
-    w, _ = world.one_map(m)
+    w, _ = world.one_map(m, robot)
     out = _score(w, record, qpos, stalled,
-                 setpoint_mm=controllers.FsmParams().follow_wall_distance_mm)
+                 setpoint_mm=controllers.FsmParams().follow_wall_distance_mm, robot=robot)
     return {k: np.asarray(v) for k, v in jax.device_get(out).items()}

@@ -17,6 +17,7 @@ import contextlib
 import dataclasses
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -27,6 +28,8 @@ from pathlib import Path
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.errors import InputError
 from mjxbot.mobilesim.tools import Toolchain
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 
 # MobileSim says the first, AMRISim the second once its robot's port is open.
 READY = re.compile(r"(?:Ready for a client to connect on|Listening on) TCP port (\d+)")
@@ -46,9 +49,31 @@ class RunSpec:
     log: Path  # what the client writes, one line per cycle (or probe)
     cycles: int  # lines the client writes before it stops
     command: tuple[str, ...]  # the client and its own options
+    robot: str = models.DEFAULT  # the simulator's robot model (its -r)
+    robot_file: Path | None = None  # the user's model file that defines it, if any
 
     def client_args(self, port: int) -> list[str]:
         return [*self.command, "-rh", "localhost", "-rrtp", str(port)]
+
+
+def model_file(robot: RobotModel) -> Path | None:
+    """The user's model file that defines ``robot`` (None for MobileSim's own)."""
+    return None if robot.source == models.BUILTIN_SOURCE else Path(robot.source)
+
+
+def _user_models_home(specs: list[RunSpec], folder: Path) -> Path | None:
+    """A home folder whose ``.MobileSim/include`` holds the runs' user model files (where
+    MobileSim reads its users' models from), or None where every run is MobileSim's own."""
+    model_files = sorted({spec.robot_file for spec in specs if spec.robot_file is not None})
+    if not model_files:
+        return None
+    include = folder / "home" / ".MobileSim" / "include"
+    if include.exists():
+        shutil.rmtree(include)
+    include.mkdir(parents=True)
+    for k, path in enumerate(model_files):
+        shutil.copyfile(path, include / f"{k}-{path.name}")
+    return include.parents[1]
 
 
 def controller_command(controller: Path, log: Path, cycles: int, srand: int | None = None,
@@ -198,14 +223,18 @@ def run_all(tools: Toolchain, specs: list[RunSpec],
     children = _Children()
     statuses = [RunStatus(spec) for spec in specs]
     display = _free_display()
-    # ARIA finds the robot's parameter file (peoplebot-sh.p) through $ARIA, as it does in
-    # an installed ARIA; MobileSim finds its robot models through $MOBILESIM.
+    # ARIA finds the robot's parameter file (params/<subtype>.p) through $ARIA, as it does
+    # in an installed ARIA; MobileSim finds its robot models through $MOBILESIM, and a
+    # user's in $HOME/.MobileSim/include.
     env = {**os.environ, "DISPLAY": f":{display}", **tools.simulator_env(),
            "ARIA": str(tools.aria)}
     try:
         with _terminate_raises():
             first = specs[0].log.parent if specs else Path(".")
             first.mkdir(parents=True, exist_ok=True)
+            home = _user_models_home(specs, first)
+            if home is not None:
+                env["HOME"] = str(home.resolve())
             xvfb = children.start([str(tools.xvfb), f":{display}", "-screen", "0",
                                    "320x240x16", "-nolisten", "tcp"], env,
                                   first / "xvfb.txt")
@@ -233,8 +262,8 @@ def _start_pairs(tools, specs, statuses, children, env):
     for spec, port in zip(specs, ports):
         spec.log.parent.mkdir(parents=True, exist_ok=True)
         output = spec.log.with_suffix(".mobilesim.txt")
-        proc = children.start(tools.simulator_args(spec.map_file.resolve(), port), env,
-                              output)
+        proc = children.start(tools.simulator_args(spec.map_file.resolve(), port,
+                                                   spec.robot), env, output)
         sims.append((proc, output))
     pairs = []
     for spec, status, (sim, output) in zip(specs, statuses, sims):

@@ -24,6 +24,8 @@ from mjxbot.export import aria_header
 from mjxbot.maps import rosmap
 from mjxbot.metrics import registry
 from mjxbot.mobilesim import compare, runlog, runner, tools
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 from mjxbot.sim import evaluate
 
 
@@ -42,6 +44,7 @@ class Run:
 
 @dataclasses.dataclass(frozen=True)
 class Plan:
+    robot: RobotModel
     maps: list[maps.Map]
     starts: list[np.ndarray]  # per map: (S, 3) x mm, y mm, heading deg
     repeats: int
@@ -60,12 +63,12 @@ class Plan:
                 for k, pose in enumerate(starts) for r in range(self.repeats)]
 
 
-def choose_starts(m: maps.Map, n: int, seed: int) -> np.ndarray:
-    """The map's first ``n`` start poses, then poses drawn from its free space (seeded),
-    in whole millimetres (as ARIA's map stores them)."""
+def choose_starts(m: maps.Map, n: int, seed: int, robot: RobotModel) -> np.ndarray:
+    """The map's first ``n`` start poses, then poses drawn from its free space for
+    ``robot`` (seeded), in whole millimetres (as ARIA's map stores them)."""
     chosen = [tuple(p) for p in m.starts[:n]]
     if len(chosen) < n:
-        _, scn = world.one_map(m)
+        _, scn = world.one_map(m, robot)
         keys = jax.random.split(jax.random.key(seed), n - len(chosen))
         drawn = np.asarray(jax.vmap(lambda k: world.sample_start(scn, k, "free"))(keys))
         chosen += [(units.m_to_mm(x), units.m_to_mm(y), units.rad_to_deg(th))
@@ -78,7 +81,8 @@ def choose_starts(m: maps.Map, n: int, seed: int) -> np.ndarray:
 def _spec_notes(plan: Plan, run: Run) -> tuple[str, ...]:
     m = plan.maps[run.map_index]
     x, y, th = run.start
-    return (f"run: {run.name(m)}", f"map: {m.name}", f"map_source: {m.source}",
+    return (f"run: {run.name(m)}", f"robot: {models.spec_of(plan.robot)}", f"map: {m.name}",
+            f"map_source: {m.source}",
             f"start: {x:.0f} {y:.0f} {th:.6f}", f"start_index: {run.start_index}",
             f"repeat: {run.repeat}", f"srand: {run.repeat + 1}",
             f"controller: {plan.chosen.controller}", f"gains_label: {plan.gains_label}",
@@ -125,7 +129,8 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
             name=run.name(m), map_file=map_file, log=log, cycles=plan.cycles,
             command=runner.controller_command(controller, log, plan.cycles,
                                               srand=run.repeat + 1, gains=runtime,
-                                              notes=notes))
+                                              notes=notes),
+            robot=plan.robot.name, robot_file=runner.model_file(plan.robot))
         specs.append(spec)
         if reuse and _reusable(spec.log, notes, expected):
             statuses.append(runner.RunStatus(spec, cycles=plan.cycles, done=True))
@@ -181,7 +186,7 @@ def score_runs(plan: Plan, runs: list[Run], statuses: list[runner.RunStatus]
             scores.append(None)
             continue
         log = runlog.load(status.spec.log)
-        scores.append(runlog.score(log, plan.maps[run.map_index]))
+        scores.append(runlog.score(log, plan.maps[run.map_index], plan.robot))
     return scores
 
 

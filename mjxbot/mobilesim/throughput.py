@@ -19,6 +19,7 @@ import numpy as np
 
 from mjxbot import config, gains, maps
 from mjxbot.mobilesim import runlog, session, tools
+from mjxbot.robot import models
 
 REAL_TIME_SHARE = 0.95  # the slowest run's pace, as a share of real time, still counted
 MAP = "map1"
@@ -28,7 +29,9 @@ def measure(toolchain: tools.Toolchain, robots: int, seconds: float,
             folder: Path | None = None) -> dict:
     """``robots`` MobileSim robots at once for ``seconds``: their pace and throughput."""
     m = maps.load_map(MAP)
-    plan = session.Plan(maps=[m], starts=[session.choose_starts(m, robots, 0)], repeats=1,
+    robot = models.builtin(models.DEFAULT)
+    plan = session.Plan(robot=robot, maps=[m], starts=[session.choose_starts(m, robots, 0, robot)],
+                        repeats=1,
                         seconds=seconds, chosen=gains.resolve("seed", "seed"),
                         gains_label="seed")
     with tempfile.TemporaryDirectory(prefix="mjxbot-throughput-", dir=folder) as logs:

@@ -29,6 +29,7 @@ from importlib import resources
 from pathlib import Path
 
 from mjxbot.errors import InputError, SettingError
+from mjxbot.robot import models
 
 OFFICIAL_ARIA = Path("/usr/local/Aria")
 OFFICIAL_MOBILESIM = Path("/usr/local/MobileSim")
@@ -69,8 +70,10 @@ class Toolchain:
         """The environment variable that tells the simulator where its models are."""
         return {_SIM_NAMES[self.simulator][1]: str(self.mobilesim_dir)}
 
-    def simulator_args(self, map_file: Path, port: int) -> list[str]:
-        """The headless command line of one simulated PeopleBot-SH on ``port``.
+    def simulator_args(self, map_file: Path, port: int, robot: str = models.DEFAULT
+                       ) -> list[str]:
+        """The headless command line of one simulated robot on ``port``: the simulator's
+        model ``robot`` (its ``-r``; the PeopleBot-SH by default).
 
         AMRISim takes the same flags as MobileSim apart from two: ``--noninteractive``
         (no dialog may wait for a click), and a name for each ``-r`` robot (an unnamed
@@ -78,8 +81,8 @@ class Toolchain:
         common = ["--nogui", "--no-network-discovery", "--no-crash-handler"]
         if self.simulator == "amrisim":
             return [str(self.mobilesim), *common, "--noninteractive", "-r",
-                    "peoplebot-sh:robot", "-m", str(map_file), "-p", str(port)]
-        return [str(self.mobilesim), *common, "-r", "peoplebot-sh", "-m", str(map_file),
+                    f"{robot}:robot", "-m", str(map_file), "-p", str(port)]
+        return [str(self.mobilesim), *common, "-r", robot, "-m", str(map_file),
                 "-p", str(port)]
 
     def include_flags(self) -> list[str]:
@@ -243,3 +246,8 @@ def build_controller(tools: Toolchain, build_dir: Path, sources: tuple[str, ...]
 def build_probe(tools: Toolchain, build_dir: Path) -> Path:
     """The sonar probe (``aria_cpp/mobilesim_probe.cpp``) linked against ARIA."""
     return _build(tools, build_dir, "probe", ("mobilesim_probe.cpp",))
+
+
+def build_motion_probe(tools: Toolchain, build_dir: Path) -> Path:
+    """The motion probe (``aria_cpp/mobilesim_motion_probe.cpp``) linked against ARIA."""
+    return _build(tools, build_dir, "motion-probe", ("mobilesim_motion_probe.cpp",))

@@ -27,6 +27,7 @@ from pathlib import Path
 from mjxbot import gains, provenance
 from mjxbot.maps import Map
 from mjxbot.metrics import registry
+from mjxbot.robot.model import RobotModel
 
 
 def unavailable(reason: str) -> dict:
@@ -34,8 +35,9 @@ def unavailable(reason: str) -> dict:
     return {"verified": False, "how": f"not verified in MobileSim: {reason}"}
 
 
-def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dict,
-           seconds: float, starts: int, seed: int, logs: Path, aria: str | None = None,
+def verify(chosen: gains.GainsFile, label: str, robot: RobotModel, maps: list[Map],
+           comparison: dict, seconds: float, starts: int, seed: int, logs: Path,
+           aria: str | None = None,
            mobilesim: str | None = None, repeats: int = 2,
            progress: Callable[[float, float], None] | None = None) -> dict:
     """Runs the chosen and the seed gains in MobileSim and returns the gains file's
@@ -44,11 +46,11 @@ def verify(chosen: gains.GainsFile, label: str, maps: list[Map], comparison: dic
     from mjxbot.mobilesim import session, tools
 
     toolchain = tools.find(aria, mobilesim)
-    plan = session.Plan(maps=maps, starts=[session.choose_starts(m, starts, seed)
-                                           for m in maps],
+    plan = session.Plan(robot=robot, maps=maps,
+                        starts=[session.choose_starts(m, starts, seed, robot) for m in maps],
                         repeats=repeats, seconds=seconds, chosen=chosen, gains_label=label)
-    baseline = session.Plan(maps=maps, starts=plan.starts, repeats=repeats, seconds=seconds,
-                            chosen=gains.resolve("seed"), gains_label="seed")
+    baseline = session.Plan(robot=robot, maps=maps, starts=plan.starts, repeats=repeats,
+                            seconds=seconds, chosen=gains.resolve("seed"), gains_label="seed")
     done = session.run_plans([plan, baseline], toolchain, [logs / "tuned", logs / "seed"],
                              reuse=False, progress=progress)
     (runs, tuned_statuses, _), (_, seed_statuses, _) = done

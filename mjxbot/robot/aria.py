@@ -17,7 +17,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 
 from mjxbot import units
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import Odometry
 
 
 def fix_angle(angle):
@@ -73,15 +73,22 @@ def reflect(vel_mm_s, delta_heading_deg, th_deg) -> RobotCommand:
     )
 
 
-def odometry(odom):
+def odometry(odom, sip_units, conv: Odometry):
     """ARIA's view (x mm, y mm, heading deg) of MobileSim's odometric pose (x m, y m,
-    heading rad): whole mm, and the heading as whole degrees in MobileSim's angular units
-    (truncated) read back with ARIA's conversion factor."""
+    heading rad), and MobileSim's position in its packets' units after this cycle.
+
+    MobileSim rounds the position to whole mm and keeps it in its packets' units, each
+    ``sip_dist_conv`` mm, moving its count ``sip_units`` by the whole units it is off
+    (truncated); ARIA multiplies them back by its own factor. The heading goes as whole
+    degrees in MobileSim's angular units (truncated), read back with ARIA's factor."""
     heading = jnp.arctan2(jnp.sin(odom[2]), jnp.cos(odom[2]))
     whole_deg = round_aria(units.rad_to_deg(heading))
-    raw_units = jnp.trunc(units.deg_to_rad(whole_deg) / pb.SIP_ANGLE_CONV_RAD)
-    th = fix_angle(units.rad_to_deg(raw_units * pb.ARIA_ANGLE_CONV_RAD))
-    return (round_aria(units.m_to_mm(odom[0])), round_aria(units.m_to_mm(odom[1])), th)
+    raw_units = jnp.trunc(units.deg_to_rad(whole_deg) / conv.sip_angle_conv_rad)
+    th = fix_angle(units.rad_to_deg(raw_units * conv.aria_angle_conv_rad))
+    mm = jnp.stack([round_aria(units.m_to_mm(odom[0])), round_aria(units.m_to_mm(odom[1]))])
+    sip_units = sip_units + jnp.trunc(mm / conv.sip_dist_conv - sip_units)
+    xy = sip_units * conv.aria_dist_conv
+    return (xy[0], xy[1], th), sip_units
 
 
 def initial_command() -> RobotCommand:

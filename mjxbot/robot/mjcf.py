@@ -1,8 +1,10 @@
-"""The PeopleBot as a MuJoCo model, generated from `mjxbot.peoplebot`, and its contact.
+"""A robot as a MuJoCo model, generated from its `mjxbot.robot.model.RobotModel`, and its
+contact.
 
-The robot is a planar body (slide x, slide y, hinge about z) whose collision shape is two
-boxes, the cross whose convex hull is MobileSim's octagon, centred on the rotation centre
-as Stage tests collisions. The world has ``contact_slots`` slots: box geoms that each
+The robot is a planar body (slide x, slide y, hinge about z) whose collision shape is a
+few boxes whose union lies inside its footprint and whose convex hull is it (for the
+PeopleBot's octagon, a cross of two), centred on the rotation centre as Stage tests
+collisions. The world has ``contact_slots`` slots: box geoms that each
 control cycle takes the place of the solids (`mjxbot.world`) nearest the pose the robot
 is about to move to. MuJoCo's collision detection then says whether that pose touches one:
 Stage's test, which decides whether MobileSim makes the move (`mjxbot.sim`). Slot geoms
@@ -21,20 +23,24 @@ import numpy as np
 
 from mjxbot import units
 from mjxbot.config import CONTROL_PERIOD_S, PhysicsConfig
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import RobotModel
 
 SLOT_HALF_HEIGHT_M = 0.3
-BODY_HALF_HEIGHT_M = units.mm_to_m(pb.HEIGHT_MM) / 2.0
-BODY_CENTRE_Z_M = units.mm_to_m(pb.SONAR_HEIGHT_MM)
+# MobileSim is kinematic: the body's mass and height only load the planar joints.
+MASS_KG = 20.0
+BODY_HALF_HEIGHT_M = 0.2
+BODY_CENTRE_Z_M = 0.25  # also the sonar sites' height
 PARKED_SLOT_M = 1000.0  # where unused slots wait, far from any robot
 
 
-def xml(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False) -> str:
-    """The MJCF text of the PeopleBot world; with ``contact_sensor``, a sensor reporting
-    the robot's contacts and the deepest one's distance (for C MuJoCo's batch)."""
+def xml(robot: RobotModel, physics: PhysicsConfig = PhysicsConfig(),
+        contact_sensor: bool = False) -> str:
+    """The MJCF text of a world holding ``robot``; with ``contact_sensor``, a sensor
+    reporting the robot's contacts and the deepest one's distance (for C MuJoCo's
+    batch)."""
     physics.validate()
     hz = BODY_HALF_HEIGHT_M
-    boxes = [tuple(units.mm_to_m(v) for v in half) for half in pb.collision_boxes_mm()]
+    boxes = [tuple(units.mm_to_m(v) for v in half) for half in robot.collision_boxes_mm()]
     chassis = "\n".join(
         f'      <geom name="chassis{i}" type="box" size="{hx:.9f} {hy:.9f} {hz:.4f}" '
         f'pos="0 0 {BODY_CENTRE_Z_M:.4f}" material="body" contype="1" conaffinity="2" '
@@ -43,18 +49,18 @@ def xml(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False) 
     sonars = "\n".join(
         f'      <site name="sonar{i}" pos="{units.mm_to_m(x):.4f} {units.mm_to_m(y):.4f} '
         f'{BODY_CENTRE_Z_M:.4f}" euler="0 0 {th:g}" size="0.01" rgba="0 0.4 1 1"/>'
-        for i, (x, y, th) in enumerate(pb.SONAR_TABLE[: pb.NUM_SIMULATED_SONARS]))
+        for i, (x, y, th) in enumerate((t.x_mm, t.y_mm, t.th_deg) for t in robot.ring))
     slots = "\n".join(
         f'    <geom name="slot{i}" type="box" size="0.01 0.01 {SLOT_HALF_HEIGHT_M}" '
         f'pos="{PARKED_SLOT_M + 10 * i} {PARKED_SLOT_M} {SLOT_HALF_HEIGHT_M}" '
         'material="wall" contype="2" conaffinity="1" condim="1"/>'
         for i in range(physics.contact_slots))
-    inertia = pb.MASS_KG * (units.mm_to_m(pb.LENGTH_MM) ** 2
-                            + units.mm_to_m(pb.WIDTH_MM) ** 2) / 12.0
+    inertia = MASS_KG * (units.mm_to_m(robot.length_mm) ** 2
+                         + units.mm_to_m(robot.width_mm) ** 2) / 12.0
     period = CONTROL_PERIOD_S
     sensor = ('  <sensor>\n    <contact name="touch" body1="robot" data="found dist" '
               'reduce="mindist" num="1"/>\n  </sensor>\n') if contact_sensor else ""
-    return f"""<mujoco model="peoplebot">
+    return f"""<mujoco model="{robot.name}">
   <compiler angle="degree"/>
   <option timestep="{period}" gravity="0 0 0">
     <flag midphase="disable"/>
@@ -73,7 +79,7 @@ def xml(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False) 
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <joint name="heading" type="hinge" axis="0 0 1"/>
-      <inertial pos="0 0 {BODY_CENTRE_Z_M:.4f}" mass="{pb.MASS_KG:g}"
+      <inertial pos="0 0 {BODY_CENTRE_Z_M:.4f}" mass="{MASS_KG:g}"
                 diaginertia="{inertia:.6f} {inertia:.6f} {inertia:.6f}"/>
 {chassis}
 {sonars}
@@ -84,20 +90,21 @@ def xml(physics: PhysicsConfig = PhysicsConfig(), contact_sensor: bool = False) 
 
 
 class Robot(NamedTuple):
-    """A compiled PeopleBot world and the ids a simulation needs."""
+    """A compiled world of one robot and the ids a simulation needs."""
 
     model: mujoco.MjModel
+    robot: RobotModel
     physics: PhysicsConfig
     slot_geoms: np.ndarray  # ids of the contact slots
 
 
-def build(physics: PhysicsConfig = PhysicsConfig()) -> Robot:
-    model = mujoco.MjModel.from_xml_string(xml(physics))
+def build(robot: RobotModel, physics: PhysicsConfig = PhysicsConfig()) -> Robot:
+    model = mujoco.MjModel.from_xml_string(xml(robot, physics))
     slots = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"slot{i}")
                       for i in range(physics.contact_slots)])
     # Slots move: never reuse a frame cached at compile time.
     model.geom_sameframe[slots] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
-    return Robot(model, physics, slots)
+    return Robot(model, robot, physics, slots)
 
 
 class SlotGeometry(NamedTuple):

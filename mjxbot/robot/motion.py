@@ -15,26 +15,42 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 
-from mjxbot import units
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import RobotModel
+
+# Stage's position model's constants (model_position.c).
+HEADING_GAIN_PER_S = 1.0
+HEAD_CLOSE_ENOUGH_RAD = 0.0003
+HEAD_MINIMUM_SPEED_RAD_S = 0.007
+ACCEL_THRESHOLD_M_S = 0.010
+ROT_ACCEL_THRESHOLD_RAD_S = 0.05
+MIN_SPEED_THRESHOLD = 0.009  # for both speed (m/s) and turn rate (rad/s)
+# A translation slower than this does not count as moving into a wall (Stage's test).
+TRANSLATING_M_S = 0.00002
 
 
 class MotionLimits(NamedTuple):
-    """The PeopleBot's limits in SI, after ARIA's connect-time SETA/SETRA/SETRV."""
+    """One robot's limits in SI (`mjxbot.robot.model.Limits`) and Stage's constants."""
 
-    max_speed: float = units.mm_to_m(pb.MAX_TRANS_VEL_MM_S)
-    accel: float = units.mm_to_m(pb.TRANS_ACCEL_MM_S2)
-    decel: float = units.mm_to_m(pb.TRANS_DECEL_MM_S2)
-    max_rot_speed: float = pb.MAX_ROT_VEL_RAD_S
-    default_rot_speed: float = units.deg_to_rad(pb.DEFAULT_ROT_VEL_DEG_S)
-    rot_accel: float = units.deg_to_rad(pb.ROT_ACCEL_DEG_S2)
-    rot_decel: float = units.deg_to_rad(pb.ROT_DECEL_DEG_S2)
-    heading_gain: float = pb.HEADING_GAIN_PER_S
-    head_close_enough: float = pb.HEAD_CLOSE_ENOUGH_RAD
-    head_minimum_speed: float = pb.HEAD_MINIMUM_SPEED_RAD_S
-    accel_threshold: float = pb.ACCEL_THRESHOLD_M_S
-    rot_accel_threshold: float = pb.ROT_ACCEL_THRESHOLD_RAD_S
-    min_speed_threshold: float = pb.MIN_SPEED_THRESHOLD
+    max_speed: float
+    accel: float
+    decel: float
+    max_rot_speed: float
+    default_rot_speed: float  # HEAD's cap
+    rot_accel: float
+    rot_decel: float
+    heading_gain: float = HEADING_GAIN_PER_S
+    head_close_enough: float = HEAD_CLOSE_ENOUGH_RAD
+    head_minimum_speed: float = HEAD_MINIMUM_SPEED_RAD_S
+    accel_threshold: float = ACCEL_THRESHOLD_M_S
+    rot_accel_threshold: float = ROT_ACCEL_THRESHOLD_RAD_S
+    min_speed_threshold: float = MIN_SPEED_THRESHOLD
+
+
+def limits_of(robot: RobotModel) -> MotionLimits:
+    """How ``robot`` moves in MobileSim once ARIA has connected."""
+    lim = robot.limits
+    return MotionLimits(lim.max_speed, lim.accel, lim.decel, lim.max_rot_speed,
+                        lim.head_rot_speed, lim.rot_accel, lim.rot_decel)
 
 
 def wrap_angle(a):
@@ -43,7 +59,10 @@ def wrap_angle(a):
 
 
 def accelerate(desired, current, accel, decel, dt, threshold, min_speed):
-    """Stage's ``accelerate()``, case by case (``model_position.c``)."""
+    """Stage's ``accelerate()``, case by case (``model_position.c``); an ``accel`` or
+    ``decel`` of 0 (a model whose ramps ARIA leaves unset) jumps to ``desired``."""
+    if accel == 0.0 or decel == 0.0:
+        return jnp.asarray(desired, jnp.result_type(current))
     close = (desired == current) | (jnp.abs(jnp.abs(current) - jnp.abs(desired))
                                     <= threshold)
     forward_up = (current >= 0) & (desired >= 0) & (desired > current)

@@ -11,7 +11,7 @@ A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
    ARIA's clock in ms);
 4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
 5. MobileSim's update applies the command ARIA sent two cycles ago (for stretches, the
-   last one: `peoplebot.EARLY_REGIME_ENTER`): the velocity ramps toward it, and the new
+   last one: `EARLY_REGIME_ENTER`): the velocity ramps toward it, and the new
    pose is the old one moved by velocity x 0.1 s;
 6. the solids nearest that pose go into the contact slots; metrics accumulate.
 
@@ -29,18 +29,32 @@ import jax.numpy as jnp
 
 from mjxbot import controllers, metrics, units, world
 from mjxbot.config import CONTROL_PERIOD_S
-from mjxbot.robot import aria, mjcf, motion
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot import aria, mjcf, models, motion
+from mjxbot.robot.model import RobotModel
 from mjxbot.world import sonar
+
+# --- How ARIA and MobileSim share time (measured with `mjxbot mobilesim`) ----------------
+# ARIA's clock: a cycle lasts 100.36 ms on average (MobileSim's packets come every 100 ms
+# of its own loop, which overshoots), which ArTime's 2 s of TURN_RANDOMLY sees.
+CYCLE_MS = 100.36
+# A command ARIA computes from cycle k's packet moves the robot in MobileSim's update
+# after cycle k + 2 (MobileSim reads client commands after its update, which usually
+# comes shortly after the packet). MobileSim's two timers drift against ARIA's cycle, and
+# for stretches of a few cycles commands make the update after k + 1 instead: a regime
+# entered with probability 0.05 per cycle and kept with probability 0.83 (fitted to the
+# velocities logged in 36 runs of 600 s), about a quarter of the cycles.
+COMMAND_LATENCY_CYCLES = 2
+EARLY_REGIME_ENTER = 0.05
+EARLY_REGIME_STAY = 0.83
 
 
 class MobileSimTiming(NamedTuple):
-    """How ARIA and MobileSim share time (measured; see `mjxbot.peoplebot`)."""
+    """How ARIA and MobileSim share time (measured; see the constants above)."""
 
-    latency_cycles: int = pb.COMMAND_LATENCY_CYCLES
-    early_enter: float = pb.EARLY_REGIME_ENTER
-    early_stay: float = pb.EARLY_REGIME_STAY
-    cycle_ms: float = pb.CYCLE_MS
+    latency_cycles: int = COMMAND_LATENCY_CYCLES
+    early_enter: float = EARLY_REGIME_ENTER
+    early_stay: float = EARLY_REGIME_STAY
+    cycle_ms: float = CYCLE_MS
     odometry_error: bool = True
 
 
@@ -49,9 +63,9 @@ class SimConfig(NamedTuple):
 
     physics: mjcf.PhysicsConfig = mjcf.PhysicsConfig()
     controller: str = "seed"  # a name for `mjxbot.controllers.get`
-    sonar_noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM
+    robot: RobotModel = models.builtin(models.DEFAULT)
+    sonar_noise_mm: float | None = None  # None: each transducer's own (MobileSim's)
     start_mode: str = "free"
-    limits: motion.MotionLimits = motion.MotionLimits()
     timing: MobileSimTiming = MobileSimTiming()
 
 
@@ -72,6 +86,7 @@ class Carry(NamedTuple):
     early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
     move: Move
     odom: jnp.ndarray  # (3,) MobileSim's odometric pose (m, rad), zero at the start
+    sip_units: jnp.ndarray  # (2,) its position in its packets' units (`aria.odometry`)
     clearance_mm: jnp.ndarray  # gap between the robot where it is and the nearest solid
     key: jax.Array
     cycle: jnp.ndarray  # int32
@@ -85,7 +100,7 @@ class CycleInfo(NamedTuple):
     mode: jnp.ndarray  # FSM state the cycle started in
     command: controllers.Command
     readings: controllers.Readings
-    sonar_mm: jnp.ndarray  # (32,)
+    sonar_mm: jnp.ndarray  # (N,) ARIA's sonar table's readings
     stalled: jnp.ndarray  # bool: the last move was blocked
 
 
@@ -112,23 +127,29 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
     still = aria.initial_command()
     queue = jax.tree.map(lambda v: jnp.stack([v] * cfg.timing.latency_cycles), still)
     zeros = jnp.zeros(2, jnp.float32)
-    solids, _ = world.nearest_solids(world.surroundings(w, scn, pose[0], pose[1]), pose)
-    clearance = world.clearance_mm(solids, pose, world.separations(solids, pose))
+    robot = cfg.robot
+    solids, _ = world.nearest_solids(world.surroundings(w, scn, pose[0], pose[1]), pose,
+                                     robot)
+    clearance = world.clearance_mm(solids, pose, world.separations(solids, pose, robot),
+                                   robot)
     carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
                   early=jnp.bool_(False), move=Move(pose, pose, zeros, clearance),
-                  odom=jnp.zeros(3, jnp.float32), clearance_mm=clearance, key=k_run,
+                  odom=jnp.zeros(3, jnp.float32), sip_units=jnp.zeros(2, jnp.float32),
+                  clearance_mm=clearance, key=k_run,
                   cycle=jnp.int32(0), metrics=metrics.init())
     return carry, jnp.bool_(False)
 
 
-def observe(odom, sonar_mm, cycle, stalled,
-            timing: MobileSimTiming) -> controllers.Observation:
-    """The controller's view: ARIA's odometry (mm, deg), ARIA's clock (ms) and its stall
-    flags (the last move was refused)."""
-    x_mm, y_mm, th_deg = aria.odometry(odom)
-    return controllers.Observation(
-        sonar_mm=sonar_mm, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
+def observe(odom, sip_units, sonar_mm, cycle, stalled, timing: MobileSimTiming,
+            robot: RobotModel) -> tuple[controllers.Observation, jnp.ndarray]:
+    """The controller's view: ARIA's odometry (mm, deg), its sonar table and readings,
+    ARIA's clock (ms) and its stall flags (the last move was refused); and MobileSim's
+    packets' position units after this cycle."""
+    (x_mm, y_mm, th_deg), sip_units = aria.odometry(odom, sip_units, robot.odometry)
+    obs = controllers.Observation(
+        sonar_mm=sonar_mm, sonar=robot.sonar, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
         time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32), stalled=stalled)
+    return obs, sip_units
 
 
 def _failure(pose, vel, clearance_mm):
@@ -139,12 +160,12 @@ def _failure(pose, vel, clearance_mm):
     return jnp.select([~finite, inside_wall, flung], [1, 2, 3], 0).astype(jnp.int32)
 
 
-def _odometry(odom, vel, key, enabled: bool):
+def _odometry(odom, vel, key, enabled: bool, robot: RobotModel):
     """MobileSim's odometry after an update with velocity ``vel``: each update's distance
     and turn off by a relative error drawn uniformly, as Stage's random_each_update."""
     if enabled:
         e = jax.random.uniform(key, (2,), minval=-1.0, maxval=1.0)
-        e = e * jnp.array([pb.ODOM_ERROR_XY, pb.ODOM_ERROR_TH])
+        e = e * jnp.array([robot.odometry.error_xy, robot.odometry.error_th])
     else:
         e = jnp.zeros(2)
     step = vel[0] * CONTROL_PERIOD_S * (1.0 + e[0])
@@ -164,16 +185,16 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     key, k_noise, k_early, k_odom = jax.random.split(carry.key, 4)
     move = carry.move
     overlaps = touched | (move.target_clearance_mm < 0.0)
-    blocked = overlaps & (jnp.abs(move.vel[0]) > pb.TRANSLATING_M_S)
+    blocked = overlaps & (jnp.abs(move.vel[0]) > motion.TRANSLATING_M_S)
     pose = jnp.where(blocked, move.start, move.target)
     vel = jnp.where(blocked, 0.0, move.vel)
     clearance = jnp.where(blocked, carry.clearance_mm, move.target_clearance_mm)
-    odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error)
+    robot = cfg.robot
+    odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error, robot)
 
-    origins, headings = sonar.transducer_poses(pose[0], pose[1], pose[2])
-    sonar_mm = sonar.measure(w.field, scn.grid, origins, headings, k_noise,
-                             cfg.sonar_noise_mm)
-    obs = observe(odom, sonar_mm, carry.cycle, blocked, cfg.timing)
+    sonar_mm = sonar.measure(w.field, scn.grid, pose, k_noise, robot, cfg.sonar_noise_mm)
+    obs, sip_units = observe(odom, carry.sip_units, sonar_mm, carry.cycle, blocked,
+                             cfg.timing, robot)
     ctl = controllers.get(cfg.controller)
     fsm, command, readings = ctl.step(gains, carry.fsm, obs)
     sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
@@ -187,14 +208,14 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     vel_next = motion.velocity(
         units.mm_to_m(acting.vel_mm_s.astype(jnp.float32)),
         units.deg_to_rad(acting.heading_deg.astype(jnp.float32)), acting.rot_stopped,
-        odom[2], vel, CONTROL_PERIOD_S, cfg.limits)
+        odom[2], vel, CONTROL_PERIOD_S, motion.limits_of(robot))
     target = motion.move(pose, vel_next, CONTROL_PERIOD_S)
 
     near = world.surroundings(w, scn, pose[0], pose[1])
-    solids, crowded = world.nearest_solids(near, target)
-    seps = world.separations(solids, target)
+    solids, crowded = world.nearest_solids(near, target, robot)
+    seps = world.separations(solids, target, robot)
     slots = mjcf.slots_for(solids.lo, solids.hi, seps, cfg.physics.contact_slots)
-    true_left_mm, true_right_mm = world.true_distances(near, pose)
+    true_left_mm, true_right_mm = world.true_distances(near, pose, robot)
     record = metrics.CycleRecord(
         mode=ctl.mode(carry.fsm), readings=readings,
         true_left_mm=true_left_mm, true_right_mm=true_right_mm, clearance_mm=clearance,
@@ -205,8 +226,9 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     acc = metrics.account_contact(carry.metrics, blocked)
     acc = metrics.update(acc, record, ctl.fsm.follow_wall_distance_mm)
 
-    move = Move(pose, target, vel_next, world.clearance_mm(solids, target, seps))
+    move = Move(pose, target, vel_next, world.clearance_mm(solids, target, seps, robot))
     carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
+                  sip_units=sip_units,
                   clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
     return carry, Actuation(target, slots), info

@@ -106,7 +106,7 @@ class MujocoContacts:
         if jax.process_count() > 1:
             raise InputError("the mujoco engine runs on one host; use `engine` mjx for "
                              "a multi-host run")
-        self.model = mujoco.MjModel.from_xml_string(mjcf.xml(rb.physics,
+        self.model = mujoco.MjModel.from_xml_string(mjcf.xml(rb.robot, rb.physics,
                                                                contact_sensor=True))
         self.slots = rb.slot_geoms
         self.batch = mj_batch.Batch(self.model, nsim=n_robots, nthread=threads)

@@ -30,9 +30,9 @@ class Evaluator:
         if n_robots < 1:
             raise SettingError("robots", f"must be at least 1, got {n_robots}")
         self.maps, self.cfg, self.n_robots = maps, cfg, n_robots
-        self.robot = mjcf.build(cfg.physics)
+        self.robot = mjcf.build(cfg.robot, cfg.physics)
         self.engine_name = engines.resolve(engine)
-        self.world = replicate(jax.tree.map(jnp.asarray, world.build(maps)))
+        self.world = replicate(jax.tree.map(jnp.asarray, world.build(maps, cfg.robot)))
         self.engines: dict[int, engines.Engine] = {}  # by the number of gain sets
         self.compile_s = self.run_s = 0.0  # of the last run
         self.sharding = None  # how the last run's robots were spread over devices

@@ -31,7 +31,7 @@ class Trace(NamedTuple):
     left_mm: np.ndarray  # (T,) sector readings
     right_mm: np.ndarray
     front_mm: np.ndarray
-    sonar_mm: np.ndarray  # (T, 32)
+    sonar_mm: np.ndarray  # (T, N): ARIA's sonar table's readings
     stalled: np.ndarray  # (T,) bool: the move into this cycle was blocked by a wall
 
 
@@ -44,10 +44,10 @@ class Replay:
         """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key as
         the batch does; ``engine`` computes the contacts (`mjxbot.engines`)."""
         self.cfg = cfg
-        self.world, _ = world.one_map(m)
+        self.world, _ = world.one_map(m, cfg.robot)
         self.map_index = jnp.zeros(1, jnp.int32)
         self.gains = jax.tree.map(lambda v: jnp.full(1, v, jnp.float32), gains)
-        self.rb = mjcf.build(cfg.physics)
+        self.rb = mjcf.build(cfg.robot, cfg.physics)
         self.engine = engines.make(engine, self.rb, cfg, self.world, self.map_index)
         key = sim.robot_key(seed, map_index, robot_index)[None]
         pose = jnp.full((1, 3), jnp.nan) if start is None else jnp.asarray(start)[None]

@@ -18,6 +18,7 @@ import numpy as np
 
 from mjxbot import units
 from mjxbot.maps import MAX_STARTS, Map, raster
+from mjxbot.robot.model import RobotModel
 from mjxbot.world.geometry import MapGeometry, Solids, Surfaces, map_geometry
 
 MAX_FREE_POINTS = 4096  # free-space points a scenario carries
@@ -82,9 +83,9 @@ def _pad_columns(table: np.ndarray, width: int) -> np.ndarray:
     return out
 
 
-def build(maps: list[Map]) -> World:
-    """The batch's world (NumPy arrays), maps in the given order."""
-    geometries = [map_geometry(m) for m in maps]
+def build(maps: list[Map], robot: RobotModel) -> World:
+    """The batch's world (NumPy arrays) for ``robot``, maps in the given order."""
+    geometries = [map_geometry(m, robot) for m in maps]
     offsets = np.zeros((len(maps), 4), np.int64)
     for k, g in enumerate(geometries[:-1]):
         offsets[k + 1] = offsets[k] + (g.field.size, len(g.index.solids),
@@ -121,9 +122,9 @@ def scenario(w: World, map_index) -> Scenario:
     return jax.tree.map(lambda a: a[map_index], w.scenarios)
 
 
-def one_map(m: Map) -> tuple[World, Scenario]:
-    """The world of one map, as JAX arrays, and that map's scenario."""
-    w = jax.tree.map(jnp.asarray, build([m]))
+def one_map(m: Map, robot: RobotModel) -> tuple[World, Scenario]:
+    """The world of one map for ``robot``, as JAX arrays, and that map's scenario."""
+    w = jax.tree.map(jnp.asarray, build([m], robot))
     return w, scenario(w, 0)
 
 

@@ -22,6 +22,7 @@ its starts clear of the walls, with free space around them.
 from __future__ import annotations
 
 import collections
+import dataclasses
 from typing import NamedTuple
 
 import jax
@@ -31,7 +32,7 @@ import numpy as np
 from mjxbot import maps, units
 from mjxbot.errors import InputError
 from mjxbot.maps import Map, raster
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import RobotModel
 from mjxbot.world import planar
 
 INDEX_CELL_M = 0.5  # coarse cells of the solid/surface index
@@ -232,7 +233,8 @@ def _index(origin: np.ndarray, shape: tuple[int, int], lo: np.ndarray, hi: np.nd
     return table, int(np.count_nonzero(per_row > MAX_INDEXED))
 
 
-def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndarray, float]:
+def _free_space(m: Map, field: np.ndarray, grid: raster.Raster, turning_radius_m: float
+                ) -> tuple[np.ndarray, float]:
     """Centres (P, 2) of the cells from which the robot can turn in place, reachable from
     the map's starts (mm), on a grid of at most MAX_FREE_CELLS cells."""
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
@@ -242,7 +244,7 @@ def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndar
         raise InputError("the map has no free space (its walls span no area)", m.source)
     # Free: every raster cell within the turning radius (and 3/4 of a free cell, for
     # anywhere in it) of the centre is free, in Chebyshev distance (a square holds a disc).
-    need = int(np.ceil((pb.turning_radius_m() + 0.75 * cell) / grid.res)) + 1
+    need = int(np.ceil((turning_radius_m + 0.75 * cell) / grid.res)) + 1
     ii = np.floor(xs / grid.res).astype(int) - grid.origin[0]
     jj = np.floor(ys / grid.res).astype(int) - grid.origin[1]
     free = field[np.ix_(ii, jj)] >= min(need, raster.FIELD_CAP)
@@ -265,7 +267,7 @@ def _free_space(m: Map, field: np.ndarray, grid: raster.Raster) -> tuple[np.ndar
     return units.m_to_mm(centres[reached]), cell
 
 
-def _geometry(m: Map) -> MapGeometry:
+def _geometry(m: Map, robot: RobotModel) -> MapGeometry:
     segments = units.mm_to_m(m.walls_mm)
     bounds = tuple(units.mm_to_m(v) for v in m.bounds_mm)
     grid = raster.rasterize_map(m)
@@ -275,32 +277,32 @@ def _geometry(m: Map) -> MapGeometry:
     shape = tuple(int(v) for v in np.ceil((np.array(bounds[2:]) + raster.PAD_M - origin)
                                           / INDEX_CELL_M))
     solid_table, over_solids = _index(origin, shape, solids.lo, solids.hi,
-                                      pb.turning_radius_m() + REACH_M)
+                                      robot.turning_radius_m() + REACH_M)
     surface_table, over_surfaces = _index(
         origin, shape, np.minimum(surfaces.a, surfaces.b),
         np.maximum(surfaces.a, surfaces.b), SURFACE_REACH_M)
     index = Index(origin.astype(np.float32), shape, solid_table, surface_table)
-    _check_starts(m, solids)
-    free, cell = _free_space(m, field, grid)
+    _check_starts(m, solids, robot)
+    free, cell = _free_space(m, field, grid, robot.turning_radius_m())
     return MapGeometry(grid, field, solids, surfaces, index, free, cell,
                        over_solids + over_surfaces)
 
 
 
 class _Cache:
-    """Map geometries by map digest, the least recently used leaving first once they hold
-    more than ``budget_bytes`` (the newest always stays)."""
+    """Map geometries by map digest and robot footprint, the least recently used leaving
+    first once they hold more than ``budget_bytes`` (the newest always stays)."""
 
     def __init__(self, budget_bytes: int):
         self.budget = budget_bytes
-        self.entries: collections.OrderedDict[str, MapGeometry] = collections.OrderedDict()
+        self.entries: collections.OrderedDict[tuple, MapGeometry] = collections.OrderedDict()
 
-    def get(self, m: Map) -> MapGeometry:
-        key = m.digest
+    def get(self, m: Map, robot: RobotModel) -> MapGeometry:
+        key = (m.digest, robot.footprint_mm)
         if key in self.entries:
             self.entries.move_to_end(key)
             return self.entries[key]
-        g = _geometry(m)
+        g = _geometry(m, robot)
         self.entries[key] = g
         while len(self.entries) > 1 and sum(e.nbytes for e in self.entries.values()) > self.budget:
             self.entries.popitem(last=False)
@@ -310,15 +312,16 @@ class _Cache:
 _CACHE = _Cache(budget_bytes=2 * 2**30)
 
 
-def map_geometry(m: Map) -> MapGeometry:
-    """The map's grid, solids, surfaces, index and free space (cached by its digest)."""
-    return _CACHE.get(m)
+def map_geometry(m: Map, robot: RobotModel) -> MapGeometry:
+    """The map's grid, solids, surfaces, index and free space for ``robot`` (whose
+    footprint sets the index's reach and the free space), cached."""
+    return _CACHE.get(m, robot)
 
 
-def _check_starts(m: Map, solids: Solids) -> None:
+def _check_starts(m: Map, solids: Solids, robot: RobotModel) -> None:
     """Every start of the map leaves the robot clear of the solids (one-line error)."""
     for k, (x, y, th) in enumerate(m.starts):
-        clearance = _clearance_mm(solids, x, y, th)
+        clearance = _clearance_mm(solids, robot, x, y, th)
         if clearance <= 0.0:
             line = m.start_line(k)
             why = "" if line else " (no RobotHome or Dock cairn: MobileSim starts at 0 0 0)"
@@ -326,13 +329,14 @@ def _check_starts(m: Map, solids: Solids) -> None:
                              f"(by {-clearance:.0f} mm){why}", m.source, line)
 
 
-def _clearance_mm(solids: Solids, x_mm: float, y_mm: float, th_deg: float) -> float:
+def _clearance_mm(solids: Solids, robot: RobotModel, x_mm: float, y_mm: float,
+                  th_deg: float) -> float:
     pose = np.array([units.mm_to_m(x_mm), units.mm_to_m(y_mm), units.deg_to_rad(th_deg)])
     if len(solids.lo) == 0:
         return np.inf
     distance = _box_distance(solids.lo, solids.hi, pose[:2], pose[:2])
     nearest = np.resize(np.argsort(distance)[:64], 64)  # one shape: compiled once
-    gap = _footprint_gap(jnp.asarray(pb.footprint_m(), jnp.float32),
+    gap = _footprint_gap(jnp.asarray(robot.footprint_m(), jnp.float32),
                          jnp.asarray(pose, jnp.float32), jnp.asarray(solids.lo[nearest]),
                          jnp.asarray(solids.hi[nearest]))
     return float(units.m_to_mm(gap))
@@ -346,26 +350,30 @@ def _footprint_gap(footprint, pose, lo, hi):
     return jnp.min(planar.footprint_box_gaps(outline, lo, hi))
 
 
-def start_clearance_mm(m: Map, x_mm: float, y_mm: float, th_deg: float) -> float:
+def start_clearance_mm(m: Map, robot: RobotModel, x_mm: float, y_mm: float,
+                       th_deg: float) -> float:
     """Gap between the robot placed at a pose and the nearest solid (negative: overlap)."""
-    return _clearance_mm(map_geometry(m).solids, x_mm, y_mm, th_deg)
+    return _clearance_mm(map_geometry(m, robot).solids, robot, x_mm, y_mm, th_deg)
 
 
 
-def load_maps(spec: str, seed: int = 0, options: maps.LoadOptions = maps.LoadOptions()
-              ) -> list[Map]:
-    """The maps of a comma-separated spec (`mjxbot.maps.load_maps`), each checked: its
-    starts clear of the walls, with room to turn around them."""
-    loaded = maps.load_maps(spec, seed, options, accept=_acceptable)
+def load_maps(spec: str, seed: int, robot: RobotModel,
+              options: maps.LoadOptions | None = None) -> list[Map]:
+    """The maps of a comma-separated spec (`mjxbot.maps.load_maps`), each checked for
+    ``robot``: its starts clear of the walls, with room to turn around them. A ROS map's
+    start leaves room for the robot's turn (unless ``options`` give a radius)."""
+    options = options or maps.LoadOptions()
+    if options.start_radius_m is None:
+        options = dataclasses.replace(options, start_radius_m=robot.turning_radius_m())
+
+    def acceptable(m: Map) -> bool:  # a drawn room the robot can start in
+        try:
+            map_geometry(m, robot)
+        except InputError:
+            return False
+        return True
+
+    loaded = maps.load_maps(spec, seed, options, accept=acceptable)
     for m in loaded:
-        map_geometry(m)
+        map_geometry(m, robot)
     return loaded
-
-
-def _acceptable(m: Map) -> bool:
-    """Whether a drawn room is one the robot can start in (`mjxbot.maps.rooms`)."""
-    try:
-        map_geometry(m)
-    except InputError:
-        return False
-    return True

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 
 from mjxbot import units
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import RobotModel
 from mjxbot.world import planar, sonar
 from mjxbot.world.batch import Scenario, World
 from mjxbot.world.geometry import INDEX_CELL_M, REACH_M
@@ -50,7 +50,8 @@ def surroundings(w: World, scn: Scenario, x, y) -> Surroundings:
                         w.surfaces.a[f], w.surfaces.b[f], w.surfaces.radius[f], surfaces >= 0)
 
 
-def nearest_solids(near: Surroundings, pose) -> tuple[Surroundings, jnp.ndarray]:
+def nearest_solids(near: Surroundings, pose, robot: RobotModel
+                   ) -> tuple[Surroundings, jnp.ndarray]:
     """The `NEAREST_SOLIDS` solids nearest the robot's centre at ``pose`` (box distance),
     which get the exact tests; and whether more than that many lie within the robot's
     radius, so that one it touches may have been left out (counted as an overflow)."""
@@ -59,33 +60,34 @@ def nearest_solids(near: Surroundings, pose) -> tuple[Surroundings, jnp.ndarray]
     gap = jnp.maximum(jnp.maximum(near.lo - pose[:2], pose[:2] - near.hi), 0.0)
     d = jnp.where(near.solid, jnp.hypot(gap[:, 0], gap[:, 1]), jnp.inf)
     _, pick = jax.lax.top_k(-d, NEAREST_SOLIDS)
-    crowded = jnp.sum(d <= pb.turning_radius_m()) > NEAREST_SOLIDS
+    crowded = jnp.sum(d <= robot.turning_radius_m()) > NEAREST_SOLIDS
     return near._replace(lo=near.lo[pick], hi=near.hi[pick], solid=near.solid[pick]), crowded
 
 
-def separations(near: Surroundings, pose):
+def separations(near: Surroundings, pose, robot: RobotModel):
     """The separating-axis separation (m) of the robot at ``pose`` and each nearby solid
-    (`geometry.polygon_box_separation`; inf where there is none)."""
-    outline = planar.transform(jnp.asarray(pb.footprint_m(), jnp.float32), *pose)
+    (`planar.polygon_box_separation`; inf where there is none)."""
+    outline = planar.transform(jnp.asarray(robot.footprint_m(), jnp.float32), *pose)
     return jnp.where(near.solid,
                      planar.footprint_box_separations(outline, near.lo, near.hi), jnp.inf)
 
 
-def clearance_mm(near: Surroundings, pose, seps):
+def clearance_mm(near: Surroundings, pose, seps, robot: RobotModel):
     """The gap (mm) between the robot at ``pose`` and the nearest solid (negative: the
     depth of an overlap), exact for the two solids whose separations ``seps`` are least;
     gaps beyond the solids' reach (`REACH_M`) read as that reach."""
-    outline = planar.transform(jnp.asarray(pb.footprint_m(), jnp.float32), *pose)
+    outline = planar.transform(jnp.asarray(robot.footprint_m(), jnp.float32), *pose)
     _, two = jax.lax.top_k(-seps, min(2, seps.shape[0]))
     exact = planar.footprint_box_gaps(outline, near.lo[two], near.hi[two])
     gap = jnp.min(jnp.where(jnp.isfinite(seps[two]), exact, jnp.inf))
     return units.m_to_mm(jnp.minimum(gap, REACH_M))
 
 
-def true_distances(near: Surroundings, pose):
-    """The distances (mm) from the side transducers (sonars 0 and 7) at ``pose`` to the
-    nearest of the map's lines and points: what the metrics call true distances."""
-    origins, _ = sonar.transducer_poses(pose[0], pose[1], pose[2])
+def true_distances(near: Surroundings, pose, robot: RobotModel):
+    """The distances (mm) from the robot's sides at ``pose`` (its side transducers,
+    `RobotModel.side_point_mm`) to the nearest of the map's lines and points: what the
+    metrics call true distances."""
+    origins = sonar.robot_points((robot.side_point_mm(0), robot.side_point_mm(1)), pose)
 
     def side_mm(index):
         d = jax.vmap(planar.point_segment_distance, in_axes=(None, 0, 0))(
@@ -93,15 +95,15 @@ def true_distances(near: Surroundings, pose):
         d = jnp.maximum(d - near.radius, 0.0)
         return units.m_to_mm(jnp.min(jnp.where(near.surface, d, jnp.inf)))
 
-    return side_mm(pb.LEFT_SIDE_SONAR), side_mm(pb.RIGHT_SIDE_SONAR)
+    return side_mm(0), side_mm(1)
 
 
-def ground_truth(near: Surroundings, pose):
+def ground_truth(near: Surroundings, pose, robot: RobotModel):
     """What the metrics measure from a true pose: the true distances (mm) of both sides
     and the clearance (mm)."""
-    left, right = true_distances(near, pose)
-    solids, _ = nearest_solids(near, pose)
-    return left, right, clearance_mm(solids, pose, separations(solids, pose))
+    left, right = true_distances(near, pose, robot)
+    solids, _ = nearest_solids(near, pose, robot)
+    return left, right, clearance_mm(solids, pose, separations(solids, pose, robot), robot)
 
 
 def outside_map(pose, bounds):

@@ -1,11 +1,13 @@
-"""MobileSim's sonar ("ranger") for the PeopleBot ring, cast through Stage's grid.
+"""MobileSim's sonar ("ranger") for a robot's ring, cast through Stage's grid.
 
 One ray per transducer along its axis, from its mounting point (the robot's own body is
 not seen). The range is the distance along the ray to where it enters the first occupied
-20 mm cell (`mjxbot.raster`), as Stage's ray tracer returns it; then, as MobileSim: at
-least 100 mm, exactly 5000 mm when nothing is hit within 5 m, uniform noise of 0.5 mm
-peak to peak, and ARIA's rounding to whole mm (``floor(mm + 0.49)``). Transducers 24-31,
-listed by ARIA but not simulated by MobileSim, read 5000 mm.
+20 mm cell (`mjxbot.maps.raster`), as Stage's ray tracer returns it; then, as MobileSim:
+at least the transducer's minimum (100 mm for the Pioneers' rings), exactly its maximum
+when nothing is hit within it (5000 mm), uniform noise (0.5 mm peak to peak), and ARIA's
+rounding to whole mm (``floor(mm + 0.49)``). A transducer whose view Stage gives a field
+of 0 (the PowerBot's dummies) reads its maximum without a ray; one that ARIA lists but
+MobileSim does not simulate (the PeopleBot's 24-31) keeps ARIA's initial 5000 mm.
 
 A ray from outside the map's grid (a robot that left the map) starts where it enters the
 grid, as Stage's empty cells around a map return nothing; one from outside Stage's own
@@ -29,22 +31,36 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mjxbot import units
 from mjxbot.maps.raster import RES_M, FieldGrid
-from mjxbot.robot import peoplebot as pb
+from mjxbot.robot.model import UNREPORTED_MM, RobotModel
 
 MAX_ITERATIONS = 2048  # a bound no ray reaches: <= 2 steps per cell crossed within 5 m
 
 
-def transducer_poses(x, y, th):
-    """World position (N, 2) and heading (N,) of the simulated transducers (SI)."""
-    table = jnp.asarray(pb.SONAR_TABLE[: pb.NUM_SIMULATED_SONARS], jnp.float32)
+def robot_points(points_mm, pose):
+    """World positions (N, 2) (m) of points given in the robot's frame (mm), for a robot
+    at ``pose`` (x m, y m, heading rad)."""
+    local = units.mm_to_m(jnp.asarray(np.asarray(points_mm, np.float32).reshape(-1, 2)))
+    x, y, th = pose[0], pose[1], pose[2]
     c, s = jnp.cos(th), jnp.sin(th)
-    local = units.mm_to_m(table[:, :2])
-    positions = jnp.stack([x + c * local[:, 0] - s * local[:, 1],
-                           y + s * local[:, 0] + c * local[:, 1]], axis=1)
-    return positions, th + units.deg_to_rad(table[:, 2])
+    return jnp.stack([x + c * local[:, 0] - s * local[:, 1],
+                      y + s * local[:, 0] + c * local[:, 1]], axis=1)
+
+
+def _cast_ring(robot: RobotModel) -> list[int]:
+    """The ring's transducers that cast a ray and that ARIA's table lists."""
+    return [i for i, t in enumerate(robot.ring[: len(robot.sonar)]) if t.cast]
+
+
+def transducer_poses(pose, robot: RobotModel):
+    """World position (K, 2) and heading (K,) of the transducers that cast rays (SI)."""
+    table = np.array([(robot.ring[i].x_mm, robot.ring[i].y_mm, robot.ring[i].th_deg)
+                      for i in _cast_ring(robot)], np.float32).reshape(-1, 3)
+    headings = jnp.asarray(table[:, 2])
+    return robot_points(table[:, :2], pose), pose[2] + units.deg_to_rad(headings)
 
 
 class _Rays(NamedTuple):
@@ -95,6 +111,12 @@ def _cell_at(ray: _Rays, t):
             jnp.floor((ray.oy + t * ray.dy) / res).astype(jnp.int32) - ray.j0)
 
 
+def _crossing(boundary, o, inv):
+    """Where a ray from ``o`` crosses the cell boundary ahead along one axis; never for a
+    ray parallel to it (``inv`` infinite: the product would be -inf behind it)."""
+    return jnp.where(jnp.isinf(inv), jnp.inf, (boundary - o) * inv)
+
+
 def _slab(o, inv, lo, hi):
     """Where a ray is within [lo, hi) along one axis: (entry, exit) distances."""
     t0, t1 = (lo - o) * inv, (hi - o) * inv
@@ -141,7 +163,7 @@ def _step(field, max_range: float, ray: _Rays, m: _March) -> _March:
     jx, jy = _cell_at(ray, jump_t)
     bx = ((ix + ray.i0 + (ray.step_x > 0)).astype(jnp.float32)) * res
     by = ((iy + ray.j0 + (ray.step_y > 0)).astype(jnp.float32)) * res
-    tx, ty = (bx - ray.ox) * ray.inv_dx, (by - ray.oy) * ray.inv_dy
+    tx, ty = _crossing(bx, ray.ox, ray.inv_dx), _crossing(by, ray.oy, ray.inv_dy)
     along_x = tx <= ty
     walk_t = jnp.maximum(jnp.minimum(tx, ty), t)
     wx = jnp.where(along_x, ix + ray.step_x, ix)
@@ -305,7 +327,7 @@ def cast_loop(field, grid: FieldGrid, origins, headings, max_range: float):
         jx, jy = cell_at(jump_t)
         bx = ((ix + i0 + (step_x > 0)).astype(jnp.float32)) * res
         by = ((iy + j0 + (step_y > 0)).astype(jnp.float32)) * res
-        tx, ty = (bx - ox) * inv_dx, (by - oy) * inv_dy
+        tx, ty = _crossing(bx, ox, inv_dx), _crossing(by, oy, inv_dy)
         along_x = tx <= ty
         walk_t = jnp.maximum(jnp.minimum(tx, ty), t)
         wx = jnp.where(along_x, ix + step_x, ix)
@@ -332,16 +354,50 @@ def cast_loop(field, grid: FieldGrid, origins, headings, max_range: float):
     return jnp.where(hit & (t < max_range), t, jnp.inf)
 
 
-def measure(field, grid: FieldGrid, origins, headings, key: jax.Array,
-            noise_mm: float = pb.MOBILESIM_SONAR_NOISE_MM) -> jnp.ndarray:
-    """All 32 sonar ranges in whole mm, from the transducers' world poses (SI)."""
-    hit_m = cast(field, grid, origins, headings, units.mm_to_m(pb.SONAR_MAX_RANGE_MM))
-    no_echo = ~jnp.isfinite(hit_m)
-    ranges = jnp.maximum(units.m_to_mm(jnp.where(no_echo, 0.0, hit_m)),
-                         pb.SONAR_MIN_RANGE_MM)
-    if noise_mm:
-        ranges = ranges + noise_mm * jax.random.uniform(key, ranges.shape, minval=-0.5,
-                                                        maxval=0.5)
-    ranges = jnp.where(no_echo, pb.SONAR_MAX_RANGE_MM, jnp.floor(ranges + 0.49))
-    unsimulated = jnp.full(pb.NUM_SONARS - pb.NUM_SIMULATED_SONARS, pb.SONAR_MAX_RANGE_MM)
-    return jnp.concatenate([ranges, unsimulated]).astype(jnp.float32)
+def measure(field, grid: FieldGrid, pose, key: jax.Array, robot: RobotModel,
+            noise_mm: float | None = None) -> jnp.ndarray:
+    """Every range of ARIA's sonar table (N,) in whole mm, for a robot at ``pose`` (SI):
+    MobileSim's rays for the transducers that cast one (``noise_mm`` replaces their noise
+    where given), a Stage field of view of 0 at its maximum, a transducer MobileSim does
+    not simulate at ARIA's initial 5000 mm."""
+    n = len(robot.sonar)
+    casting = _cast_ring(robot)
+    fixed = [i for i in range(min(n, len(robot.ring))) if not robot.ring[i].cast]
+    parts = []
+    if casting:
+        ring = [robot.ring[i] for i in casting]
+        origins, headings = transducer_poses(pose, robot)
+        max_mm = np.array([t.max_mm for t in ring], np.float32)
+        hit_m = cast(field, grid, origins, headings, units.mm_to_m(float(max_mm.max())))
+        no_echo = ~jnp.isfinite(hit_m)
+        if np.ptp(max_mm) > 0:  # a shorter view than the longest: beyond it, no echo
+            no_echo = no_echo | (units.m_to_mm(hit_m) >= max_mm)
+        ranges = jnp.maximum(units.m_to_mm(jnp.where(no_echo, 0.0, hit_m)),
+                             _constant([t.min_mm for t in ring]))
+        noise = (np.array([t.noise_mm for t in ring], np.float32) if noise_mm is None
+                 else np.full(len(ring), noise_mm, np.float32))
+        if noise.any():
+            ranges = ranges + _constant(noise) * jax.random.uniform(
+                key, ranges.shape, minval=-0.5, maxval=0.5)
+        parts.append(jnp.where(no_echo, _constant(max_mm), jnp.floor(ranges + 0.49)))
+    if fixed:
+        parts.append(jnp.asarray(np.array([robot.ring[i].max_mm for i in fixed], np.float32)))
+    parts.append(jnp.full(max(0, n - len(casting) - len(fixed)), UNREPORTED_MM, jnp.float32))
+    # Where each of ARIA's readings comes from: a ray, a fixed reading or ARIA's initial.
+    source = np.full(n, len(casting) + len(fixed), np.int32)
+    source[casting] = np.arange(len(casting))
+    source[fixed] = len(casting) + np.arange(len(fixed))
+    unreported = [i for i in range(n) if i not in casting and i not in fixed]
+    source[unreported] = len(casting) + len(fixed) + np.arange(len(unreported))
+    readings = jnp.concatenate(parts).astype(jnp.float32)
+    if np.array_equal(source, np.arange(n)):
+        return readings
+    return readings[jnp.asarray(source)]
+
+
+def _constant(values) -> jnp.ndarray:
+    """Per-transducer values as a float32 constant, a scalar where they all agree."""
+    values = np.asarray(values, np.float32)
+    if values.size and np.all(values == values[0]):
+        return jnp.float32(values[0])
+    return jnp.asarray(values)

@@ -58,44 +58,64 @@ private:
     long long myMs;
 };
 
-// The robot: the latest range of each of the PeopleBot-SH's 32 sonars and the odometric pose.
+// One sonar's reading: where the transducer sits on the robot (mm, deg) and its range.
+class ArSensorReading {
+public:
+    ArSensorReading() : myX(0), myY(0), myTh(0), myRange(5000) {}  // ARIA's initial range
+    double getSensorX() const { return myX; }
+    double getSensorY() const { return myY; }
+    double getSensorTh() const { return myTh; }
+    int getRange() const { return myRange; }
+    void setSensorPosition(double x, double y, double th) {
+        myX = x;
+        myY = y;
+        myTh = th;
+    }
+    void setRange(int range) { myRange = range; }
+
+private:
+    double myX, myY, myTh;
+    int myRange;
+};
+
+// The robot: its sonar table (as ARIA reads it from the robot's parameter file; the
+// harness sets it), each sonar's latest range, the odometric pose and the stall flags.
 class ArRobot {
 public:
-    static const int NUM_SONAR = 32;
+    static const int MAX_SONAR = 64;
 
-    ArRobot() : myX(0), myY(0), myTh(0), myStalled(false) {
-        // Mounting headings `th` of the SonarUnit table of peoplebot-sh.p (deg, robot frame,
-        // counter-clockwise from forward) = mjxbot.peoplebot.SONAR_TABLE[:, 2].
-        static const double kSonarTh[NUM_SONAR] = {
-            90, 50, 30, 10, -10, -30, -50, -90,
-            -90, -130, -150, -170, 170, 150, 130, 90,
-            90, 50, 30, 10, -10, -30, -50, -90,
-            -90, -130, -150, -170, 170, 150, 130, 90,
-        };
-        for (int i = 0; i < NUM_SONAR; i++) {
-            mySonarTh[i] = kSonarTh[i];
-            mySonarRange[i] = 5000;  // ArSensorReading's initial range
+    ArRobot() : myNumSonar(0), myX(0), myY(0), myTh(0), myStalled(false) {}
+
+    // Adds the next sonar of the table (x mm, y mm, heading deg, robot frame).
+    bool addSonar(double x, double y, double th) {
+        if (myNumSonar >= MAX_SONAR) {
+            return false;
         }
+        mySonar[myNumSonar++].setSensorPosition(x, y, th);
+        return true;
     }
 
-    int getNumSonar() const { return NUM_SONAR; }
-    double getSonarTh(int num) const { return mySonarTh[num]; }
-    int getSonarRange(int num) const { return mySonarRange[num]; }
-    void setSonarRange(int num, int range) { mySonarRange[num] = range; }
+    int getNumSonar() const { return myNumSonar; }
+    ArSensorReading *getSonarReading(int num) const {
+        return num >= 0 && num < myNumSonar ? const_cast<ArSensorReading *>(&mySonar[num])
+                                            : NULL;
+    }
+    int getSonarRange(int num) const { return mySonar[num].getRange(); }
+    void setSonarRange(int num, int range) { mySonar[num].setRange(range); }
 
     // The range of the closest sonar mounted strictly inside the sector (the lowest index
     // wins ties), or -1 if no sonar is mounted inside it.
     int getClosestSonarRange(double startAngle, double endAngle) const {
         int closest = -1;
-        for (int i = 0; i < NUM_SONAR; i++) {
-            if (!ArMath::angleBetween(mySonarTh[i], startAngle, endAngle)) {
+        for (int i = 0; i < myNumSonar; i++) {
+            if (!ArMath::angleBetween(mySonar[i].getSensorTh(), startAngle, endAngle)) {
                 continue;
             }
-            if (closest == -1 || mySonarRange[i] < mySonarRange[closest]) {
+            if (closest == -1 || getSonarRange(i) < getSonarRange(closest)) {
                 closest = i;
             }
         }
-        return closest == -1 ? -1 : mySonarRange[closest];
+        return closest == -1 ? -1 : getSonarRange(closest);
     }
 
     // The stall flags of the robot's last packet (the harness sets both at once).
@@ -113,11 +133,26 @@ public:
     }
 
 private:
-    double mySonarTh[NUM_SONAR];
-    int mySonarRange[NUM_SONAR];
+    ArSensorReading mySonar[MAX_SONAR];
+    int myNumSonar;
     double myX, myY, myTh;
     bool myStalled;
 };
+
+// Reads a sonar table from stdin into the robot: its count N, then N times x y th.
+inline bool readSonarTable(ArRobot *robot) {
+    int count = 0;
+    if (scanf("%d", &count) != 1 || count < 0 || count > ArRobot::MAX_SONAR) {
+        return false;
+    }
+    for (int i = 0; i < count; i++) {
+        double x, y, th;
+        if (scanf("%lf %lf %lf", &x, &y, &th) != 3 || !robot->addSonar(x, y, th)) {
+            return false;
+        }
+    }
+    return true;
+}
 
 // What an action asks of the robot this cycle.
 class ArActionDesired {

@@ -1,7 +1,8 @@
 // Drives the seed's FSM (mjxbot/aria_cpp/wanderAndAvoid.cpp, compiled as-is against the
 // Aria.h stand-in) one cycle per input line, for tests/test_seed_faithful.py. Modes:
-//   harness run [P I D I_MIN I_MAX]  stdin: the raw draw for the constructor's wanderDistance
-//       (or -S: glibc's rand() after srand(S) throughout), then per cycle 32 sonar ranges,
+//   harness run [P I D I_MIN I_MAX]  stdin: the robot's sonar table (N, then x y th of
+//       each), the raw draw for the constructor's wanderDistance (or -S: glibc's rand()
+//       after srand(S) throughout), then per cycle N sonar ranges,
 //       x_mm, y_mm, th_deg, time_ms and the next three raw rand() values in the order the
 //       branch calls them (TURN_RANDOMLY: angle, sign, wander distance; a FOLLOW state
 //       losing its wall: wander distance). Optional args override the seed's gains and
@@ -11,8 +12,9 @@
 //       the seed's own printf lines come before each R line.
 //   harness rand N SEED  glibc srand(SEED), then N lines of randomBetween(500, 1500),
 //       randomBetween(20, 160), randomBetween(0, 1) through the seed's own randomBetween.
-//   harness sectors  stdin: "start end" pairs; per pair the indices of the sonars
-//       getClosestSonarRange(start, end) sees, and its value with every sonar at 5000.
+//   harness sectors  stdin: the sonar table, then "start end" pairs; per pair the indices
+//       of the sonars getClosestSonarRange(start, end) sees, and its value with every
+//       sonar at 5000.
 #include <cstdlib>  // first: declares the real rand() before the seed's call is re-routed
 
 #include <cmath>
@@ -59,6 +61,11 @@ static int harness_rand() {
 #undef rand
 
 static int runCycles(int argc, char **argv) {
+    ArRobot robot;
+    if (!readSonarTable(&robot)) {
+        fprintf(stderr, "harness: missing or bad sonar table\n");
+        return 2;
+    }
     int initialDraw;
     if (scanf("%d", &initialDraw) != 1) {
         fprintf(stderr, "harness: missing the initial wanderDistance draw\n");
@@ -72,7 +79,6 @@ static int runCycles(int argc, char **argv) {
     }
     queueDraws(&initialDraw, 1);
     gConsumed = 0;
-    ArRobot robot;
     FSM fsm;
     fsm.setRobot(&robot);
     if (argc == 7) {
@@ -88,12 +94,13 @@ static int runCycles(int argc, char **argv) {
     printf("I %.17g %d\n", fsm.wanderDistance, gConsumed);
 
     for (gCycle = 0;; gCycle++) {
-        int ranges[ArRobot::NUM_SONAR];
+        const int sonars = robot.getNumSonar();
+        int ranges[ArRobot::MAX_SONAR];
         int n = scanf("%d", &ranges[0]);
         if (n == EOF) {
             break;  // end of input
         }
-        for (int i = 1; i < ArRobot::NUM_SONAR; i++) {
+        for (int i = 1; i < sonars; i++) {
             n += scanf("%d", &ranges[i]);
         }
         double x, y, th;
@@ -101,11 +108,11 @@ static int runCycles(int argc, char **argv) {
         int draws[3];  // turn_angle, turn_sign, wander_distance
         n += scanf("%lf %lf %lf %lld %d %d %d", &x, &y, &th, &timeMs, &draws[0], &draws[1],
                    &draws[2]);
-        if (n != ArRobot::NUM_SONAR + 7) {
+        if (n != sonars + 7) {
             fprintf(stderr, "harness: cycle %ld is incomplete\n", gCycle);
             return 2;
         }
-        for (int i = 0; i < ArRobot::NUM_SONAR; i++) {
+        for (int i = 0; i < sonars; i++) {
             robot.setSonarRange(i, ranges[i]);
         }
         robot.setPose(x, y, th);
@@ -152,11 +159,15 @@ static int drawRandom(int argc, char **argv) {
 }
 
 static int listSectors() {
+    ArRobot robot;
+    if (!readSonarTable(&robot)) {
+        fprintf(stderr, "harness: missing or bad sonar table\n");
+        return 2;
+    }
     double start, end;
     while (scanf("%lf %lf", &start, &end) == 2) {
-        ArRobot robot;
         printf("%d", robot.getClosestSonarRange(start, end));
-        for (int i = 0; i < ArRobot::NUM_SONAR; i++) {
+        for (int i = 0; i < robot.getNumSonar(); i++) {
             robot.setSonarRange(i, 1);
             if (robot.getClosestSonarRange(start, end) == 1) {
                 printf(" %d", i);

@@ -3,7 +3,8 @@
 // stand-in) one cycle per input line, for tests/test_robust_faithful.py and
 // tests/test_fixed_faithful.py. Usage:
 //   twin_harness SRAND [NAME=VALUE]...   glibc's srand(SRAND) before the constructor, then
-//       the parameters given; stdin per cycle: 32 sonar ranges, x_mm, y_mm, th_deg, time_ms,
+//       the parameters given; stdin: the robot's sonar table (N, then x y th of each),
+//       then per cycle: N sonar ranges, x_mm, y_mm, th_deg, time_ms,
 //       stalled (0/1; the fixed controller does not look at stalls). Writes "P
 //       <parameters>", then per cycle "R <state> <vel> <deltaHeading>" and the twin's
 //       state: robust: <filtered left> <filtered right> <iState left> <iState right>
@@ -44,6 +45,10 @@ int main(int argc, char **argv) {
     }
     srand(static_cast<unsigned>(strtoul(argv[1], NULL, 10)));
     ArRobot robot;
+    if (!readSonarTable(&robot)) {
+        fprintf(stderr, "twin_harness: missing or bad sonar table\n");
+        return 2;
+    }
     Twin fsm;
     fsm.setRobot(&robot);
     for (int k = 2; k < argc; k++) {
@@ -58,23 +63,24 @@ int main(int argc, char **argv) {
     fsm.printParameters(stdout);
     printf("\n");
     for (long cycle = 0;; cycle++) {
-        int ranges[ArRobot::NUM_SONAR];
+        const int sonars = robot.getNumSonar();
+        int ranges[ArRobot::MAX_SONAR];
         int n = scanf("%d", &ranges[0]);
         if (n == EOF) {
             break;
         }
-        for (int i = 1; i < ArRobot::NUM_SONAR; i++) {
+        for (int i = 1; i < sonars; i++) {
             n += scanf("%d", &ranges[i]);
         }
         double x, y, th;
         long long timeMs;
         int stalled;
         n += scanf("%lf %lf %lf %lld %d", &x, &y, &th, &timeMs, &stalled);
-        if (n != ArRobot::NUM_SONAR + 5) {
+        if (n != sonars + 5) {
             fprintf(stderr, "twin_harness: cycle %ld is incomplete\n", cycle);
             return 2;
         }
-        for (int i = 0; i < ArRobot::NUM_SONAR; i++) {
+        for (int i = 0; i < sonars; i++) {
             robot.setSonarRange(i, ranges[i]);
         }
         robot.setPose(x, y, th);
