@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mjxbot import cli, config, controllers, maps, metrics, sim, world
-from mjxbot.robot import models
+from mjxbot.robot import aria, models
 from mjxbot.sim import evaluate, replay
 
 PEOPLEBOT = models.builtin(models.DEFAULT)
@@ -54,7 +54,7 @@ def test_both_engines_give_the_same_robots(batches):
 
 def test_a_replay_is_the_batch_robot_with_the_same_key(three_maps, batches):
     _, batch = batches["mujoco"]
-    for index in (0, 2):
+    for index in (1, 2):  # map2, map3: robot 1 meets a wall within the 40 s on both
         runner = replay.Replay(CFG, three_maps[index], controllers.SEED_GAINS, SEED,
                                map_index=index, robot_index=1)
         result, trace = runner.run(config.cycles(SECONDS))
@@ -67,9 +67,10 @@ def test_a_replay_is_the_batch_robot_with_the_same_key(three_maps, batches):
 
 def test_a_command_moves_the_robot_three_cycles_later(three_maps):
     """MobileSim's pipeline: ARIA's command from cycle k's packet is applied by the update
-    after cycle k + 2 (unless MobileSim is in its early regime), so the first commanded
-    speed shows in the pose sensed at cycle 3, as in MobileSim's logs."""
-    timing = sim.MobileSimTiming(early_enter=0.0)
+    after cycle k + 2 when ARIA wrote a command the cycle before (as it has before the
+    first cycle, at connection), so the first commanded speed shows in the pose sensed at
+    cycle 3, as in MobileSim's logs."""
+    timing = sim.MobileSimTiming(slow_after_send=1.0)
     cfg = CFG._replace(timing=timing)
     start = np.array([5.0, 4.0, 0.0], np.float32)  # map1's open middle, facing +x
     runner = replay.Replay(cfg, three_maps[0], controllers.SEED_GAINS, 0, start)
@@ -78,6 +79,50 @@ def test_a_command_moves_the_robot_three_cycles_later(three_maps):
     assert moved.tolist() == [False, False, False, True, True, True]
     assert trace.pose[3, 0] - start[0] == pytest.approx(0.003, abs=1e-6)  # 30 mm/s x 0.1 s
     assert trace.speed_mm_s[0] == 500
+
+
+def test_a_stop_after_a_quiet_cycle_acts_a_cycle_sooner(three_maps):
+    """The seed's robot wanders straight across map1 at 500 mm/s, ARIA writing nothing but
+    the 500 ms refreshes; its stop at the wall ahead reaches MobileSim a cycle sooner
+    (the pose sensed two cycles later already slows) when the cycle before the stop was
+    quiet, and three cycles later when ARIA wrote a refresh in it."""
+    start = np.array([5.0, 4.0, 0.0], np.float32)  # map1's open middle, facing +x
+    lags = {}
+    for quiet_slow in (0.0, 1.0):
+        timing = sim.MobileSimTiming(slow_after_send=1.0, slow_after_quiet=quiet_slow)
+        runner = replay.Replay(CFG._replace(timing=timing), three_maps[0],
+                               controllers.SEED_GAINS, 0, start)
+        _, trace = runner.run(60)
+        step = np.hypot(*np.diff(trace.pose[:, :2], axis=0).T)  # step[j]: into cycle j+1
+        stop = int(np.argmax(trace.speed_mm_s == 0))
+        assert np.all(trace.speed_mm_s[stop - 5:stop] == 500)
+        assert step[stop - 1] == pytest.approx(0.05, abs=1e-4)  # at full speed
+        lags[quiet_slow] = next(j + 1 - stop for j in range(stop, stop + 5)
+                                if step[j] < 0.049)
+    assert lags == {0.0: 2, 1.0: 3}
+
+
+def test_aria_writes_a_motion_packet_only_on_a_change_or_a_refresh():
+    """ArRobot's state reflector: VEL when its value changes or 500 ms after the last
+    VEL; the rotation when it switches between RVEL 0 and HEAD, when HEAD's target
+    changes, or more than 500 ms after the last rotation packet."""
+    def cmd(vel, stopped, heading):
+        return aria.RobotCommand(jnp.int32(vel), jnp.bool_(stopped), jnp.int32(heading))
+
+    state = aria.Reflector(jnp.float32(0.0), jnp.float32(0.0))
+    same = cmd(500, True, 12)
+    wrote, _ = aria.sends(same, cmd(500, True, 40), state, 300.0)
+    assert not wrote  # a rotational stop's heading does not matter
+    assert aria.sends(same, cmd(0, True, 12), state, 300.0)[0]
+    assert aria.sends(same, cmd(500, False, 12), state, 300.0)[0]
+    head = cmd(500, False, 12)
+    assert not aria.sends(head, cmd(500, False, 12), state, 300.0)[0]
+    assert aria.sends(head, cmd(500, False, 13), state, 300.0)[0]
+    wrote, new = aria.sends(same, same, state, 500.0)  # VEL's refresh (>=), not yet HEAD's
+    assert wrote and float(new.vel_sent_ms) == 500.0 and float(new.rot_sent_ms) == 0.0
+    wrote, new = aria.sends(same, same, aria.Reflector(jnp.float32(400.0),
+                                                       jnp.float32(0.0)), 500.5)
+    assert wrote and float(new.rot_sent_ms) == 500.5
 
 
 POINT_ROOM = """mjxbot-map 1

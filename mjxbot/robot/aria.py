@@ -5,7 +5,10 @@
 - `reflect`: what ARIA's state reflector sends to the robot for an action's
   ``setVel`` / ``setDeltaHeading`` in one cycle;
 - `odometry`: the pose ARIA reports (``getX``/``getY``/``getTh``) for MobileSim's
-  odometric pose, in the resolution the robot's packets carry it.
+  odometric pose, in the resolution the robot's packets carry it;
+- `sends`: whether the state reflector writes any motion packet in a cycle (VEL and the
+  rotation go out only when they change, or to refresh them every 500 ms); what MobileSim
+  makes of that is in `mjxbot.sim.core`.
 
 Rounding is ARIA's ``ArMath::roundInt`` / ``roundShort``: ``floor(x + 0.49)``.
 """
@@ -94,3 +97,42 @@ def odometry(odom, sip_units, conv: Odometry):
 def initial_command() -> RobotCommand:
     """What the robot does before the first command arrives: stand still."""
     return RobotCommand(jnp.int32(0), jnp.bool_(True), jnp.int32(0))
+
+
+# ArRobot's state reflection refresh time: an unchanged VEL is sent again once this many ms
+# have passed since the last one (``>=``), an unchanged rotation (RVEL 0 or HEAD) once more
+# than this many ms have (``>``).
+STATE_REFLECTION_REFRESH_MS = 500.0
+
+
+class Reflector(NamedTuple):
+    """When ARIA's state reflector last wrote each motion packet (ARIA's clock, ms)."""
+
+    vel_sent_ms: jnp.ndarray  # float32
+    rot_sent_ms: jnp.ndarray  # float32
+
+
+def initial_reflector() -> Reflector:
+    """Nothing sent yet: the first cycle sends both."""
+    never = jnp.float32(-1e9)
+    return Reflector(never, never)
+
+
+def sends(previous: RobotCommand, command: RobotCommand, state: Reflector, time_ms,
+          refresh_ms: float = STATE_REFLECTION_REFRESH_MS):
+    """Whether the state reflector writes a motion packet this cycle, and its new state.
+
+    ``previous`` is the last cycle's command (ARIA compares against the values it computed
+    then, sent or not). VEL goes out when its whole mm/s change or ``refresh_ms`` have
+    passed since the last VEL; the rotation when it switches between a rotational stop and
+    HEAD, when HEAD's whole-degree target changes, or after more than ``refresh_ms``.
+    """
+    time_ms = jnp.asarray(time_ms, jnp.float32)
+    vel = ((command.vel_mm_s != previous.vel_mm_s)
+           | (time_ms - state.vel_sent_ms >= refresh_ms))
+    head_changed = ~command.rot_stopped & (command.heading_deg != previous.heading_deg)
+    rot = ((command.rot_stopped != previous.rot_stopped) | head_changed
+           | (time_ms - state.rot_sent_ms > refresh_ms))
+    new = Reflector(jnp.where(vel, time_ms, state.vel_sent_ms),
+                    jnp.where(rot, time_ms, state.rot_sent_ms))
+    return vel | rot, new

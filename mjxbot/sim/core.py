@@ -10,9 +10,10 @@ A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
 3. the controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
    ARIA's clock in ms);
 4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
-5. MobileSim's update applies the command ARIA sent two cycles ago (for stretches, the
-   last one: `EARLY_REGIME_ENTER`): the velocity ramps toward it, and the new
-   pose is the old one moved by velocity x 0.1 s;
+5. MobileSim's update applies the command ARIA sent two cycles ago, or the last one if
+   that one reached MobileSim in time, as it mostly does unless ARIA wrote a motion
+   packet in the cycle before it (`SLOW_AFTER_SEND`): the velocity ramps toward it, and
+   the new pose is the old one moved by velocity x 0.1 s;
 6. the solids nearest that pose go into the contact slots; metrics accumulate.
 
 MuJoCo then computes the contacts at the new pose (kinematics and collision). `cycle` is
@@ -38,22 +39,27 @@ from mjxbot.world import sonar
 # of its own loop, which overshoots), which ArTime's 2 s of TURN_RANDOMLY sees.
 CYCLE_MS = 100.36
 # A command ARIA computes from cycle k's packet moves the robot in MobileSim's update
-# after cycle k + 2 (MobileSim reads client commands after its update, which usually
-# comes shortly after the packet). MobileSim's two timers drift against ARIA's cycle, and
-# for stretches of a few cycles commands make the update after k + 1 instead: a regime
-# entered with probability 0.05 per cycle and kept with probability 0.83 (fitted to the
-# velocities logged in 36 runs of 600 s), about a quarter of the cycles.
+# after cycle k + 2, or after k + 1 where it reached MobileSim in time: MobileSim reads
+# client commands right after its update, which comes 0-11 ms after the packet. Whether
+# ARIA's reply beats that read depends on whether ARIA wrote a motion command in the
+# cycle before: MobileSim writes each cycle's SIM_STAT (which `mjxbot mobilesim`'s
+# logging asks for) and packet as two small writes on a socket without TCP_NODELAY, so
+# Nagle holds the packet until ARIA acknowledges the SIM_STAT, which its kernel delays
+# (about 40 ms) after a cycle in which ARIA wrote. Fractions of commands that take the
+# later update, pooled over 57 logged runs (they sharpen on a lightly loaded host: 85 of
+# 85 and 2 of 36 with three MobileSims at once):
 COMMAND_LATENCY_CYCLES = 2
-EARLY_REGIME_ENTER = 0.05
-EARLY_REGIME_STAY = 0.83
+SLOW_AFTER_SEND = 0.85
+SLOW_AFTER_QUIET = 0.31
 
 
 class MobileSimTiming(NamedTuple):
     """How ARIA and MobileSim share time (measured; see the constants above)."""
 
     latency_cycles: int = COMMAND_LATENCY_CYCLES
-    early_enter: float = EARLY_REGIME_ENTER
-    early_stay: float = EARLY_REGIME_STAY
+    slow_after_send: float = SLOW_AFTER_SEND
+    slow_after_quiet: float = SLOW_AFTER_QUIET
+    refresh_ms: float = aria.STATE_REFLECTION_REFRESH_MS
     cycle_ms: float = CYCLE_MS
     odometry_error: bool = True
 
@@ -83,7 +89,9 @@ class Carry(NamedTuple):
 
     fsm: object  # the controller's state
     queue: aria.RobotCommand  # commands sent but not yet acted on, oldest first
-    early: jnp.ndarray  # bool: MobileSim currently acts on commands a cycle sooner
+    reflector: aria.Reflector  # when ARIA last wrote VEL and the rotation
+    sent: jnp.ndarray  # (2,) bool: ARIA wrote a motion packet in each of the last two
+    #                    cycles, oldest first
     move: Move
     odom: jnp.ndarray  # (3,) MobileSim's odometric pose (m, rad), zero at the start
     sip_units: jnp.ndarray  # (2,) its position in its packets' units (`aria.odometry`)
@@ -133,7 +141,9 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
     clearance = world.clearance_mm(solids, pose, world.separations(solids, pose, robot),
                                    robot)
     carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
-                  early=jnp.bool_(False), move=Move(pose, pose, zeros, clearance),
+                  # before the first cycle ARIA has just written its connect commands
+                  reflector=aria.initial_reflector(), sent=jnp.ones(2, bool),
+                  move=Move(pose, pose, zeros, clearance),
                   odom=jnp.zeros(3, jnp.float32), sip_units=jnp.zeros(2, jnp.float32),
                   clearance_mm=clearance, key=k_run,
                   cycle=jnp.int32(0), metrics=metrics.init())
@@ -199,9 +209,13 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     fsm, command, readings = ctl.step(gains, carry.fsm, obs)
     sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
 
-    # This update acts on the oldest command in flight, or for stretches on the next one.
+    # This update acts on the oldest command in flight, or on the newest if it arrived in
+    # time: mostly so unless ARIA wrote a packet in the cycle before it (`SLOW_AFTER_SEND`).
     t = cfg.timing
-    early = jax.random.uniform(k_early) < jnp.where(carry.early, t.early_stay, t.early_enter)
+    previous = jax.tree.map(lambda q: q[-1], carry.queue)
+    wrote, reflector = aria.sends(previous, sent, carry.reflector, obs.time_ms, t.refresh_ms)
+    slow = jnp.where(carry.sent[0], t.slow_after_send, t.slow_after_quiet)
+    early = jax.random.uniform(k_early) >= slow
     acting = jax.tree.map(lambda q: jnp.where(early & (q.shape[0] > 1), q[-1], q[0]),
                           carry.queue)
     queue = jax.tree.map(lambda q, s: jnp.concatenate([q[1:], s[None]]), carry.queue, sent)
@@ -227,7 +241,8 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     acc = metrics.update(acc, record, ctl.fsm.follow_wall_distance_mm)
 
     move = Move(pose, target, vel_next, world.clearance_mm(solids, target, seps, robot))
-    carry = Carry(fsm=fsm, queue=queue, early=early, move=move, odom=odom,
+    carry = Carry(fsm=fsm, queue=queue, reflector=reflector,
+                  sent=jnp.stack([carry.sent[1], wrote]), move=move, odom=odom,
                   sip_units=sip_units,
                   clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
