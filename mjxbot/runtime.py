@@ -1,11 +1,14 @@
 """The process around the simulation, set up before JAX starts its backends: the XLA
-options mjxbot's commands run with (`apply_xla_options`) and joining a multi-host run
-(`start_distributed`)."""
+options mjxbot's commands run with (`apply_xla_options`), the persistent compilation
+cache (`enable_compilation_cache`) and joining a multi-host run (`start_distributed`)."""
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Mapping, MutableMapping
 from importlib import metadata
+from pathlib import Path
 
 from mjxbot.errors import InputError
 
@@ -38,6 +41,50 @@ def apply_xla_options(environ: MutableMapping[str, str],
         return False
     environ["XLA_FLAGS"] = f"{flags} {CPU_LIBRARY_FUSIONS_OFF}".strip()
     return True
+
+
+# Where compiled programs are kept between runs: $MJXBOT_CACHE_DIR, else JAX's own
+# $JAX_COMPILATION_CACHE_DIR, else the user's cache folder ($XDG_CACHE_HOME or ~/.cache)
+# / mjxbot / jax; "off" keeps none.
+CACHE_VARIABLE = "MJXBOT_CACHE_DIR"
+JAX_CACHE_VARIABLE = "JAX_COMPILATION_CACHE_DIR"
+CACHE_OFF = "off"
+
+
+def compilation_cache_dir(environ: Mapping[str, str], given: str | None = None
+                          ) -> Path | None:
+    """The folder of the persistent compilation cache: ``given``, else
+    ``$MJXBOT_CACHE_DIR``, else JAX's own setting, else the user's cache folder; None
+    where it is "off"."""
+    choice = given or environ.get(CACHE_VARIABLE, "") or environ.get(JAX_CACHE_VARIABLE, "")
+    if choice.strip().lower() == CACHE_OFF:
+        return None
+    if choice:
+        return Path(choice).expanduser()
+    base = environ.get("XDG_CACHE_HOME") or str(Path(environ.get("HOME", "~")) / ".cache")
+    return Path(base).expanduser() / "mjxbot" / "jax"
+
+
+def enable_compilation_cache(folder: Path | None) -> str | None:
+    """Keeps every compiled program in ``folder`` for later runs (JAX's persistent
+    cache, keyed by the program, its shapes and the backend). A folder that cannot be
+    made or written turns the cache off; returns why, for a warning (None: on, or off as
+    asked)."""
+    if folder is None:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            pass
+    except OSError as err:
+        return (f"the compilation cache {folder} cannot be written ({err.strerror or err}); "
+                "running without it")
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", os.fspath(folder))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return None
 
 
 def start_distributed(environ: Mapping[str, str]) -> None:

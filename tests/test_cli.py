@@ -155,3 +155,30 @@ def test_the_installed_xla_knows_the_option_the_commands_give_it():
         env={**os.environ, "XLA_FLAGS": runtime.CPU_LIBRARY_FUSIONS_OFF})
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "3.0"
+
+
+def test_the_compilation_cache_folder_follows_the_flag_then_the_environment(tmp_path):
+    home = {"HOME": str(tmp_path)}
+    assert runtime.compilation_cache_dir(home) == tmp_path / ".cache" / "mjxbot" / "jax"
+    assert runtime.compilation_cache_dir({**home, "XDG_CACHE_HOME": "/c"}) == \
+        runtime.Path("/c/mjxbot/jax")
+    assert runtime.compilation_cache_dir({**home, "JAX_COMPILATION_CACHE_DIR": "/j",
+                                          "MJXBOT_CACHE_DIR": "/m"}) == runtime.Path("/m")
+    assert runtime.compilation_cache_dir({**home, "MJXBOT_CACHE_DIR": "off"}) is None
+    assert runtime.compilation_cache_dir(home, "OFF") is None
+    assert runtime.compilation_cache_dir({"MJXBOT_CACHE_DIR": "/m"}, "/g") == \
+        runtime.Path("/g")
+
+
+def test_commands_keep_their_compiled_programs_and_never_fail_on_the_cache(tmp_path):
+    cache = tmp_path / "cache"
+    first = mjxbot("--cache", str(cache), "replay", "--map", "map1", "--seconds", "0.5")
+    assert first.returncode == 0, first.stderr
+    assert any(cache.iterdir())  # the replay's programs, for the next run
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    result = mjxbot("--cache", str(blocked / "cache"), "replay", "--map", "map1",
+                    "--seconds", "0.5")
+    assert result.returncode == 0, result.stderr
+    warning = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warning) == 1 and "cannot be written" in warning[0]

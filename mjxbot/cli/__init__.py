@@ -32,6 +32,10 @@ def build_parser() -> options.Parser:
                             description="Tune the controllers of ARIA robots by simulating "
                                         "thousands of them at once in MuJoCo MJX, checked "
                                         "against the real MobileSim.")
+    parser.add_argument("--cache", metavar="DIR|off", default=None,
+                        help="where compiled programs are kept for the next run (default: "
+                             f"${runtime.CACHE_VARIABLE}, else ~/.cache/mjxbot/jax); 'off' "
+                             "keeps none")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in COMMANDS.values():
         module.add_parser(sub)
@@ -50,6 +54,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             if jax.config.jax_enable_x64:
                 raise InputError("JAX_ENABLE_X64 is set: mjxbot simulates in float32 "
                                  "throughout; unset it")
+            cache = runtime.compilation_cache_dir(os.environ, args.cache)
+            problem = runtime.enable_compilation_cache(cache)
+            if problem:
+                warnings.warn(problem, stacklevel=1)
             runtime.start_distributed(os.environ)
             return COMMANDS[args.command].run(args)
         except InputError as err:
