@@ -7,6 +7,9 @@ never stuck) and each entry's stuck rate (Wilson interval).
     python scripts/compare_controllers.py --maps map1,map2,map3 --robots 64 --seconds 600 \\
         seed:seed results/seed-controller.json results/robust-controller.json --json out.json
 
+``--robot NAME`` runs another robot model (every entry on it, whatever robot its gains
+file names).
+
 ``fixed:results/seed-controller.json`` runs a gains file on another controller with the
 same parameters. The first entry is the baseline (by default the report's controller
 with its gains). Entries of one controller run in one batch; each controller compiles
@@ -22,6 +25,8 @@ import numpy as np
 
 from mjxbot import config, controllers, files, gains, provenance, sim, stats
 from mjxbot.cli import tables
+from mjxbot.robot import models
+from mjxbot.robot.model import RobotModel
 from mjxbot.sim import evaluate
 from mjxbot.world import load_maps
 
@@ -44,14 +49,16 @@ def resolve(entry: str) -> tuple[str, gains.GainsFile]:
     return entry, chosen._replace(controller=name)
 
 
-def evaluate_all(entries, loaded, robots: int, seconds: float, seed: int) -> list[dict]:
+def evaluate_all(entries, loaded, robots: int, seconds: float, seed: int,
+                 robot: RobotModel) -> list[dict]:
     """Per entry: per-robot metrics with axes (map, robot), on the same seeds."""
     out: list[dict | None] = [None] * len(entries)
     by_controller: dict[str, list[int]] = {}
     for k, (_, chosen) in enumerate(entries):
         by_controller.setdefault(chosen.controller, []).append(k)
     for name, indices in by_controller.items():
-        evaluator = evaluate.Evaluator(loaded, sim.SimConfig(controller=name), robots)
+        evaluator = evaluate.Evaluator(loaded, sim.SimConfig(controller=name, robot=robot),
+                                       robots)
         result = evaluator.run(evaluate.gain_sets_of([entries[k][1].gains for k in indices]),
                                seconds, seed)
         for g, k in enumerate(indices):
@@ -106,22 +113,25 @@ def main(argv=None) -> int:
     parser.add_argument("--robots", type=int, default=64)
     parser.add_argument("--seconds", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--robot", default=models.DEFAULT)
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args(argv)
     try:
         entries = [resolve(e) for e in args.entries]
-        loaded = load_maps(args.maps, args.seed, sim.SimConfig().robot)
+        robot = models.get(args.robot)
+        loaded = load_maps(args.maps, args.seed, robot)
     except gains.InputError as err:
         sys.stderr.write(f"compare_controllers: {err}\n")
         return 2
-    results = evaluate_all(entries, loaded, args.robots, args.seconds, args.seed)
+    results = evaluate_all(entries, loaded, args.robots, args.seconds, args.seed, robot)
     maps = summarize(entries, loaded, results)
     print_table(maps, args.robots, args.seconds)
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": provenance.command_line(
                 "python scripts/compare_controllers.py", sys.argv[1:]),
-            "settings": {"maps": args.maps, "robots": args.robots, "seconds": args.seconds,
+            "settings": {"robot": args.robot, "maps": args.maps, "robots": args.robots,
+                         "seconds": args.seconds,
                          "seed": args.seed, "entries": args.entries},
             "maps": maps})
         print(f"wrote {args.json}")
