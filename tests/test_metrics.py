@@ -116,6 +116,25 @@ def test_stalls_and_a_stuck_robot(update):
     assert not run(update, going + turning)["stuck"]  # turning in place is motion
 
 
+def test_a_robot_turning_back_and_forth_in_one_place_is_trapped_not_stuck(update):
+    """30 s within 0.5 m of where the stretch began is trapped, however much the robot
+    moves meanwhile; leaving that circle starts a new stretch."""
+    going = [record(controllers.WANDER, pose=(600.0 * k, 0.0, 0.0)) for k in range(20)]
+
+    def dither(n, amplitude=300.0):
+        return [record(controllers.OBSTACLE_INFRONT,
+                       pose=(12000.0 + amplitude * np.sin(0.3 * k), 0.0, (40.0 * k) % 360))
+                for k in range(n)]
+
+    out = run(update, going + dither(metrics.TRAPPED_CYCLES + 20))
+    assert out["trapped"] and not out["stuck"]
+    assert out["trapped_time_s"] == pytest.approx(2.0)  # the 20 cycles past 30 s
+    assert not run(update, going + dither(metrics.TRAPPED_CYCLES - 10))["trapped"]
+    # Swinging 0.6 m either way leaves the circle: never 30 s within 0.5 m of one place.
+    assert not run(update, going + dither(metrics.TRAPPED_CYCLES + 20, amplitude=600.0))[
+        "trapped"]
+
+
 def test_over_cycles_is_the_simulators_accumulation(update):
     records = [record(controllers.FOLLOW_WALL_LEFT, left=480.0 + k, clearance=300.0 - k,
                       pose=moving(k), stalled=k % 7 == 0) for k in range(40)]

@@ -153,7 +153,8 @@ def per_robot(candidates=3, maps=2, robots=4):
     shape = (candidates, maps, robots)
     return {"rmse_mm": np.full(shape, 50.0), "settled_rmse_mm": np.full(shape, 20.0),
             "follow_fraction": np.full(shape, 0.8), "collisions": np.zeros(shape),
-            "stuck": np.zeros(shape), "min_clearance_mm": np.full(shape, 150.0),
+            "stuck": np.zeros(shape), "trapped": np.zeros(shape),
+            "min_clearance_mm": np.full(shape, 150.0),
             "failure": np.zeros(shape, int), "heading_rate_rms_deg_s": np.full(shape, 5.0)}
 
 
@@ -175,6 +176,17 @@ def test_objective_terms():
     assert scores["error"][2] == pytest.approx((50.0 + 80.0) / 2)  # the NaN left out
     both = objective.score(data, 0, "rmse_mm+settled_rmse_mm")
     assert both["error"][0] == pytest.approx(70.0)
+
+
+def test_a_trapped_robot_costs_what_a_stuck_one_does():
+    data = per_robot()
+    data["stuck"][1, 1, 3] = 1
+    data["trapped"][2, 1, 3] = 1
+    data["stuck"][2, 0, 0] = data["trapped"][2, 0, 0] = 1  # both: still one failed run
+    scores = objective.score(data, reference=0)
+    assert scores["stuck_robots"].tolist() == [0, 1, 2]
+    assert scores["stuck"][2] == pytest.approx(2 * scores["stuck"][1]) == pytest.approx(
+        2 * 2000.0 / 8)
 
 
 def test_relative_error_weighs_each_map_against_the_reference():
@@ -657,6 +669,7 @@ def test_the_objective_interval_carries_the_stuck_penalty_where_no_robot_got_stu
     data = {name: rng.random(shape) * 50 + 10 for name in objective.error_terms(
         "rmse_mm+settled_rmse_mm+seed_rmse_mm")}
     data |= {"failure": np.zeros(shape, int), "stuck": np.zeros(shape, bool),
+             "trapped": np.zeros(shape, bool),
              "follow_fraction": np.full(shape, 0.8), "collisions": np.zeros(shape),
              "min_clearance_mm": np.full(shape, 200.0),
              "heading_rate_rms_deg_s": np.zeros(shape)}

@@ -15,9 +15,10 @@ seeds):
   cost more than the whole wall-follow error of the seed gains (about 90 mm), so no gain
   set can buy accuracy with contact;
 - ``stuck``: ``stuck_mm`` per robot that stopped moving for `metrics.STUCK_S` or more
-  (wedged against a wall, as robots in MobileSim can be for good), per robot. For a user
-  a stuck robot is a failed run, so by default one stuck robot in 12 outweighs any
-  accuracy gained;
+  (wedged against a wall, as robots in MobileSim can be for good) or was trapped (stayed
+  within `metrics.TRAP_RADIUS_MM` of one place for `metrics.TRAPPED_S`, turning back and
+  forth in a corner), per robot (`caught`). For a user either is a failed run, so by
+  default one such robot in 12 outweighs any accuracy gained;
 - ``clearance``: ``clearance_mm_per_mm`` for every mm a robot came closer than
   `CLEARANCE_REQUIRED_MM` to a wall (the seed's own requirement), averaged over robots;
 - ``coverage``: ``coverage_mm_per_percent`` for every percentage point a map's follow
@@ -68,13 +69,20 @@ class Weights(NamedTuple):
     oscillation_mm_per_deg_s: float = 0.0
 
 
+def caught(per_robot: dict) -> np.ndarray:
+    """The robots the objective counts as failed runs: stuck or trapped."""
+    return np.asarray(per_robot["stuck"], bool) | np.asarray(per_robot["trapped"], bool)
+
+
 def objective_fields(per_robot: dict, error_metric: str) -> dict[str, np.ndarray]:
     """The per-robot values the objective averages: every error metric of
-    ``error_metric``, the follow fraction, stalls, stuck robots, the shortfall below the
-    required clearance and the RMS heading rate (axes as ``per_robot``'s)."""
+    ``error_metric``, the follow fraction, stalls, stuck or trapped robots (``stuck``),
+    the shortfall below the required clearance and the RMS heading rate (axes as
+    ``per_robot``'s)."""
     fields = {name: np.asarray(per_robot[name], np.float64)
               for name in (*error_terms(error_metric), *MEAN_FIELDS)
-              if name != "clearance_shortfall_mm"}
+              if name not in ("clearance_shortfall_mm", "stuck")}
+    fields["stuck"] = caught(per_robot).astype(np.float64)
     fields["clearance_shortfall_mm"] = np.maximum(
         0.0, CLEARANCE_REQUIRED_MM - np.asarray(per_robot["min_clearance_mm"], np.float64))
     return fields
@@ -152,12 +160,12 @@ def score(per_robot: dict, reference: int, error_metric: str = "rmse_mm",
             "rmse_mm": np.where(followed > 0, np.nansum(rmse, axis=1)
                                 / np.maximum(followed, 1), np.nan),
             "collisions": per_candidate("collisions").sum(axis=1),
-            "stuck_robots": per_candidate("stuck").sum(axis=1), **terms}
+            "stuck_robots": caught(per_robot).reshape(n, -1).sum(axis=1), **terms}
 
 
 def score_inputs(spec: str) -> tuple[str, ...]:
     """The per-robot metrics `score` reads for an objective spec."""
-    return tuple(dict.fromkeys(("failure", "follow_fraction", "collisions", "stuck",
+    return tuple(dict.fromkeys(("failure", "follow_fraction", "collisions", "stuck", "trapped",
                                 "min_clearance_mm", "heading_rate_rms_deg_s", "rmse_mm",
                                 *error_terms(spec))))
 
@@ -178,7 +186,7 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     j = score(per_robot, 0, error_metric, weights, relative)["objective"]
     if not ((j < WORST).all() and j[0] > 0):
         return stats.Interval(None, n=n_robots)
-    stuck = np.asarray(per_robot["stuck"], bool)
+    stuck = caught(per_robot)
     n_maps, n = stuck.shape[1:3]
     idx = [stats.resamples(n, count, stats.SEED + m) for m in range(n_maps)]
     rates = [[stats.stuck_rates(stuck[g, m], stats.rate_uniforms(count, stats.SEED + m, g))
@@ -186,7 +194,7 @@ def ratio_interval(per_robot: dict, error_metric: str, weights: Weights = Weight
     spread = stats.small_sample_spread(n)
     means = {}
     for name, values in objective_fields(per_robot, error_metric).items():
-        # A stuck robot's share of "stuck" is 1 by definition, whatever this batch saw.
+        # A caught robot's share of "stuck" is 1 by definition, whatever this batch saw.
         stand_in = 1.0 if name == "stuck" else stats.wedged_values(
             values, stuck, lower_is_worse=registry.lower_is_worse(name))
         means[name] = np.stack([np.stack([

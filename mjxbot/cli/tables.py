@@ -204,7 +204,7 @@ def mobilesim_table(name: str, rows: list[dict], runs: int, robots: int,
     lines = [head, f"  {'metric':<24}{simulator:>18}{'mjxbot':>18}{'mjxbot/sim':>11}"]
     for row in rows:
         a, b = row["mobilesim"], row["mjxbot"]
-        if row["metric"] == "stuck" and a["mean"] is not None and b["mean"] is not None:
+        if registry.is_flag(row["metric"]) and a["mean"] is not None and b["mean"] is not None:
             count = f"{round(a['mean'] * a['n'])} of {a['n']}"
             rate = f"{100 * b['mean']:.1f} %"
             flag = "  !!" if row["flagged"] else ""

@@ -281,7 +281,7 @@ def _search(tuner: Tuner) -> TuneResult:
         bar.set_postfix_str(refresh=False, s=(
             f"best {record['best']:.1f} est {record['estimate']:.1f} (seed "
             f"{record['reference']:.1f}) rmse {record['best_rmse_mm']:.1f} stalls "
-            f"{record['collisions']} stuck {record['stuck_robots']} "
+            f"{record['collisions']} stuck/trapped {record['stuck_robots']} "
             f"{record['robot_cycles_per_s']:.3g} robot-cycles/s"))
         bar.update(1)
 

@@ -25,6 +25,9 @@ contiguous follow cycles on one side.
   (MobileSim's stall flag; in mjxbot, a move blocked by a wall);
 - ``stuck``: the robot did not move (by more than `STILL_MM` or `STILL_DEG`) for
   `STUCK_S` (10 s) or more at some point; ``stuck_time_s``: time spent past that;
+- ``trapped``: the robot stayed within `TRAP_RADIUS_MM` (0.5 m) of where a stretch began
+  for `TRAPPED_S` (30 s) or more: it catches a robot turning back and forth in a corner
+  without ever stalling; ``trapped_time_s``: time spent past that;
 - time in each state, contact time, heading-rate RMS (oscillation);
 - ``left_map``: the robot's centre went more than 1 m beyond the map's bounding box
   (through an opening; `mjxbot.world.LEFT_MAP_MARGIN_M`); ``left_map_time_s``: when. As
@@ -49,6 +52,9 @@ STUCK_S = 10.0  # without motion this long, a robot is stuck
 SETTLE_CYCLES = config.cycles(SETTLE_S)
 EPISODE_MIN_CYCLES = config.cycles(EPISODE_MIN_S)
 STUCK_CYCLES = config.cycles(STUCK_S)
+TRAPPED_S = 30.0  # this long within TRAP_RADIUS_MM of one place, a robot is trapped
+TRAP_RADIUS_MM = 500.0
+TRAPPED_CYCLES = config.cycles(TRAPPED_S)
 STILL_MM = 20.0  # motion smaller than this (and than STILL_DEG) is no motion
 STILL_DEG = 5.0
 RELEASE_MM = 50.0
@@ -93,6 +99,9 @@ class Accumulator(NamedTuple):
     still_follow: jnp.ndarray  # int32: cycles in a FOLLOW state in the current stretch
     stuck_follow: jnp.ndarray  # int32: cycles in a FOLLOW state in stuck stretches
     left_map_cycle: jnp.ndarray  # int32: the cycle it first was outside the map, -1 never
+    trap_anchor: jnp.ndarray  # (2,) where the current stretch near one place began (mm)
+    trap_cycles: jnp.ndarray  # int32: cycles since then
+    trapped_cycles: jnp.ndarray  # int32: cycles beyond TRAPPED_CYCLES of such stretches
 
 
 def init() -> Accumulator:
@@ -107,7 +116,8 @@ def init() -> Accumulator:
         released=jnp.bool_(False), stalled_cycles=i0,
         still_pose=jnp.full(3, jnp.nan, jnp.float32), still_cycles=i0, stuck_cycles=i0,
         still_follow=i0, stuck_follow=i0,
-        left_map_cycle=jnp.int32(-1))
+        left_map_cycle=jnp.int32(-1), trap_anchor=jnp.full(2, jnp.nan, jnp.float32),
+        trap_cycles=i0, trapped_cycles=i0)
 
 
 class CycleRecord(NamedTuple):
@@ -170,6 +180,9 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
     turned = jnp.abs((rec.pose[2] - acc.still_pose[2] + 180.0) % 360.0 - 180.0)
     shift = jnp.hypot(rec.pose[0] - acc.still_pose[0], rec.pose[1] - acc.still_pose[1])
     moved = first | (shift > STILL_MM) | (turned > STILL_DEG)
+    away = first | (jnp.hypot(rec.pose[0] - acc.trap_anchor[0], rec.pose[1] - acc.trap_anchor[1])
+                    > TRAP_RADIUS_MM)
+    trap_cycles = jnp.where(away, 0, acc.trap_cycles + 1)
     still_cycles = jnp.where(moved, 0, acc.still_cycles + 1)
     in_follow = live & (side >= 0)
     still_follow = jnp.where(moved, 0, acc.still_follow) + in_follow
@@ -206,6 +219,9 @@ def update(acc: Accumulator, rec: CycleRecord, setpoint_mm: float) -> Accumulato
         failure_cycle=jnp.where(new_failure, acc.cycles, acc.failure_cycle),
         left_map_cycle=jnp.where(live & rec.outside & (acc.left_map_cycle < 0), acc.cycles,
                                  acc.left_map_cycle),
+        trap_anchor=jnp.where(live & away, rec.pose[:2].astype(f), acc.trap_anchor),
+        trap_cycles=jnp.where(live, trap_cycles, acc.trap_cycles),
+        trapped_cycles=acc.trapped_cycles + (live & (trap_cycles >= TRAPPED_CYCLES)),
     )
 
 
@@ -234,6 +250,8 @@ def finalize(acc: Accumulator, setpoint_mm: float, period_s: float) -> dict:
         "stalled_fraction": acc.stalled_cycles / cycles,
         "stuck": acc.stuck_cycles > 0,
         "stuck_time_s": acc.stuck_cycles * period_s,
+        "trapped": acc.trapped_cycles > 0,
+        "trapped_time_s": acc.trapped_cycles * period_s,
         "contact_time_s": acc.contact_cycles * period_s,
         "time_in_state_s": acc.state_cycles * period_s,
         "heading_rate_rms_deg_s": jnp.sqrt(acc.turn_rate_sq / cycles),

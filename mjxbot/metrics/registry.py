@@ -22,6 +22,7 @@ class Metric:
     summarized: bool = True  # summed up per map (`mjxbot.metrics.summarize`)
     in_eval_table: bool = False  # a column of eval's table
     compared: bool = False  # set beside MobileSim's runs (`mjxbot.mobilesim.compare`)
+    flag: bool = False  # 0 or 1 per robot: summed up as a count or a rate
 
     def __post_init__(self):
         if self.worse not in ("higher", "lower"):
@@ -45,7 +46,9 @@ METRICS = (
     Metric("stalled_fraction", "stalled fraction", "stalled frac", "share of cycles",
            "higher", 4, paired=True, compared=True),
     Metric("stuck", "stuck", "stuck", "robot stuck (0 or 1)", "higher", 3,
-           in_eval_table=True, compared=True),
+           in_eval_table=True, compared=True, flag=True),
+    Metric("trapped", "trapped", "trapped", "robot trapped (0 or 1)", "higher", 3,
+           in_eval_table=True, compared=True, flag=True),
 )
 BY_NAME = {m.name: m for m in METRICS}
 
@@ -67,6 +70,11 @@ def get(name: str) -> Metric:
 def label(name: str) -> str:
     """How tables name ``name`` (its own name where it is no registered metric)."""
     return BY_NAME[name].label if name in BY_NAME else name
+
+
+def is_flag(name: str) -> bool:
+    """Whether ``name`` is a registered 0-or-1 metric (counted, not averaged)."""
+    return name in BY_NAME and BY_NAME[name].flag
 
 
 def lower_is_worse(name: str) -> bool:

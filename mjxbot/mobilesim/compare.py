@@ -7,8 +7,9 @@ means): the last keeps a mean that a few of mjxbot's robots carry (one robot's 4
 recovery among 96 that had none), or one of a few MobileSim runs, from being flagged
 where the other side's zero is as likely a draw. Means are over runs (MobileSim) and over robots
 (mjxbot) that never got stuck: a stuck run is a failed run, whose errors say nothing about
-tracking and would swamp the means; it is counted under ``stuck runs`` instead. There the
-question is whether MobileSim's count of stuck runs is a likely draw from mjxbot's rate:
+tracking and would swamp the means; it is counted under ``stuck runs`` instead. There, and
+under ``trapped runs``, the question is whether MobileSim's count is a likely draw from
+mjxbot's rate:
 it is flagged when the count lies outside the central 95 % of the binomial distribution
 of that many runs at that rate. Where every run on one side got stuck, both sides' means
 are over all runs instead (each row says which, ``over``): a map where everything wedges
@@ -28,7 +29,7 @@ RELATIVE_TOLERANCE = 0.15
 SD_TOLERANCE = 1.5
 SE_TOLERANCE = 2.0
 COMPARED = (
-    *((name, registry.label(name) + (" runs" if name == "stuck" else ""))
+    *((name, registry.label(name) + (" runs" if registry.is_flag(name) else ""))
       for name in registry.COMPARED),
     *((f"time_{name}_s", f"time {name} s") for name in controllers.STATE_NAMES),
 )
@@ -76,7 +77,7 @@ def compare(mobilesim: dict, predicted: dict) -> list[dict]:
         moving_ms, moving_mj, over = np.ones_like(moving_ms), np.ones_like(moving_mj), "all"
     rows = []
     for name, label in COMPARED:
-        if name == "stuck":
+        if registry.is_flag(name):
             a, b = statistics(ms[name]), statistics(mj[name])
         else:
             a, b = statistics(ms[name][moving_ms]), statistics(mj[name][moving_mj])
@@ -84,7 +85,7 @@ def compare(mobilesim: dict, predicted: dict) -> list[dict]:
                "difference": None, "tolerance": None, "flagged": None}
         if a["mean"] is not None and b["mean"] is not None:
             difference = b["mean"] - a["mean"]
-            if name == "stuck":
+            if registry.is_flag(name):
                 n = a["n"]
                 low, high = _binomial_tail(round(a["mean"] * n), n, b["mean"])
                 flagged = min(low, high) < 0.025

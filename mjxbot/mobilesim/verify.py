@@ -109,7 +109,7 @@ def _per_run(plan, runs, seed_scores, tuned_scores) -> list[dict]:
             return None
         out = {k: float(score[k]) for k in registry.PAIRED if k in score}
         out = {k: v if math.isfinite(v) else None for k, v in out.items()}
-        return out | {"stuck": bool(score["stuck"])}
+        return out | {"stuck": bool(score["stuck"]), "trapped": bool(score["trapped"])}
     return [{"map": plan.maps[run.map_index].name, "start": run.start_index,
              "repeat": run.repeat, "seed_gains": metrics(a), "tuned": metrics(b)}
             for run, a, b in zip(runs, seed_scores, tuned_scores)]
