@@ -2,7 +2,7 @@
 """Controllers side by side: each entry (a gains file, or CONTROLLER:seed|defaults) on the
 same maps, robots, starts and random draws, with every ratio to the first entry paired
 over the robots (95 % bootstrap intervals; of the means over all robots and over those
-never stuck) and each entry's stuck rate (Wilson interval).
+never stuck) and each entry's stuck and trapped rates (Wilson intervals).
 
     python scripts/compare_controllers.py --maps map1,map2,map3 --robots 64 --seconds 600 \\
         seed:seed results/seed-controller.json results/robust-controller.json --json out.json
@@ -74,6 +74,7 @@ def summarize(entries, loaded, results: list[dict]) -> dict:
         for (label, chosen), res in zip(entries, results):
             row = {"entry": label, "controller": chosen.controller,
                    "stuck": stats.stuck_rate(res["stuck"][i]),
+                   "trapped": stats.stuck_rate(res["trapped"][i]),
                    "failed": int(np.count_nonzero(res["failure"][i])),
                    "metrics": {}}
             for name in METRICS:
@@ -101,7 +102,8 @@ def print_table(maps: dict, robots: int, seconds: float) -> None:
                 f"never stuck {tables.fmt_interval(v['ratio']['moving_mean'])})"
                 if v["mean"] is not None else f"{LABELS[k]} -"
                 for k, v in row["metrics"].items())
-            print(f"  {row['entry']}: stuck {tables.fmt_rate(row['stuck'])}, failed "
+            print(f"  {row['entry']}: stuck {tables.fmt_rate(row['stuck'])}, trapped "
+                  f"{tables.fmt_rate(row['trapped'])}, failed "
                   f"{row['failed']}; {cells}")
 
 
