@@ -32,10 +32,11 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from mjxbot import config, controllers, sim
+from mjxbot import config, controllers, sim, world
 from mjxbot.maps import Map
 from mjxbot.robot import mjcf, models
 from mjxbot.sim import engines, evaluate
+from mjxbot.world import laser, sonar
 
 ROBOTS = {"cpu": "1,8,64,512,2048", "gpu": "1,64,1024,8192,32768,131072,262144"}
 VARIANT_ROBOTS = {"cpu": 512, "gpu": 32768}
@@ -215,3 +216,47 @@ def _variant_row(name, expected, row, default) -> dict:
     if "robot_cycles_per_s" in row:
         out["ratio"] = row["robot_cycles_per_s"] / default["robot_cycles_per_s"]
     return out
+
+
+def sensor_cost(maps: list[Map], n: int, rounds: int = 5, calls: int = 5,
+                sonar_robot: str = models.DEFAULT,
+                laser_robots: tuple[str, ...] = ("p3dx-sh-lms200",), seed: int = 0) -> dict:
+    """One cycle's sonar of ``n`` robots of ``sonar_robot`` against the laser of ``n``
+    robots of each of ``laser_robots``, at the same poses (drawn from the maps' free
+    space, robots spread over the maps), noise on, in this process: each sensor's batch
+    jitted and compiled first, then ``rounds`` rounds of each in turn (``calls`` calls,
+    timed together). Gives each one's best wall and CPU (this process's threads) ms per
+    cycle and the median over rounds of its ratio to the sonar's, both for wall and CPU
+    time: the ratios are the steadier on a shared machine."""
+    sonar_model = models.get(sonar_robot)
+    w = jax.tree.map(jnp.asarray, world.build(maps, sonar_model))
+    map_index = jnp.asarray(np.arange(n) % len(maps), jnp.int32)
+    keys = jax.random.split(jax.random.key(seed), n)
+    scn = world.scenario(w, map_index)
+    poses = jax.vmap(lambda s, k: world.sample_start(s, k, "free"))(scn, keys)
+    programs = {f"sonar {sonar_robot}": jax.jit(jax.vmap(
+        lambda g, p, k: sonar.measure(w.field, g, p, k, sonar_model)))}
+    for name in laser_robots:
+        robot = models.get(name)
+        programs[f"laser {name}"] = jax.jit(jax.vmap(
+            lambda g, p, k, robot=robot: laser.scan(w.field, g, p, k, robot)[0]))
+    for program in programs.values():
+        jax.block_until_ready(program(scn.grid, poses, keys))
+    wall = {name: [] for name in programs}
+    cpu = {name: [] for name in programs}
+    for _ in range(rounds):
+        for name, program in programs.items():
+            began, began_cpu = time.perf_counter(), time.process_time()
+            for _ in range(calls):
+                out = program(scn.grid, poses, keys)
+            jax.block_until_ready(out)
+            wall[name].append(1e3 * (time.perf_counter() - began) / calls)
+            cpu[name].append(1e3 * (time.process_time() - began_cpu) / calls)
+    first = next(iter(programs))
+    rows = []
+    for name in programs:
+        rows.append({"sensor": name, "robots": n, "wall_ms": min(wall[name]),
+                     "cpu_ms": min(cpu[name]),
+                     "ratio_wall": float(np.median(np.array(wall[name]) / wall[first])),
+                     "ratio_cpu": float(np.median(np.array(cpu[name]) / cpu[first]))})
+    return {"maps": [m.name for m in maps], "rows": rows}

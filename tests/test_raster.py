@@ -63,7 +63,7 @@ def test_sonar_reads_the_cell_boundary_short_from_one_side_exact_from_the_other(
     short, as MobileSim reads walls from their +y side."""
     grid = raster.rasterize(np.array([[0.0, 1.0, 4.0, 1.0], [4.0, 2.0, 0.0, 2.0]]),
                             np.zeros((0, 2)), (0.0, 1.0, 4.0, 2.0))
-    field = raster.distance_field(grid.occupied)
+    field = raster.node_levels(grid)
     info = raster.FieldGrid(jnp.int32(0), jnp.array(field.shape, jnp.int32),
                             jnp.array(grid.origin, jnp.int32))
     origins = jnp.array([[2.0, 1.5], [2.0, 1.5], [1.03, 1.5], [2.0, 1.5]], jnp.float32)

@@ -117,9 +117,7 @@ def test_the_sonar_reads_what_mobilesim_read_at_400_poses(name):
     result = probe.agreement(loaded, logs, robot)
     print(probe.describe(name, result, DATA / name))
     assert result["poses"] == 400 and result["echoes"] > 0.1 * result["rays"]
-    # All but a ray that grazes the corner of a diagonal wall's cells (PowerBot, 1 of
-    # 12800: MobileSim hits it, mjxbot passes it by 0.1 mm).
-    assert result["readings"] - round(result["within_1_mm"] * result["readings"]) <= 1
+    assert result["within_1_mm"] == 1.0
 
 
 @pytest.mark.parametrize("name", CHECKED)

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mjxbot.controllers import crand
 from mjxbot.robot import aria
@@ -85,6 +86,10 @@ class FsmParams(NamedTuple):
     front_sector: tuple[float, float] = (-20.0, 20.0)
 
 
+NO_SCAN = np.zeros(0, np.float32)
+NO_MOUNT = np.zeros(2, np.float32)
+
+
 class Observation(NamedTuple):
     """What a controller reads in one cycle (ARIA's view of the robot)."""
 
@@ -95,6 +100,13 @@ class Observation(NamedTuple):
     th_deg: jnp.ndarray
     time_ms: jnp.ndarray  # int32, the cycle's time stamp
     stalled: jnp.ndarray  # bool: ARIA's isLeftMotorStalled() || isRightMotorStalled()
+    # The laser's scan as ARIA's ArLaser holds it (getRawReadings()), for a controller
+    # that reads the laser (`Controller.sensor`); empty for the others:
+    laser_mm: jnp.ndarray = NO_SCAN  # (N,) each reading's range, whole mm (a miss: max)
+    laser_deg: jnp.ndarray = NO_SCAN  # (N,) its bearing, ARIA's label (deg, from the
+    #                                    laser's heading, first to last)
+    laser_xy_mm: jnp.ndarray = NO_MOUNT  # (2,) the laser on the robot, as ARIA's
+    #                                       parameter file puts it (getSensorPositionX/Y)
 
 
 class Command(NamedTuple):

@@ -18,9 +18,15 @@ walls, are MobileSim's:
   it leaves it).
 
 `Raster` holds the occupied cells of one map as a boolean array over the cells of its
-bounding box, padded by `PAD_M`; `distance_field` gives each cell's Chebyshev distance to
-the nearest occupied cell, which lets a ray skip free space (`mjxbot.sonar`); `FieldGrid`
-says where one map's distance field lies in a batch's flat array of them.
+bounding box, padded by `PAD_M`; `node_levels` gives each cell the size of the node of
+Stage's quadtree that holds it, which its ray tracer walks (`mjxbot.world.raytrace`);
+`distance_field` gives each cell's Chebyshev distance to the nearest occupied cell;
+`FieldGrid` says where one map's grid lies in a batch's flat array of them.
+
+Stage keeps the grid as a region quadtree: its root is the square grid centred on the
+origin, and a node is split into four wherever something is drawn below it, down to the
+20 mm cells. So free space is a few large nodes, aligned to their size, and every cell
+something is drawn in is a leaf.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ PRECISION = 1e5  # Stage compares coordinates rounded to 1e-5 m
 PAD_M = 1.5  # free cells around the map's obstacles (a robot may stray this far out)
 WORLD_BORDER_M = 10.0  # Stage's margin when it sizes the world to a map
 FIELD_CAP = 64  # Chebyshev distances beyond this many cells are stored as this
+OCCUPIED = 255  # `node_levels` of a cell a map's line or point occupies
 MAX_CELLS = 110_000_000  # cells per map, a byte each: about 210 m x 210 m
 
 
@@ -126,7 +133,7 @@ class Raster(NamedTuple):
 
     @property
     def nbytes(self) -> int:
-        return self.occupied.size  # stored as one byte per cell (the distance field)
+        return self.occupied.size  # stored as one byte per cell (`node_levels`)
 
 
 def rasterize(segments_m: np.ndarray, points_m: np.ndarray,
@@ -195,8 +202,36 @@ def distance_field(occupied: np.ndarray, cap: int = FIELD_CAP) -> np.ndarray:
     return field
 
 
+def node_levels(grid: Raster) -> np.ndarray:
+    """Per cell of the map's grid (nx, ny): the level of the quadtree node that holds it
+    (a node of level L is 2^L cells on a side, aligned to 2^L cells from Stage's origin;
+    Stage's whole grid, centred on the origin, is split once anything is drawn), or
+    `OCCUPIED`. A node is split where a map's occupied cell lies below it; uint8."""
+    occupied = np.asarray(grid.occupied, bool)
+    nx, ny = occupied.shape
+    root = round(math.log2(2.0 * grid.half / grid.res))
+    cells_x = grid.origin[0] + np.arange(nx)
+    cells_y = grid.origin[1] + np.arange(ny)
+    levels = np.zeros((nx, ny), np.uint8)
+    blocks, start = occupied, np.array(grid.origin)
+    for level in range(1, root):
+        # Blocks of this level from those of the one below: pad to whole pairs, then OR.
+        head = start % 2
+        size = np.array(blocks.shape) + head
+        padded = np.zeros(tuple(size + size % 2), bool)
+        padded[head[0]:head[0] + blocks.shape[0], head[1]:head[1] + blocks.shape[1]] = blocks
+        blocks = padded.reshape(padded.shape[0] // 2, 2, padded.shape[1] // 2, 2).any((1, 3))
+        start = start >> 1
+        free = ~blocks[(cells_x >> level) - start[0]][:, (cells_y >> level) - start[1]]
+        if not free.any():
+            break
+        levels += free
+    levels[occupied] = OCCUPIED
+    return levels
+
+
 class FieldGrid(NamedTuple):
-    """Where one map's distance field lies in the batch's flat field array."""
+    """Where one map's grid (its `node_levels`) lies in the batch's flat field array."""
 
     offset: np.ndarray  # int32: index of cell (0, 0)
     shape: np.ndarray  # (2,) int32: cells along x and y

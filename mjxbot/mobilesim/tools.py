@@ -251,3 +251,8 @@ def build_probe(tools: Toolchain, build_dir: Path) -> Path:
 def build_motion_probe(tools: Toolchain, build_dir: Path) -> Path:
     """The motion probe (``aria_cpp/mobilesim_motion_probe.cpp``) linked against ARIA."""
     return _build(tools, build_dir, "motion-probe", ("mobilesim_motion_probe.cpp",))
+
+
+def build_laser_probe(tools: Toolchain, build_dir: Path) -> Path:
+    """The laser probe (``aria_cpp/mobilesim_laser_probe.cpp``) linked against ARIA."""
+    return _build(tools, build_dir, "laser-probe", ("mobilesim_laser_probe.cpp",))

@@ -6,7 +6,8 @@ A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
 1. the move the last cycle proposed is made, unless MuJoCo found the robot touching a
    solid at the new pose while it translates: then, as in Stage, the robot stays where it
    was, its velocity is zeroed and ARIA sees a stall; MobileSim's odometry follows;
-2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm);
+2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm), and its
+   laser's scan for a controller that reads the laser;
 3. the controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
    ARIA's clock in ms);
 4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
@@ -32,7 +33,7 @@ from mjxbot import controllers, metrics, units, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.robot import aria, mjcf, models, motion
 from mjxbot.robot.model import RobotModel
-from mjxbot.world import sonar
+from mjxbot.world import laser, sonar
 
 # --- How ARIA and MobileSim share time (measured with `mjxbot mobilesim`) ----------------
 # ARIA's clock: a cycle lasts 100.36 ms on average (MobileSim's packets come every 100 ms
@@ -71,6 +72,7 @@ class SimConfig(NamedTuple):
     controller: str = "seed"  # a name for `mjxbot.controllers.get`
     robot: RobotModel = models.builtin(models.DEFAULT)
     sonar_noise_mm: float | None = None  # None: each transducer's own (MobileSim's)
+    laser_noise: bool = True  # the laser's range and bearing noise (MobileSim's default)
     start_mode: str = "free"
     timing: MobileSimTiming = MobileSimTiming()
 
@@ -151,14 +153,18 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
 
 
 def observe(odom, sip_units, sonar_mm, cycle, stalled, timing: MobileSimTiming,
-            robot: RobotModel) -> tuple[controllers.Observation, jnp.ndarray]:
+            robot: RobotModel, laser_mm=None) -> tuple[controllers.Observation, jnp.ndarray]:
     """The controller's view: ARIA's odometry (mm, deg), its sonar table and readings,
-    ARIA's clock (ms) and its stall flags (the last move was refused); and MobileSim's
-    packets' position units after this cycle."""
+    the laser's scan ``laser_mm`` (None: not read) with ARIA's bearings and mount, ARIA's
+    clock (ms) and its stall flags (the last move was refused); and MobileSim's packets'
+    position units after this cycle."""
     (x_mm, y_mm, th_deg), sip_units = aria.odometry(odom, sip_units, robot.odometry)
     obs = controllers.Observation(
         sonar_mm=sonar_mm, sonar=robot.sonar, x_mm=x_mm, y_mm=y_mm, th_deg=th_deg,
         time_ms=jnp.round(cycle * timing.cycle_ms).astype(jnp.int32), stalled=stalled)
+    if laser_mm is not None:
+        obs = obs._replace(laser_mm=laser_mm, laser_deg=jnp.asarray(laser.bearings_deg(robot)),
+                           laser_xy_mm=jnp.asarray(laser.aria_mount_mm(robot.laser)))
     return obs, sip_units
 
 
@@ -203,9 +209,13 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     odom = _odometry(carry.odom, vel, k_odom, cfg.timing.odometry_error, robot)
 
     sonar_mm = sonar.measure(w.field, scn.grid, pose, k_noise, robot, cfg.sonar_noise_mm)
-    obs, sip_units = observe(odom, carry.sip_units, sonar_mm, carry.cycle, blocked,
-                             cfg.timing, robot)
     ctl = controllers.get(cfg.controller)
+    laser_mm = None
+    if ctl.sensor == "laser":  # the scan only for a controller that reads it
+        laser_mm = laser.scan(w.field, scn.grid, pose, jax.random.fold_in(k_noise, 1), robot,
+                              cfg.laser_noise)[0]
+    obs, sip_units = observe(odom, carry.sip_units, sonar_mm, carry.cycle, blocked,
+                             cfg.timing, robot, laser_mm)
     fsm, command, readings = ctl.step(gains, carry.fsm, obs)
     sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
 

@@ -1,12 +1,14 @@
 """The world of a batch: maps as the arrays a jitted rollout reads, and what a robot
 senses and touches in them.
 
-- `geometry`: per map (NumPy, built once): Stage's grid as a distance field, the solids
+- `geometry`: per map (NumPy, built once): Stage's grid as its quadtree, the solids
   and surfaces, the coarse index over them, the free space; `load_maps` checks maps;
 - `batch`: the maps of a batch laid end to end (`World`) and each robot's view of its map
   (`Scenario`);
 - `planar`: plane geometry of the footprint, boxes and segments (JAX);
-- `sonar`: MobileSim's sonar rays through Stage's grid (JAX);
+- `raytrace`: Stage's ray tracer through that grid (JAX);
+- `sonar`: MobileSim's sonar rays (JAX);
+- `laser`: MobileSim's laser as ARIA gives it (JAX);
 - `queries`: what lies around a robot: nearby solids, clearance, true distances (JAX).
 """
 

@@ -3,8 +3,8 @@ rollout takes as input.
 
 `build` lays the maps of a batch end to end (`World`), so maps of very different sizes
 batch together without padding each to the largest; a robot's `Scenario` says where its
-map's part of each array lies (its distance field's: a `raster.FieldGrid`, which the
-sonar casts through); `one_map` is the world of a single map; `sample_start` draws a
+map's part of each array lies (its grid's: a `raster.FieldGrid`, which the sonar and
+the laser cast through); `one_map` is the world of a single map; `sample_start` draws a
 start pose from a map's free space.
 """
 
@@ -28,7 +28,7 @@ START_MODES = ("free", "map")
 class Scenario(NamedTuple):
     """One map's small per-map arrays (stacked with a leading map axis in `World`)."""
 
-    grid: raster.FieldGrid  # where its distance field lies in `World.field`
+    grid: raster.FieldGrid  # where its grid lies in `World.field`
     index_origin: jnp.ndarray  # (2,) m
     index_shape: jnp.ndarray  # (2,) int32
     index_offset: jnp.ndarray  # int32: its first row in the index tables
@@ -46,7 +46,7 @@ class World(NamedTuple):
     """The maps of a batch, their big arrays laid end to end."""
 
     scenarios: Scenario  # leading axis: maps
-    field: jnp.ndarray  # (cells,) uint8, all maps' distance fields
+    field: jnp.ndarray  # (cells,) uint8, all maps' node levels (`raster.node_levels`)
     solids: Solids  # all maps' solids
     surfaces: Surfaces
     solid_index: jnp.ndarray  # (rows, Ks) int32, global solid indices, -1 none

@@ -1,7 +1,7 @@
 """What the simulation derives from one map (NumPy, built once per map).
 
-- Stage's 20 mm grid of the map (`mjxbot.maps.raster`) as a distance field, which the
-  sonar casts its rays through;
+- Stage's 20 mm grid of the map (`mjxbot.maps.raster`) as its quadtree's node levels,
+  which the sonar and the laser cast their rays through;
 - *solids*: the occupied cells merged into axis-aligned boxes (each line's cells in runs
   along its main direction, then the remaining point cells in runs along x). They are
   what the robot can bump into: its clearance is measured to them and the nearest ones
@@ -76,7 +76,7 @@ class MapGeometry(NamedTuple):
     """Everything the simulation derives from one map (NumPy)."""
 
     grid: raster.Raster
-    field: np.ndarray  # (nx, ny) uint8 distance field
+    field: np.ndarray  # (nx, ny) uint8 node levels (`raster.node_levels`)
     solids: Solids
     surfaces: Surfaces
     index: Index
@@ -236,7 +236,8 @@ def _index(origin: np.ndarray, shape: tuple[int, int], lo: np.ndarray, hi: np.nd
 def _free_space(m: Map, field: np.ndarray, grid: raster.Raster, turning_radius_m: float
                 ) -> tuple[np.ndarray, float]:
     """Centres (P, 2) of the cells from which the robot can turn in place, reachable from
-    the map's starts (mm), on a grid of at most MAX_FREE_CELLS cells."""
+    the map's starts (mm), on a grid of at most MAX_FREE_CELLS cells; ``field`` is the
+    grid's `raster.distance_field`."""
     x0, y0, x1, y1 = (units.mm_to_m(v) for v in m.bounds_mm)
     cell = max(FREE_CELL_M, float(np.sqrt((x1 - x0) * (y1 - y0) / MAX_FREE_CELLS)))
     xs, ys = np.arange(x0 + cell / 2, x1, cell), np.arange(y0 + cell / 2, y1, cell)
@@ -271,7 +272,8 @@ def _geometry(m: Map, robot: RobotModel) -> MapGeometry:
     segments = units.mm_to_m(m.walls_mm)
     bounds = tuple(units.mm_to_m(v) for v in m.bounds_mm)
     grid = raster.rasterize_map(m)
-    field = raster.distance_field(grid.occupied)
+    field = raster.node_levels(grid)
+    distance = raster.distance_field(grid.occupied)  # for the free space only
     solids, surfaces = solids_and_surfaces(grid, segments)
     origin = np.array(bounds[:2]) - raster.PAD_M
     shape = tuple(int(v) for v in np.ceil((np.array(bounds[2:]) + raster.PAD_M - origin)
@@ -283,7 +285,7 @@ def _geometry(m: Map, robot: RobotModel) -> MapGeometry:
         np.maximum(surfaces.a, surfaces.b), SURFACE_REACH_M)
     index = Index(origin.astype(np.float32), shape, solid_table, surface_table)
     _check_starts(m, solids, robot)
-    free, cell = _free_space(m, field, grid, robot.turning_radius_m())
+    free, cell = _free_space(m, distance, grid, robot.turning_radius_m())
     return MapGeometry(grid, field, solids, surfaces, index, free, cell,
                        over_solids + over_surfaces)
 
