@@ -4,12 +4,15 @@ laser with (``tests/data/mobilesim/lasers/``).
 For each model (MobileSim's ``-r`` name; one of each laser type by default): the laser
 probe (``aria_cpp/mobilesim_laser_probe.cpp``: every reading ARIA holds) at 25 poses of
 each of map1-3 and the held-out office floor, at least 0.4 m from any wall (the same
-poses for every model), once with MobileSim's default laser noise and once with it off
-(the model's ``-nonoise`` copy in ``$HOME/.MobileSim/include``:
-`mjxbot.mobilesim.laser_probe.quiet_models`), gzipped. Needs ARIA, MobileSim, Xvfb and
-g++ (docs/MOBILESIM.md); the runs take real time, four at once (about 4 minutes).
+poses for every model), once with MobileSim's default laser noise and once with it off:
+``--nonoise-build`` names a MobileSim built without Stage's ``ENABLE_LASER_NOISE`` (the
+committed readings' way), else the model's ``-nonoise`` copy in
+``$HOME/.MobileSim/include`` runs (`mjxbot.mobilesim.laser_probe.quiet_models`);
+gzipped. Needs ARIA, MobileSim, Xvfb and g++ (docs/MOBILESIM.md); the runs take real
+time, four at once (about 4 minutes).
 
 usage: python scripts/record_laser_readings.py [MODEL ...] [--out DIR]
+           [--nonoise-build MOBILESIM] [--noise on|off|both]
 """
 
 from __future__ import annotations
@@ -70,7 +73,15 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="*", default=list(MODELS))
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--nonoise-build", type=Path, default=None,
+                        help="a MobileSim built without ENABLE_LASER_NOISE, for the "
+                             "noise-free scans")
+    parser.add_argument("--noise", choices=("on", "off", "both"), default="both",
+                        help="which recordings to make (default both)")
     args = parser.parse_args(argv)
+    if args.nonoise_build is not None and not args.nonoise_build.is_file():
+        raise InputError("no such MobileSim", args.nonoise_build)
+    settings = {"on": (True,), "off": (False,), "both": (True, False)}[args.noise]
     toolchain = tools.find()
     chosen = {name: (load_map(name), poses(load_map(name), seed))
               for name, seed in SEEDS.items()}
@@ -79,9 +90,10 @@ def main(argv: list[str]) -> int:
         for name in args.models:
             robot = models.get(name)
             (args.out / name).mkdir(parents=True, exist_ok=True)
-            for noise in (True, False):
+            for noise in settings:
                 logs = laser_probe.run(toolchain, chosen, robot, work / name, noise,
-                                       build_dir=work / "build")
+                                       build_dir=work / "build",
+                                       quiet_build=args.nonoise_build)
                 for key, log in logs.items():
                     tag = "" if noise else laser_probe.QUIET_SUFFIX
                     out = args.out / name / f"{key}{tag}-laser.log.gz"

@@ -3,9 +3,9 @@
 The readings in ``tests/data/mobilesim/lasers/<model>/`` are MobileSim 0.9.8's laser as
 ARIA holds it (``scripts/record_laser_readings.py`` made them; its module says how), for
 a model of each laser type, at 25 poses of each of map1-3 and the held-out office floor:
-``<map>-nonoise-laser.log.gz`` with the laser's noise off (the model's copy with noise 0
-in MobileSim's user model folder), ``<map>-laser.log.gz`` with MobileSim's default noise,
-at the same poses.
+``<map>-nonoise-laser.log.gz`` with the laser's noise off (MobileSim 0.9.8 built without
+Stage's ``ENABLE_LASER_NOISE``, the model as it is), ``<map>-laser.log.gz`` with
+MobileSim's default noise (the release build), at the same poses.
 """
 
 from __future__ import annotations

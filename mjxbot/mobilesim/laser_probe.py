@@ -10,14 +10,16 @@ reading, degrees), ``# columns: ...``, then one line per pose of whole numbers: 
 y mm, heading deg, 1 where the scan equals the one before it (else 0), and the N ranges
 (mm from the laser's centre, ARIA's ``getRange()``).
 
-MobileSim's laser noise is switched off without rebuilding it (`quiet_models`): a copy
-of each model, named ``<model>-nonoise``, whose laser has ``noise 0`` and
-``reading_angle_error 0``, in a model file MobileSim reads from
-``$HOME/.MobileSim/include``; the rest of the model is the original's.
+MobileSim's laser noise is a compile-time switch of its Stage (``ENABLE_LASER_NOISE``):
+noise-free scans come from a MobileSim built without it, running the model as it is
+(``quiet_build``), or, without such a build, from a copy of each model named
+``<model>-nonoise`` whose laser has ``noise 0`` and ``reading_angle_error 0``
+(`quiet_models`), in a model file MobileSim reads from ``$HOME/.MobileSim/include``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import gzip
 import re
@@ -58,7 +60,7 @@ class LaserLog(NamedTuple):
     @property
     def noise(self) -> bool:
         """Whether MobileSim's laser noise was on (the ``noise`` note; on by default)."""
-        return self.notes.get("noise", "on") != "off"
+        return not self.notes.get("noise", "on").startswith("off")
 
 
 def _lines(path: Path) -> list[str]:
@@ -203,15 +205,21 @@ def quiet_models(model_file: Path, names: list[str]) -> str:
 
 def run(toolchain: tools.Toolchain, poses: dict[str, tuple[maps.Map, np.ndarray]],
         robot: RobotModel, logs: Path, noise: bool = True,
-        build_dir: Path | None = None) -> dict[str, Path]:
+        build_dir: Path | None = None, quiet_build: Path | None = None) -> dict[str, Path]:
     """MobileSim's laser at the poses (whole mm and degrees) of each map, one MobileSim
-    run per map, all at once: ``noise`` False runs the model's ``-nonoise`` copy
+    run per map, all at once: ``noise`` False runs ``quiet_build`` (a MobileSim built
+    without Stage's laser noise) where given, else the model's ``-nonoise`` copy
     (`quiet_models`). Returns each map's log (by the map's key in ``poses``)."""
     logs.mkdir(parents=True, exist_ok=True)
     exe = tools.build_laser_probe(toolchain, build_dir or logs / "build")
     tag = "" if noise else QUIET_SUFFIX
     robot_name, robot_file = robot.name, runner.model_file(robot)
-    if not noise:
+    how = "on" if noise else "off"
+    if not noise and quiet_build is not None:
+        toolchain = dataclasses.replace(toolchain, mobilesim=Path(quiet_build))
+        how = f"off (MobileSim built without ENABLE_LASER_NOISE: {Path(quiet_build).name})"
+    elif not noise:
+        how = "off (the model's copy with noise 0)"
         if robot_file is not None:
             raise InputError("the laser's noise can be switched off for MobileSim's own "
                              "models only", robot_file)
@@ -230,7 +238,7 @@ def run(toolchain: tools.Toolchain, poses: dict[str, tuple[maps.Map, np.ndarray]
             name=f"{robot.name}/{key}{tag}", map_file=map_file, log=log, cycles=len(table),
             command=(str(exe), "-mjxbotPoses", str(pose_file.resolve()), "-mjxbotLog",
                      str(log.resolve()), "-mjxbotRobot", robot.name, "-mjxbotHeader",
-                     f"noise: {'on' if noise else 'off'}"),
+                     f"noise: {how}"),
             robot=robot_name, robot_file=robot_file))
     for status in runner.run_all(toolchain, specs):
         if status.error is not None:
