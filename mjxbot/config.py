@@ -12,7 +12,7 @@ CONTROL_PERIOD_MS = 100
 CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)
 # The built-in controllers (`mjxbot.controllers`), named here so the command line can list
 # them without importing JAX.
-CONTROLLER_NAMES = ("seed", "fixed", "robust")
+CONTROLLER_NAMES = ("seed", "fixed", "robust", "laser")
 # A robot's time in one run of the report's experiments, every command's default episode.
 REPORT_SECONDS = 600.0
 # The maps a command runs on when none are given: the three built-in maps of the report.

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjxbot import maps, units, world
+from mjxbot import controllers, maps, sim, units, world
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import laser_probe
 from mjxbot.robot import models
@@ -243,3 +243,41 @@ def test_a_malformed_laser_log_names_its_line(tmp_path):
     path.write_text("# mjxbot-mobilesim-probe 2\n")
     with pytest.raises(InputError, match=f"{path}:1: not a laser probe log"):
         laser_probe.load(path)
+
+
+PROBE_CONTROLLER = '''
+import jax.numpy as jnp
+from mjxbot.controllers import LASER, Readings
+
+class LaserEcho(type(LASER)):
+    """The laser controller, its sector readings replaced by what it was given."""
+    name = "laser-echo"
+
+    def step(self, params, state, obs):
+        new, command, _ = super().step(params, state, obs)
+        return new, command, Readings(obs.laser_mm[0], obs.laser_mm[90], obs.laser_deg[0])
+
+CONTROLLER = LaserEcho()
+'''
+
+
+def test_a_laser_controller_sees_the_scan_at_its_pose(tmp_path):
+    """A cycle of a controller that reads the laser gets the scan of the pose it senses
+    from (noise off: `laser.scan`'s readings there) and ARIA's bearings, in whole mm."""
+    path = tmp_path / "echo.py"
+    path.write_text(PROBE_CONTROLLER)
+    robot = models.builtin("p3dx-sh-lms200")
+    cfg = sim.SimConfig(controller=str(path), robot=robot, laser_noise=False)
+    w, scn = world.one_map(maps.load_map("map2"), robot)
+    ctl = controllers.get(str(path))
+    gains = {k: jnp.float32(v) for k, v in ctl.defaults().items()}
+    carry, touched = sim.init(cfg, w, scn, jax.random.key(4))
+    step = jax.jit(lambda c, t: sim.cycle(cfg, w, scn, gains, c, t))
+    for _ in range(3):
+        carry, _, info = step(carry, touched)
+        touched = jnp.bool_(False)
+    expected = np.asarray(laser.scan(w.field, scn.grid, info.pose, jax.random.key(0), robot,
+                                     noise=False)[0])
+    assert float(info.readings.left) == expected[0] and float(info.readings.right) == expected[90]
+    assert float(info.readings.front) == -90.0
+    assert np.all(expected == np.floor(expected)) and expected.min() > 0

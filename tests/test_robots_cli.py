@@ -51,6 +51,12 @@ def test_a_sonar_controller_on_a_robot_without_sonar_is_one_line():
     assert_one_line_error(result, "seed controller reads sonar", "seekurjr")
 
 
+def test_a_laser_controller_on_a_robot_without_a_laser_is_one_line():
+    result = mjxbot("eval", "--robot", "amigo", "--controller", "laser", "--maps", "map1",
+                    "--robots", "1", *ONE_CYCLE)
+    assert_one_line_error(result, "laser controller reads laser", "amigo")
+
+
 def test_gains_for_another_robot_are_refused_unless_the_robot_is_named(tmp_path):
     made = gains_file(tmp_path, "p3dx")
     refused = mjxbot("replay", "--map", "map1", "--gains", str(made), *ONE_CYCLE)

@@ -1,8 +1,10 @@
 // The report's controller (wanderAndAvoid.cpp and .h, compiled unchanged), or with
-// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), or with -DMJXBOT_FIXED
-// the fixed one (fixedFollow.cpp and .h), connected to a robot or
-// MobileSim, with the standard ARIA main() the report leaves out and a task that logs
-// every cycle for `mjxbot mobilesim`.
+// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), with -DMJXBOT_FIXED
+// the fixed one (fixedFollow.cpp and .h), or with -DMJXBOT_LASER the laser one
+// (laserFollow.cpp and .h, which reads the robot's first laser, connected as ARIA's
+// ArLaserConnector connects it), connected to a robot or MobileSim, with the standard
+// ARIA main() the report leaves out and a task that logs every cycle for `mjxbot
+// mobilesim`.
 //
 // usage: mobilesim_controller -mjxbotLog FILE -mjxbotCycles N [-mjxbotSrand S]
 //            [-mjxbotParam NAME VALUE]... [-mjxbotHeader TEXT]... [ARIA options]
@@ -27,7 +29,10 @@
 #include <Aria.h>
 
 #include "mjxbot_sim.h"
-#if defined(MJXBOT_ROBUST)
+#if defined(MJXBOT_LASER)
+#include "laserFollow.h"
+typedef LaserFSM Controller;
+#elif defined(MJXBOT_ROBUST)
 #include "robustFollow.h"
 typedef RobustFSM Controller;
 #elif defined(MJXBOT_FIXED)
@@ -45,7 +50,7 @@ extern double pGain, iGain, dGain, iMin, iMax;
 
 namespace {
 
-#if defined(MJXBOT_ROBUST) || defined(MJXBOT_FIXED)
+#if defined(MJXBOT_ROBUST) || defined(MJXBOT_FIXED) || defined(MJXBOT_LASER)
 bool setParameter(Controller *fsm, const char *name, double value) {
     return fsm->setParameter(name, value);
 }
@@ -198,6 +203,9 @@ int main(int argc, char **argv) {
     ArSonarDevice sonar;
     robot.addRangeDevice(&sonar);
     ArRobotConnector connector(&parser, &robot);
+#ifdef MJXBOT_LASER
+    ArLaserConnector laserConnector(&parser, &robot, &connector);
+#endif
     if (!connector.connectRobot()) {
         fprintf(stderr, "mobilesim_controller: could not connect to the robot\n");
         Aria::exit(3);
@@ -205,12 +213,21 @@ int main(int argc, char **argv) {
     if (!Aria::parseArgs() || !parser.checkHelpAndWarnUnparsed()) {
         Aria::exit(2);
     }
+#ifdef MJXBOT_LASER
+    // ArSimulatedLaser waits for MobileSim's first scan, which only a running robot reads.
+    robot.runAsync(true);
+    if (!laserConnector.connectLasers() || robot.findLaser(1) == NULL) {
+        fprintf(stderr, "mobilesim_controller: could not connect the robot's laser\n");
+        Aria::exit(5);
+    }
+#endif
 
     if (haveSrand) {
         srand(srandSeed);
     }
     Controller fsm;  // its constructor: its parameters and the first wander distance
-#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST) && !defined(MJXBOT_FIXED)
+#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST) && !defined(MJXBOT_FIXED) && \
+    !defined(MJXBOT_LASER)
     mjxbotApplyTunedGains();
 #endif
     for (size_t k = 0; k < params.size(); k++) {
@@ -228,7 +245,11 @@ int main(int argc, char **argv) {
     robot.addUserTask("mjxbotCycleLog", 20, log.task());
     robot.enableMotors();
     robot.unlock();
+#ifdef MJXBOT_LASER
+    robot.waitForRunExit();  // after the last cycle, or when the connection is lost
+#else
     robot.run(true);  // returns after the last cycle, or when the connection is lost
+#endif
     log.end();
     fclose(out);
     Aria::exit(log.count() >= cycles ? 0 : 4);

@@ -85,6 +85,14 @@ bool RobustFSM::wallSlope(int side, double *slope) const {
 }
 
 RobustFSM::RobustFSM() : SeedFsm("RobustFSM") {
+    setDefaults();
+}
+
+RobustFSM::RobustFSM(const char *name) : SeedFsm(name) {
+    setDefaults();
+}
+
+void RobustFSM::setDefaults() {
     pGain = 0.2;
     iGain = 0.0;
     dGain = 2.0;

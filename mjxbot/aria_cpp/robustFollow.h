@@ -10,6 +10,7 @@
 class RobustFSM : public SeedFsm {
 public:
     RobustFSM();
+    explicit RobustFSM(const char *name);
     virtual bool setParameter(const char *name, double value);
     virtual void printParameters(FILE *out) const;
 
@@ -47,15 +48,17 @@ protected:
     virtual bool mayFollow(int side) const;
     virtual double followFrontLimit() const;
     virtual void otherState();
-
-private:
+    // The sine of the wall's angle to the heading on `side`; false where unknown.
+    virtual bool wallSlope(int side, double *slope) const;
     void findSonars();
-    bool wallSlope(int side, double *slope) const;
 
     // Per side: the sonars facing it and ahead to it (-1: none), once connected.
     bool sonarsFound;
     int sideSonar[2];
     int obliqueSonar[2];
+
+private:
+    void setDefaults();
 };
 
 #endif  // MJXBOT_ROBUST_FOLLOW_H

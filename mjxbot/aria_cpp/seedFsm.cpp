@@ -1,5 +1,5 @@
 // The report's FSM as mjxbot's controllers share it (see seedFsm.h). Compiled against ARIA
-// (or the test stand-in) with fixedFollow.cpp or robustFollow.cpp.
+// (or the test stand-in) with fixedFollow.cpp or robustFollow.cpp (and laserFollow.cpp).
 #include <cmath>
 #include <cstdlib>
 
@@ -91,10 +91,14 @@ void SeedFsm::follow(int side) {
     }
 }
 
-ArActionDesired *SeedFsm::fire(ArActionDesired) {
+void SeedFsm::readSectors() {
     leftSonar = myRobot->getClosestSonarRange(-20, 100);
     rightSonar = myRobot->getClosestSonarRange(-100, 20);
     frontSonar = myRobot->getClosestSonarRange(-20, 20);
+}
+
+ArActionDesired *SeedFsm::fire(ArActionDesired) {
+    readSectors();
     double dx = myRobot->getX() - startWanderX, dy = myRobot->getY() - startWanderY;
     double distance = sqrt(dx * dx + dy * dy);
     beforeStates();

@@ -3,8 +3,8 @@
 // TURN_RANDOMLY branches with their rand() calls, and the shape of its FOLLOW branch. A
 // controller derived from it says how it turns toward the wall (followTurn) and may add a
 // state of its own (RECOVER), a check before the states (beforeStates), a condition on
-// following a wall found beside it (mayFollow) and where a following robot stops for a
-// wall ahead (followFrontLimit). The JAX side is mjxbot/controllers/seed.py's shared
+// following a wall found beside it (mayFollow), where a following robot stops for a
+// wall ahead (followFrontLimit) and what it reads (readSectors). The JAX side is mjxbot/controllers/seed.py's shared
 // functions. Units are ARIA's: mm, degrees, ms.
 #ifndef MJXBOT_SEED_FSM_H
 #define MJXBOT_SEED_FSM_H
@@ -57,6 +57,9 @@ protected:
     virtual double followTurn(int side, double reading) = 0;
     // Its memory of the wall on `side`, forgotten when that wall's FOLLOW episode ends.
     virtual void forgetWall(int side) = 0;
+    // The cycle's left, right and front readings (the report: the closest sonar of its
+    // three sectors).
+    virtual void readSectors();
     // Before the cycle's state runs (after the sectors are read).
     virtual void beforeStates() {}
     // Whether WANDER may start following the wall found on `side` (the report: always).

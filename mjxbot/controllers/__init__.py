@@ -1,11 +1,11 @@
 """Controllers: the built-in ones by name, and a user's own from a Python file.
 
-``get("seed")``, ``get("fixed")``, ``get("robust")``, or ``get("path/to/file.py")``: a
-file that defines ``CONTROLLER``, an instance of `Controller` (see docs/CONTROLLERS.md).
-A controller is named in settings by that string, so configurations stay hashable and a
-run's checkpoint and gains file can name it. A file is loaded once and again only when it
-changes (as Python keeps its imported modules), so every lookup of a name during one
-run gives the same controller.
+``get("seed")``, ``get("fixed")``, ``get("robust")``, ``get("laser")``, or
+``get("path/to/file.py")``: a file that defines ``CONTROLLER``, an instance of
+`Controller` (see docs/CONTROLLERS.md). A controller is named in settings by that
+string, so configurations stay hashable and a run's checkpoint and gains file can name
+it. A file is loaded once and again only when it changes (as Python keeps its imported
+modules), so every lookup of a name during one run gives the same controller.
 """
 
 from __future__ import annotations
@@ -30,11 +30,12 @@ from mjxbot.controllers.base import (
     Params,
     Readings,
 )
+from mjxbot.controllers.laser import LASER
 from mjxbot.controllers.robust import ROBUST
 from mjxbot.controllers.seed import FIXED, SEED, SEED_GAINS
 from mjxbot.errors import InputError
 
-BUILTIN: dict[str, Controller] = {c.name: c for c in (SEED, FIXED, ROBUST)}
+BUILTIN: dict[str, Controller] = {c.name: c for c in (SEED, FIXED, ROBUST, LASER)}
 assert tuple(BUILTIN) == CONTROLLER_NAMES
 # Controllers loaded from files: the file's resolved path -> (its size and time, the
 # controller), reloaded once the file changes.
@@ -45,6 +46,7 @@ __all__ = [
     "FIXED",
     "FOLLOW_WALL_LEFT",
     "FOLLOW_WALL_RIGHT",
+    "LASER",
     "OBSTACLE_INFRONT",
     "RECOVER",
     "ROBUST",

@@ -67,6 +67,7 @@ from mjxbot.controllers.base import (
     Observation,
     Parameter,
     Params,
+    Readings,
     draws,
     read_sectors,
     where_tree,
@@ -161,8 +162,20 @@ def beside(obs: Observation, entry_mm, side: int):
     return jnp.bool_(True) if k is None else obs.sonar_mm[k] <= entry_mm
 
 
-def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side: int):
+class Sensed(NamedTuple):
+    """What a cycle's sensing gives the FSM: the sector readings, and per side ([left,
+    right]) the wall's slope (`wall_slope`), whether it is known, and whether a wall found
+    there may be followed (`beside`)."""
+
+    readings: Readings
+    slope: jnp.ndarray  # (2,)
+    slope_valid: jnp.ndarray  # (2,) bool
+    beside: jnp.ndarray  # (2,) bool
+
+
+def _follow(params: Params, fsm, state: RobustState, obs, draws, sensed: Sensed, side: int):
     """FOLLOW_WALL_LEFT (side 0) or FOLLOW_WALL_RIGHT (side 1)."""
+    readings = sensed.readings
     dtype = state.delta_heading_deg.dtype
     reading = readings.left if side == 0 else readings.right
     setpoint = fsm.follow_wall_distance_mm
@@ -171,7 +184,7 @@ def _follow(params: Params, fsm, state: RobustState, obs, draws, readings, side:
     old = pid.filtered[side]
     filtered = jnp.where(primed, old + params["smoothing"] * (reading - old), reading)
     rate = jnp.where(primed, filtered - old, 0.0)
-    slope, valid = wall_slope(obs, side)
+    slope, valid = sensed.slope[side], sensed.slope_valid[side]
     # The wall's angle gives the rate the reading changes at, at full speed, with no lag.
     along = fsm.full_speed_mm_s * CONTROL_PERIOD_S * slope
     rate = jnp.where(valid, params["angle_weight"] * along
@@ -212,6 +225,7 @@ class RobustController(Controller):
     parameters = PARAMETERS
     cpp_sources = ("seedFsm.cpp", "robustFollow.cpp")
     cpp_define = "MJXBOT_ROBUST"
+    cpp_class = "RobustFSM"
 
     def init(self, srand, dtype=jnp.float32) -> RobustState:
         s = seed.init_fsm(srand, self.fsm, dtype)
@@ -225,10 +239,19 @@ class RobustController(Controller):
             recover_started_ms=jnp.int32(0), recover_left=jnp.bool_(False),
             recover_spin=jnp.bool_(False), rand=s.rand)
 
+    def sense(self, params: Params, obs: Observation) -> Sensed:
+        """The sonar's sectors, the walls' slopes from the side and oblique sonars, and
+        whether the side sonars see a wall within ``entry_mm``."""
+        slopes = [wall_slope(obs, side) for side in (0, 1)]
+        return Sensed(read_sectors(obs, self.fsm),
+                      jnp.stack([s for s, _ in slopes]), jnp.stack([v for _, v in slopes]),
+                      jnp.stack([beside(obs, params["entry_mm"], side) for side in (0, 1)]))
+
     def transition(self, params: Params, state: RobustState, obs: Observation, draws):
         """One call of the C++ twin's ``fire`` given the cycle's raw draws."""
         fsm = self.fsm
-        readings = read_sectors(obs, fsm)
+        sensed = self.sense(params, obs)
+        readings = sensed.readings
         stall_count = jnp.where(obs.stalled, state.stall_count + 1, 0).astype(jnp.int32)
         enter = (state.mode != RECOVER) & (stall_count >= params["stall_cycles"])
         state = state._replace(
@@ -239,11 +262,11 @@ class RobustController(Controller):
                                    state.recover_left),
             recover_spin=state.recover_spin & ~enter)
         branches = [None] * 6
-        may_follow = tuple(beside(obs, params["entry_mm"], side) for side in (0, 1))
+        may_follow = (sensed.beside[0], sensed.beside[1])
         branches[WANDER] = seed.wander(fsm, state, obs, readings,
                                        seed.wander_distance_squared(state, obs), may_follow)
-        branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, readings, 0)
-        branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, readings, 1)
+        branches[FOLLOW_WALL_LEFT] = _follow(params, fsm, state, obs, draws, sensed, 0)
+        branches[FOLLOW_WALL_RIGHT] = _follow(params, fsm, state, obs, draws, sensed, 1)
         branches[OBSTACLE_INFRONT] = seed.obstacle_in_front(fsm, state, obs, readings)
         branches[TURN_RANDOMLY] = seed.turn_randomly(fsm, state, obs, draws)
         branches[RECOVER] = _recover(params, state, obs)
@@ -262,23 +285,25 @@ class RobustController(Controller):
         return new._replace(rand=crand.advance(state.rand, consumed)), command, readings
 
     def header(self, values, notes):
+        source, fsm_class = self.cpp_sources[-1], self.cpp_class
+        guard = f"MJXBOT_{self.name.upper()}_PARAMS_H"
         lines = [
             f"// Parameters tuned by mjxbot for the {self.name} wall-follower",
-            "// (mjxbot/aria_cpp/robustFollow.cpp). Generated from "
+            f"// (mjxbot/aria_cpp/{source}). Generated from "
             f"{notes['source']}; do not edit by hand.",
             f"//   robot: {notes['robot']} (MobileSim's -r {notes['robot']})",
             f"//   tuned with: {notes['command']}",
             f"//   created: {notes['created']}",
-            "// Compile robustFollow.cpp with -DMJXBOT_GAINS_HEADER='\"this file\"': the",
-            "// constructor of RobustFSM then starts from these values.",
-            "#ifndef MJXBOT_ROBUST_PARAMS_H",
-            "#define MJXBOT_ROBUST_PARAMS_H",
+            f"// Compile {source} with -DMJXBOT_GAINS_HEADER='\"this file\"': the",
+            f"// constructor of {fsm_class} then starts from these values.",
+            f"#ifndef {guard}",
+            f"#define {guard}",
             "",
         ]
         for p in self.parameters:
             lines.append(f"#define MJXBOT_{p.name.upper()} {float(values[p.name]) + 0.0!r}"
                          f"  // {p.unit}")
-        lines += ["", "#endif  // MJXBOT_ROBUST_PARAMS_H", ""]
+        lines += ["", f"#endif  // {guard}", ""]
         return "\n".join(lines)
 
 

@@ -39,7 +39,7 @@ SIMULATORS = ("mobilesim", "amrisim")
 _SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
               "amrisim": ("AMRISim", "AMRISIM", OFFICIAL_AMRISIM)}
 CONTROLLER_MAIN = "mobilesim_controller.cpp"
-HEADERS = ("wanderAndAvoid.h", "seedFsm.h", "robustFollow.h", "fixedFollow.h",
+HEADERS = ("wanderAndAvoid.h", "seedFsm.h", "robustFollow.h", "fixedFollow.h", "laserFollow.h",
            "mjxbot_sim.h", "linux_prelude.h")
 HIDE = "MJXBOT_HIDE_TOOLS"
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "

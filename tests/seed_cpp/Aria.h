@@ -1,6 +1,7 @@
-// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp) and
-// the robust one (robustFollow.cpp) use, for the cycle-by-cycle comparisons in
-// tests/test_seed_faithful.py and tests/test_robust_faithful.py. Written for these
+// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp),
+// the robust one (robustFollow.cpp) and the laser one (laserFollow.cpp) use, for the
+// cycle-by-cycle comparisons in tests/test_seed_faithful.py, test_robust_faithful.py and
+// test_laser_faithful.py. Written for these
 // tests from the documented semantics (the reference notes aria-mobilesim.md, §1); it is
 // not ARIA. Units are ARIA's: mm, degrees, ms.
 #ifndef MJXBOT_TESTS_ARIA_STUB_H
@@ -8,6 +9,8 @@
 
 #include <cmath>
 #include <cstdio>  // the seed calls printf without including it
+#include <list>
+#include <vector>
 
 // The seed declares `boolean obstacleLeft` (a Windows typedef that ARIA pulled in).
 typedef bool boolean;
@@ -78,13 +81,51 @@ private:
     int myRange;
 };
 
+// A laser (ArLaser as a range device): where it sits on the robot (ARIA's parameter
+// file's position, mm) and its latest scan, each reading's range (mm) and bearing (deg,
+// getSensorTh()) in ARIA's order; the harness sets them.
+class ArLaser {
+public:
+    ArLaser() : myX(0), myY(0) {}
+    double getSensorPositionX() const { return myX; }
+    double getSensorPositionY() const { return myY; }
+    void setSensorPosition(double x, double y) {
+        myX = x;
+        myY = y;
+    }
+    void lockDevice() {}
+    void unlockDevice() {}
+    const std::list<ArSensorReading *> *getRawReadings() { return &myRaw; }
+    // The scan's bearings, once: as many readings, every range ARIA's initial 0.
+    void setBearings(const std::vector<double> &bearings) {
+        myReadings.assign(bearings.size(), ArSensorReading());
+        myRaw.clear();
+        for (size_t i = 0; i < bearings.size(); i++) {
+            myReadings[i].setSensorPosition(myX, myY, bearings[i]);
+            myReadings[i].setRange(0);
+            myRaw.push_back(&myReadings[i]);
+        }
+    }
+    size_t getNumReadings() const { return myReadings.size(); }
+    void setRange(size_t i, int range) { myReadings[i].setRange(range); }
+
+private:
+    double myX, myY;
+    std::vector<ArSensorReading> myReadings;
+    std::list<ArSensorReading *> myRaw;
+};
+
 // The robot: its sonar table (as ARIA reads it from the robot's parameter file; the
 // harness sets it), each sonar's latest range, the odometric pose and the stall flags.
 class ArRobot {
 public:
     static const int MAX_SONAR = 64;
 
-    ArRobot() : myNumSonar(0), myX(0), myY(0), myTh(0), myStalled(false) {}
+    ArRobot() : myNumSonar(0), myX(0), myY(0), myTh(0), myStalled(false), myLaser(NULL) {}
+
+    // The robot's laser `number` (1: the first; NULL where it has none).
+    ArLaser *findLaser(int number) const { return number == 1 ? myLaser : NULL; }
+    void setLaser(ArLaser *laser) { myLaser = laser; }
 
     // Adds the next sonar of the table (x mm, y mm, heading deg, robot frame).
     bool addSonar(double x, double y, double th) {
@@ -137,6 +178,7 @@ private:
     int myNumSonar;
     double myX, myY, myTh;
     bool myStalled;
+    ArLaser *myLaser;
 };
 
 // Reads a sonar table from stdin into the robot: its count N, then N times x y th.

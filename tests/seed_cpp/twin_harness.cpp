@@ -1,10 +1,12 @@
-// Drives one of mjxbot's C++ twins (mjxbot/aria_cpp/robustFollow.cpp, or with
-// -DMJXBOT_FIXED fixedFollow.cpp, each with seedFsm.cpp, compiled as-is against the Aria.h
-// stand-in) one cycle per input line, for tests/test_robust_faithful.py and
-// tests/test_fixed_faithful.py. Usage:
+// Drives one of mjxbot's C++ twins (mjxbot/aria_cpp/robustFollow.cpp, with -DMJXBOT_FIXED
+// fixedFollow.cpp, or with -DMJXBOT_LASER laserFollow.cpp, each with seedFsm.cpp,
+// compiled as-is against the Aria.h stand-in) one cycle per input line, for
+// tests/test_robust_faithful.py, test_fixed_faithful.py and test_laser_faithful.py.
+// Usage:
 //   twin_harness SRAND [NAME=VALUE]...   glibc's srand(SRAND) before the constructor, then
 //       the parameters given; stdin: the robot's sonar table (N, then x y th of each),
-//       then per cycle: N sonar ranges, x_mm, y_mm, th_deg, time_ms,
+//       for the laser twin the laser (M, its x y mm, then M bearings deg), then per
+//       cycle: N sonar ranges, (the laser's M ranges,) x_mm, y_mm, th_deg, time_ms,
 //       stalled (0/1; the fixed controller does not look at stalls). Writes "P
 //       <parameters>", then per cycle "R <state> <vel> <deltaHeading>" and the twin's
 //       state: robust: <filtered left> <filtered right> <iState left> <iState right>
@@ -18,9 +20,13 @@
 
 #include "Aria.h"
 #include "seedFsm.cpp"
-#ifdef MJXBOT_FIXED
+#if defined(MJXBOT_FIXED)
 #include "fixedFollow.cpp"
 typedef FixedFSM Twin;
+#elif defined(MJXBOT_LASER)
+#include "robustFollow.cpp"
+#include "laserFollow.cpp"
+typedef LaserFSM Twin;
 #else
 #include "robustFollow.cpp"
 typedef RobustFSM Twin;
@@ -49,6 +55,26 @@ int main(int argc, char **argv) {
         fprintf(stderr, "twin_harness: missing or bad sonar table\n");
         return 2;
     }
+    ArLaser laser;
+#ifdef MJXBOT_LASER
+    int beams = 0;
+    double laserX, laserY;
+    if (scanf("%d %lf %lf", &beams, &laserX, &laserY) != 3 || beams < 1) {
+        fprintf(stderr, "twin_harness: missing or bad laser\n");
+        return 2;
+    }
+    std::vector<double> bearings(beams);
+    for (int i = 0; i < beams; i++) {
+        if (scanf("%lf", &bearings[i]) != 1) {
+            fprintf(stderr, "twin_harness: missing or bad laser bearings\n");
+            return 2;
+        }
+    }
+    laser.setSensorPosition(laserX, laserY);
+    laser.setBearings(bearings);
+    robot.setLaser(&laser);
+#endif
+    const int laserReadings = static_cast<int>(laser.getNumReadings());
     Twin fsm;
     fsm.setRobot(&robot);
     for (int k = 2; k < argc; k++) {
@@ -64,24 +90,27 @@ int main(int argc, char **argv) {
     printf("\n");
     for (long cycle = 0;; cycle++) {
         const int sonars = robot.getNumSonar();
-        int ranges[ArRobot::MAX_SONAR];
-        int n = scanf("%d", &ranges[0]);
-        if (n == EOF) {
-            break;
+        if (scanf(" ") == EOF || feof(stdin)) {
+            break;  // no more cycles
         }
-        for (int i = 1; i < sonars; i++) {
+        std::vector<int> ranges(sonars + laserReadings);  // the sonar's, then the laser's
+        int n = 0;
+        for (size_t i = 0; i < ranges.size(); i++) {
             n += scanf("%d", &ranges[i]);
         }
         double x, y, th;
         long long timeMs;
         int stalled;
         n += scanf("%lf %lf %lf %lld %d", &x, &y, &th, &timeMs, &stalled);
-        if (n != sonars + 5) {
+        if (n != sonars + laserReadings + 5) {
             fprintf(stderr, "twin_harness: cycle %ld is incomplete\n", cycle);
             return 2;
         }
         for (int i = 0; i < sonars; i++) {
             robot.setSonarRange(i, ranges[i]);
+        }
+        for (int i = 0; i < laserReadings; i++) {
+            laser.setRange(i, ranges[sonars + i]);
         }
         robot.setPose(x, y, th);
         robot.setStalled(stalled != 0);
