@@ -55,12 +55,15 @@ PROCESS_VARIANTS = {
 
 
 def _batch(maps: list[Map], n: int, cfg: sim.SimConfig, engine: str, seed: int = 0):
-    """``n`` robots with the seed gains, spread over the maps, on the engine ``engine``:
-    the engine, the gains and the robots at their start poses."""
+    """``n`` robots with the seed gains (another controller: its defaults), spread over
+    the maps, on the engine ``engine``: the engine, the gains and the robots at their
+    start poses."""
     ev = evaluate.Evaluator(maps, cfg, 1, engine)
     map_index = jnp.asarray(np.arange(n) % len(maps), jnp.int32)
     keys = jax.vmap(sim.robot_key, in_axes=(None, 0, 0))(seed, map_index, jnp.arange(n))
-    gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), controllers.SEED_GAINS)
+    values = (controllers.SEED_GAINS if cfg.controller in ("seed", "fixed")
+              else controllers.get(cfg.controller).defaults())
+    gains = jax.tree.map(lambda v: jnp.full(n, v, jnp.float32), values)
     chosen = engines.make(engine, ev.robot, cfg, ev.world, map_index)
     return chosen, gains, chosen.start(keys, jnp.full((n, 3), jnp.nan))
 
@@ -260,3 +263,31 @@ def sensor_cost(maps: list[Map], n: int, rounds: int = 5, calls: int = 5,
                      "ratio_wall": float(np.median(np.array(wall[name]) / wall[first])),
                      "ratio_cpu": float(np.median(np.array(cpu[name]) / cpu[first]))})
     return {"maps": [m.name for m in maps], "rows": rows}
+
+
+def cycle_cost(maps: list[Map], n: int, cfgs: dict[str, sim.SimConfig], cycles: int,
+               rounds: int, engine: str = "mujoco") -> list[dict]:
+    """The full pipeline of ``n`` robots for each named configuration (its controller's
+    defaults), ``cycles`` cycles per call, each compiled and warmed up first, then
+    ``rounds`` rounds of each in turn: each one's best robot-cycles/s and the median over
+    rounds of its time per cycle over the first's, for wall and CPU time."""
+    batches = {name: _batch(maps, n, cfg, engine) for name, cfg in cfgs.items()}
+    states = {}
+    for name, (chosen, gains, state) in batches.items():
+        states[name] = chosen.advance(gains, state, cycles)
+        jax.block_until_ready(states[name].touched)
+    wall = {name: [] for name in cfgs}
+    cpu = {name: [] for name in cfgs}
+    for _ in range(rounds):
+        for name, (chosen, gains, _) in batches.items():
+            began, began_cpu = time.perf_counter(), time.process_time()
+            states[name] = chosen.advance(gains, states[name], cycles)
+            jax.block_until_ready(states[name].touched)
+            wall[name].append(time.perf_counter() - began)
+            cpu[name].append(time.process_time() - began_cpu)
+    first = next(iter(cfgs))
+    return [{"configuration": name, "robots": n, "cycles": cycles,
+             "robot_cycles_per_s": n * cycles / min(wall[name]),
+             "ratio_wall": float(np.median(np.array(wall[name]) / wall[first])),
+             "ratio_cpu": float(np.median(np.array(cpu[name]) / cpu[first]))}
+            for name in cfgs]

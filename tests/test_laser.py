@@ -261,9 +261,11 @@ CONTROLLER = LaserEcho()
 '''
 
 
-def test_a_laser_controller_sees_the_scan_at_its_pose(tmp_path):
-    """A cycle of a controller that reads the laser gets the scan of the pose it senses
-    from (noise off: `laser.scan`'s readings there) and ARIA's bearings, in whole mm."""
+def test_a_laser_controller_sees_the_scan_of_the_last_cycle(tmp_path):
+    """A cycle of a controller that reads the laser gets the scan of the pose the cycle
+    before it sensed from (ARIA handles MobileSim's laser packets a cycle after the
+    sonar's; noise off: `laser.scan`'s readings there) and ARIA's bearings, in whole mm;
+    the first cycle gets the start's."""
     path = tmp_path / "echo.py"
     path.write_text(PROBE_CONTROLLER)
     robot = models.builtin("p3dx-sh-lms200")
@@ -273,11 +275,16 @@ def test_a_laser_controller_sees_the_scan_at_its_pose(tmp_path):
     gains = {k: jnp.float32(v) for k, v in ctl.defaults().items()}
     carry, touched = sim.init(cfg, w, scn, jax.random.key(4))
     step = jax.jit(lambda c, t: sim.cycle(cfg, w, scn, gains, c, t))
-    for _ in range(3):
+    scan = jax.jit(lambda p: laser.scan(w.field, scn.grid, p, jax.random.key(0), robot,
+                                        noise=False)[0])
+    sensed = [carry.move.start]
+    for _ in range(4):
         carry, _, info = step(carry, touched)
         touched = jnp.bool_(False)
-    expected = np.asarray(laser.scan(w.field, scn.grid, info.pose, jax.random.key(0), robot,
-                                     noise=False)[0])
-    assert float(info.readings.left) == expected[0] and float(info.readings.right) == expected[90]
-    assert float(info.readings.front) == -90.0
-    assert np.all(expected == np.floor(expected)) and expected.min() > 0
+        expected = np.asarray(scan(sensed[-1]))
+        assert float(info.readings.left) == expected[0]
+        assert float(info.readings.right) == expected[90]
+        assert float(info.readings.front) == -90.0
+        assert np.all(expected == np.floor(expected)) and expected.min() > 0
+        sensed.append(info.pose)
+    assert not np.array_equal(np.asarray(sensed[0]), np.asarray(sensed[-1]))  # it moved

@@ -17,6 +17,7 @@ from mjxbot.config import CONTROLLER_NAMES
 from mjxbot.controllers.base import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
+    NO_SCAN,
     OBSTACLE_INFRONT,
     RECOVER,
     STATE_NAMES,
@@ -47,6 +48,7 @@ __all__ = [
     "FOLLOW_WALL_LEFT",
     "FOLLOW_WALL_RIGHT",
     "LASER",
+    "NO_SCAN",
     "OBSTACLE_INFRONT",
     "RECOVER",
     "ROBUST",

@@ -6,8 +6,9 @@ A cycle is one ARIA cycle and one MobileSim update (100 ms). In this order:
 1. the move the last cycle proposed is made, unless MuJoCo found the robot touching a
    solid at the new pose while it translates: then, as in Stage, the robot stays where it
    was, its velocity is zeroed and ARIA sees a stall; MobileSim's odometry follows;
-2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm), and its
-   laser's scan for a controller that reads the laser;
+2. MobileSim's sonar from the robot's pose, through Stage's grid (whole mm); for a
+   controller that reads the laser, its scan of the last cycle's pose (ARIA handles the
+   laser's packets a cycle after the sonar's), and the scan of this pose for the next;
 3. the controller on ARIA's view (odometry in whole mm and ARIA's quantised degrees,
    ARIA's clock in ms);
 4. ARIA's state reflector turns its command into VEL and HEAD/RVEL;
@@ -101,6 +102,8 @@ class Carry(NamedTuple):
     key: jax.Array
     cycle: jnp.ndarray  # int32
     metrics: metrics.Accumulator
+    laser_mm: jnp.ndarray  # (N,) the laser's scan the next cycle sees; (0,) unless the
+    #                        controller reads the laser
 
 
 class CycleInfo(NamedTuple):
@@ -142,14 +145,26 @@ def init(cfg: SimConfig, w: world.World, scn: world.Scenario, key: jax.Array,
                                      robot)
     clearance = world.clearance_mm(solids, pose, world.separations(solids, pose, robot),
                                    robot)
-    carry = Carry(fsm=controllers.get(cfg.controller).init(srand), queue=queue,
+    ctl = controllers.get(cfg.controller)
+    # ARIA connects the laser once MobileSim has scanned: the first cycle sees the start's.
+    scan = _scan(cfg, w, scn, pose, jax.random.fold_in(k_run, 1), ctl)
+    carry = Carry(fsm=ctl.init(srand), queue=queue,
                   # before the first cycle ARIA has just written its connect commands
                   reflector=aria.initial_reflector(), sent=jnp.ones(2, bool),
                   move=Move(pose, pose, zeros, clearance),
                   odom=jnp.zeros(3, jnp.float32), sip_units=jnp.zeros(2, jnp.float32),
                   clearance_mm=clearance, key=k_run,
-                  cycle=jnp.int32(0), metrics=metrics.init())
+                  cycle=jnp.int32(0), metrics=metrics.init(),
+                  laser_mm=controllers.NO_SCAN if scan is None else scan)
     return carry, jnp.bool_(False)
+
+
+def _scan(cfg: SimConfig, w: world.World, scn: world.Scenario, pose, key, ctl):
+    """The robot's laser scan at ``pose`` for a controller that reads the laser (None for
+    the others)."""
+    if ctl.sensor != "laser":
+        return None
+    return laser.scan(w.field, scn.grid, pose, key, cfg.robot, cfg.laser_noise)[0]
 
 
 def observe(odom, sip_units, sonar_mm, cycle, stalled, timing: MobileSimTiming,
@@ -210,12 +225,9 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
 
     sonar_mm = sonar.measure(w.field, scn.grid, pose, k_noise, robot, cfg.sonar_noise_mm)
     ctl = controllers.get(cfg.controller)
-    laser_mm = None
-    if ctl.sensor == "laser":  # the scan only for a controller that reads it
-        laser_mm = laser.scan(w.field, scn.grid, pose, jax.random.fold_in(k_noise, 1), robot,
-                              cfg.laser_noise)[0]
+    scan = _scan(cfg, w, scn, pose, jax.random.fold_in(k_noise, 1), ctl)
     obs, sip_units = observe(odom, carry.sip_units, sonar_mm, carry.cycle, blocked,
-                             cfg.timing, robot, laser_mm)
+                             cfg.timing, robot, None if scan is None else carry.laser_mm)
     fsm, command, readings = ctl.step(gains, carry.fsm, obs)
     sent = aria.reflect(command.speed_mm_s, command.delta_heading_deg, obs.th_deg)
 
@@ -254,7 +266,8 @@ def cycle(cfg: SimConfig, w: world.World, scn: world.Scenario, gains: controller
     carry = Carry(fsm=fsm, queue=queue, reflector=reflector,
                   sent=jnp.stack([carry.sent[1], wrote]), move=move, odom=odom,
                   sip_units=sip_units,
-                  clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc)
+                  clearance_mm=clearance, key=key, cycle=carry.cycle + 1, metrics=acc,
+                  laser_mm=carry.laser_mm if scan is None else scan)
     info = CycleInfo(pose, record.mode, command, readings, sonar_mm, blocked)
     return carry, Actuation(target, slots), info
 
