@@ -30,11 +30,18 @@ LaserFSM::LaserFSM() : RobustFSM("LaserFSM") {
 
 // The side's reading: the distance from the side sonar's mount (the robot's centre on a
 // robot without one) to the line fitted through the side's readings, the right side
-// mirrored onto the left; where no line fits, the shortest of the side's readings.
+// mirrored onto the left; where no line fits, the least distance of the side's readings
+// beside that mount.
 double LaserFSM::fitSide(ArLaser *laser, int side) {
     const std::list<ArSensorReading *> *raw = laser->getRawReadings();
     double mirror = side == 0 ? 1.0 : -1.0;
     double lx = laser->getSensorPositionX(), ly = laser->getSensorPositionY() * mirror;
+    double px = 0, py = 0;
+    if (sideSonar[side] >= 0) {
+        const ArSensorReading *unit = myRobot->getSonarReading(sideSonar[side]);
+        px = unit->getSensorX();
+        py = unit->getSensorY() * mirror;
+    }
     double n = 0, sumX = 0, sumY = 0, nearest = HUGE_VAL;
     std::list<ArSensorReading *>::const_iterator it;
     for (it = raw->begin(); it != raw->end(); ++it) {
@@ -43,7 +50,8 @@ double LaserFSM::fitSide(ArLaser *laser, int side) {
         if (fabs(bearing - 90) > SIDE_WINDOW_DEG) {
             continue;
         }
-        nearest = r < nearest ? r : nearest;
+        double beside = ly + r * sin(bearing * RAD_PER_DEG) - py;
+        nearest = beside < nearest ? beside : nearest;
         if (r < FIT_RANGE_MM) {
             n += 1;
             sumX += lx + r * cos(bearing * RAD_PER_DEG);
@@ -73,12 +81,6 @@ double LaserFSM::fitSide(ArLaser *laser, int side) {
                    residual <= MAX_RESIDUAL_MM * MAX_RESIDUAL_MM &&
                    fabs(b) < tan(60 * RAD_PER_DEG) && a > 0;
     fittedSlope[side] = b / norm;
-    double px = 0, py = 0;
-    if (sideSonar[side] >= 0) {
-        const ArSensorReading *unit = myRobot->getSonarReading(sideSonar[side]);
-        px = unit->getSensorX();
-        py = unit->getSensorY() * mirror;
-    }
     return fitted[side] ? (a + b * px - py) / norm : nearest;
 }
 

@@ -18,7 +18,8 @@ robot from ARIA's parameter file):
   wall's slope (the sine of its angle to the heading,
   positive where it falls away ahead) is the line's, which the derivative blends in as
   the robust controller does its two sonars' slope. Elsewhere the side's reading is the
-  shortest reading within that window (no slope).
+  nearest of the window's readings across the heading (the least of their distances
+  beside that mount; no slope).
 - **The front** is the shortest reading within +-20 deg of the heading (the seed's front
   sector); its left and right sectors are the sides' readings above.
 - **A wall is followed once it is beside the robot**: WANDER hands over to FOLLOW where
@@ -82,7 +83,7 @@ def side_fit(obs: Observation, side: int):
     k = obs.sonar.side(side)
     px, py = (0.0, 0.0) if k is None else (float(obs.sonar.units[k][0]),
                                            float(obs.sonar.units[k][1]) * mirror)
-    nearest = jnp.min(jnp.where(window, r, jnp.inf))
+    nearest = jnp.min(jnp.where(window, y - py, jnp.inf))
     reading = jnp.where(valid, (a + b * px - py) / norm, nearest)
     return reading, b / norm, valid
 
