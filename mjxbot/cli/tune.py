@@ -157,7 +157,9 @@ def _add_weights(p: argparse.ArgumentParser) -> None:
                               f"{w.collision_mm:g})")
     weights.add_argument("--stuck-mm", type=number,
                          help=f"penalty per robot that stopped moving for "
-                              f"{metrics.STUCK_S:g} s or more (default {w.stuck_mm:g})")
+                              f"{metrics.STUCK_S:g} s or more, or stayed within "
+                              f"{metrics.TRAP_RADIUS_MM / 1000:g} m of one place for "
+                              f"{metrics.TRAPPED_S:g} s (default {w.stuck_mm:g})")
     weights.add_argument("--clearance-mm-per-mm", type=number,
                          help=f"penalty per mm closer than "
                               f"{scoring.CLEARANCE_REQUIRED_MM:g} mm to a wall (default "
