@@ -719,3 +719,17 @@ def test_a_fresh_check_is_set_against_the_verification_it_reruns(tmp_path, capsy
         assert (f"**{value:.2f}**" in row) == (value > rerun["high"])
         assert len([line for line in out.splitlines() if line.startswith("| map")]) == 1 + 12
     assert script.main([os.path.join(results, "robust-controller.json"), str(path)]) == 2
+
+
+def test_the_verdict_says_whether_the_final_comparison_settles_it():
+    """Narrow enough, or wholly on one side of 1: conclusive; else it says why not."""
+    from mjxbot.tuning.tune import judged
+
+    assert judged(stats.Interval(0.50, 0.45, 0.56), 0.25) == (
+        True, "conclusive: the interval is within +-25 %")
+    better, worse = judged(stats.Interval(0.5, 0.3, 0.9), 0.25), judged(
+        stats.Interval(1.5, 1.1, 2.5), 0.25)
+    assert better[0] and "better" in better[1] and worse[0] and "worse" in worse[1]
+    for unsettled in (stats.Interval(0.9, 0.5, 1.6), stats.Interval(None)):
+        conclusive, why = judged(unsettled, 0.25)
+        assert not conclusive and "--eval-time" in why

@@ -25,19 +25,29 @@ DEFAULT_OPTIMIZER = OPTIMIZERS[0]
 # The capture (rmse), the tracking once on a wall (settled) and the report's per-wall view
 # (report-style), weighed alike: tuning on one alone trades the others away.
 DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
-# Defaults by device: "cpu" finishes in minutes on two cores. The `TuneSettings` fields
-# named here (population: "grid_population" for the grid) take their defaults from here.
-# On a GPU a chunk of the final comparison (2 gain sets x 4096 robots per map) is about
-# as large a batch as a generation (130 x 64 per map): at 256 robots per map a chunk ran
-# at a tenth of a generation's rate on an H200 (docs/BENCHMARKS.md).
+# Defaults by device: "cpu" finishes in about a minute on two cores. The `TuneSettings`
+# fields named here (population: "grid_population" for the grid) take their defaults from
+# here. The final comparison's width comes from the rare wedged robot: a stuck rate
+# measured on n robots per map is uncertain to about 2.5 / n even where none wedged, so
+# its interval needs robots more than long episodes. The seed controller wedges during
+# the capture, in the first minutes (docs/TUNING.md), so on a CPU the comparison runs
+# chunks of 128 robots per map (768 robots: a batch at the C engine's better rate) for
+# 120 s, where the report's 600 s episodes would allow 26; a GPU runs the report's
+# episodes. On a GPU a chunk (2 gain sets x 4096 robots per map) is about as large a
+# batch as a generation (130 x 64 per map): at 256 robots per map a chunk ran at a
+# tenth of a generation's rate on an H200 (docs/BENCHMARKS.md).
 SCALES: dict[str, dict[str, Any]] = {
     "cpu": {"robots": 4, "population": 16, "generations": 16, "seconds": 30.0,
-            "eval_robots": 12, "grid_population": 10, "eval_time": 20.0},
+            "eval_robots": 128, "eval_seconds": 120.0, "eval_target": 0.25,
+            "grid_population": 10, "eval_time": 30.0},
     "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
-            "eval_robots": 4096, "grid_population": 32, "eval_time": 600.0},
+            "eval_robots": 4096, "eval_seconds": config.REPORT_SECONDS, "eval_target": 0.05,
+            "grid_population": 32, "eval_time": 600.0},
 }
+# The settings of the final comparison that take their defaults from the scale.
+EVAL_SIZED = ("eval_robots", "eval_seconds", "eval_target", "eval_time")
 # What a resumed run may change: how long it runs and how it is evaluated at the end.
-RESUMABLE = ("generations", "eval_robots", "eval_seconds", "eval_target", "eval_time")
+RESUMABLE = ("generations", *EVAL_SIZED)
 
 @dataclasses.dataclass(frozen=True)
 class TuneSettings:
@@ -57,8 +67,8 @@ class TuneSettings:
     weights: scoring.Weights = scoring.Weights()
     grid_offsets: int = 1
     eval_robots: int = SCALES["cpu"]["eval_robots"]
-    eval_seconds: float = config.REPORT_SECONDS
-    eval_target: float = 0.05
+    eval_seconds: float = SCALES["cpu"]["eval_seconds"]
+    eval_target: float = SCALES["cpu"]["eval_target"]
     eval_time: float = SCALES["cpu"]["eval_time"]
     physics: PhysicsConfig = PhysicsConfig()
     start: dict[str, float] | None = None  # where the search starts (None: the defaults)
@@ -165,7 +175,7 @@ def from_given(given: dict[str, Any], scale: str) -> TuneSettings:
     d = SCALES[scale]
     given = {k: v for k, v in given.items() if v is not None}
     optimizer = given.get("optimizer", DEFAULT_OPTIMIZER)
-    sized = {k: d[k] for k in ("robots", "generations", "seconds", "eval_robots", "eval_time")}
+    sized = {k: d[k] for k in ("robots", "generations", "seconds", *EVAL_SIZED)}
     sized["population"] = d["grid_population"] if optimizer == "grid" else d["population"]
     weights = scoring.Weights(**{k.split(".", 1)[1]: v for k, v in given.items()
                                    if k.startswith("weights.")})

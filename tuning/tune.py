@@ -158,6 +158,21 @@ class Sizing(NamedTuple):
     compile_s: float
 
 
+def judged(ratio: stats.Interval, target: float) -> tuple[bool, str]:
+    """Whether the objective ratio (tuned over seed gains) settles the comparison, and a
+    line saying so: its interval within ``target`` of it, or wholly on one side of 1."""
+    width = ratio.half_width()
+    if width is not None and width <= target:
+        return True, f"conclusive: the interval is within +-{100 * target:g} %"
+    if ratio.high is not None and ratio.high < 1.0:
+        return True, "conclusive: the tuned gains are better (the interval lies below 1)"
+    if ratio.low is not None and ratio.low > 1.0:
+        return True, "conclusive: the tuned gains are worse (the interval lies above 1)"
+    return False, ("not conclusive: the interval holds 1 and is wider than "
+                   f"+-{100 * target:g} %, too few robots for the difference; for more, "
+                   "raise --eval-time or resume with it")
+
+
 class TuneResult(NamedTuple):
     """What a finished run found."""
 
@@ -436,6 +451,7 @@ class Tuner:
                   + (f"+-{100 * width:.0f} %" if width is not None else "undefined")
                   + f", the target +-{100 * s.eval_target:g} %)")
         chunks = len(sizing.seeds)
+        conclusive, verdict = judged(sizing.interval, s.eval_target)
         return {"seed": sizing.seeds[0], "seeds": sizing.seeds,
                 "robots_per_map": chunks * s.eval_robots,
                 "chunk_robots_per_map": s.eval_robots, "chunks": chunks,
@@ -445,7 +461,8 @@ class Tuner:
                               "ratio": sizing.interval, "half_width": width},
                 "sized_by": {"stopped_by": sizing.stopped_by, "reason": reason,
                              "target_half_width": s.eval_target, "time_cap_s": s.eval_time,
-                             "elapsed_s": time.perf_counter() - sizing.began},
+                             "elapsed_s": time.perf_counter() - sizing.began,
+                             "conclusive": conclusive, "verdict": verdict},
                 "statistics": {"interval": "95 %, paired percentile bootstrap over robots "
                                            "(resampled within each map, jointly for both "
                                            "gain sets), widened for a small sample "

@@ -151,6 +151,8 @@ def tune_table(comparison: dict) -> str:
             + (f" (+-{100 * width:.0f} %)" if width is not None else "")]
     if sized:
         rows.append(f"stopped by {sized['reason']}")
+        if "verdict" in sized:
+            rows.append(sized["verdict"])
     for name, entry in comparison["maps"].items():
         rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
                             ("seed_gains", "tuned"), ("seed", "tuned"))

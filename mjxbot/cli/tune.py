@@ -47,7 +47,6 @@ def settings_help() -> dict[str, str]:
     """The help of the tuning settings' flags, with the settings' own defaults."""
     d = {f.name: f.default for f in dataclasses.fields(tune_settings.TuneSettings)}
     scales = tune_settings.SCALES
-    target = d["eval_target"]
     return {
         "maps": f"maps to tune on (default {options.DEFAULT_MAPS}); random:N draws N "
                 "procedural rooms from --seed",
@@ -72,12 +71,15 @@ def settings_help() -> dict[str, str]:
         "eval_robots": "robots per map in each chunk of the final comparison",
         "eval_target": "the final comparison adds chunks of robots until the 95 %% interval "
                        "of the objective's ratio is within this fraction of the ratio "
-                       f"(default {target:g}: +-{100 * target:g} %%)",
+                       f"(default: {scales['cpu']['eval_target']:g} on a CPU, "
+                       f"{scales['gpu']['eval_target']:g} on a GPU)",
         "eval_time": "wall-time cap of the final comparison in seconds: no chunk is started "
                      f"that would end past it (default: {scales['cpu']['eval_time']:g} on a "
                      f"CPU, {scales['gpu']['eval_time']:g} on a GPU)",
-        "eval_seconds": "episode length of the final comparison (default "
-                        f"{d['eval_seconds']:g})",
+        "eval_seconds": "episode length of the final comparison (default: "
+                        f"{scales['cpu']['eval_seconds']:g} on a CPU, where more robots "
+                        "bound the stuck rate better than longer episodes, "
+                        f"{scales['gpu']['eval_seconds']:g} on a GPU, as the report's runs)",
     }
 
 
