@@ -41,8 +41,8 @@ SCALES: dict[str, dict[str, Any]] = {
             "eval_robots": 128, "eval_seconds": 120.0, "eval_target": 0.25,
             "grid_population": 10, "eval_time": 30.0},
     "gpu": {"robots": 64, "population": 128, "generations": 20, "seconds": 30.0,
-            "eval_robots": 4096, "eval_seconds": config.REPORT_SECONDS, "eval_target": 0.05,
-            "grid_population": 32, "eval_time": 600.0},
+            "eval_robots": 4096, "eval_seconds": config.REPORT_SECONDS, "eval_target": 0.1,
+            "grid_population": 32, "eval_time": 60.0},
 }
 # The settings of the final comparison that take their defaults from the scale.
 EVAL_SIZED = ("eval_robots", "eval_seconds", "eval_target", "eval_time")
