@@ -733,3 +733,19 @@ def test_the_verdict_says_whether_the_final_comparison_settles_it():
     for unsettled in (stats.Interval(0.9, 0.5, 1.6), stats.Interval(None)):
         conclusive, why = judged(unsettled, 0.25)
         assert not conclusive and "--eval-time" in why
+
+
+def test_with_verify_the_final_comparison_runs_mobilesims_episode_length():
+    """MobileSim's ratios are set beside the comparison's, so their episodes match."""
+    import argparse
+
+    from mjxbot.cli import tune as tune_command
+
+    parser = argparse.ArgumentParser()
+    tune_command.add_parser(parser.add_subparsers())
+    verified = tune_command.given(parser.parse_args(["tune", "--verify",
+                                                     "--verify-seconds", "300"]))
+    assert verified["eval_seconds"] == 300
+    assert tune_command.given(parser.parse_args(["tune"]))["eval_seconds"] is None
+    chosen = tune_command.given(parser.parse_args(["tune", "--verify", "--eval-seconds", "60"]))
+    assert chosen["eval_seconds"] == 60

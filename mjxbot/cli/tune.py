@@ -191,6 +191,9 @@ def given(args: argparse.Namespace) -> dict:
         values["start"] = start.gains
     if args.error_scale is not None:
         values["relative_error"] = args.error_scale == "relative"
+    if args.verify and values["eval_seconds"] is None:
+        # MobileSim's ratios are set beside the comparison's: episodes of the same length.
+        values["eval_seconds"] = args.verify_seconds
     return values
 
 
