@@ -29,8 +29,8 @@ DEFAULT_OBJECTIVE = "rmse_mm+settled_rmse_mm+seed_rmse_mm"
 # fields named here (population: "grid_population" for the grid) take their defaults from
 # here. The final comparison's width comes from the rare wedged robot: a stuck rate
 # measured on n robots per map is uncertain to about 2.5 / n even where none wedged, so
-# its interval needs robots more than long episodes. The seed controller wedges during
-# the capture, in the first minutes (docs/TUNING.md), so on a CPU the comparison runs
+# its interval needs robots more than long episodes. The seed controller wedges early
+# (50 of the 52 wedged in 600 s had by 120 s, docs/TUNING.md), so on a CPU the comparison runs
 # chunks of 128 robots per map (768 robots: a batch at the C engine's better rate) for
 # 120 s, where the report's 600 s episodes would allow 26; a GPU runs the report's
 # episodes. On a GPU a chunk (2 gain sets x 4096 robots per map) is about as large a
