@@ -11,13 +11,18 @@ search space, of the estimates over the last third of the generations (Polyak-Ru
 averaging): each generation's fitness is noisy, so the last estimate alone carries the
 last few steps' noise. Seeds depend only on the
 run's seed and the generation number, so a resumed run continues exactly as an
-uninterrupted one would. With ``grid_offsets`` > 1 every map is tuned on as it is and
+uninterrupted one would. The final comparison is checkpointed chunk by chunk too (each
+chunk's per-robot metrics in a file beside the checkpoint, `ComparisonProgress`), so a
+run killed during it resumes with the chunks done and the decisions taken, and ends
+with the comparison it would have made. With ``grid_offsets`` > 1 every map is tuned on as it is and
 shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's cells.
 """
 
 from __future__ import annotations
 
 import enum
+import hashlib
+import io
 import json
 import time
 from collections.abc import Callable
@@ -181,6 +186,101 @@ class TuneResult(NamedTuple):
     landscape: dict | None  # the objective over P x D, if the optimiser shows one
 
 
+class ComparisonProgress:
+    """The final comparison's chunks done so far, for the checkpoint: per chunk its seed,
+    timings, the decision taken after it (``stopped_by``) and a file beside the
+    checkpoint with its per-robot metrics (NumPy ``.npz``, with its SHA-256), all under
+    the settings and tuned gains they were made with (``made_with``)."""
+
+    def __init__(self, checkpoint: Path, record: dict | None = None):
+        self.checkpoint = Path(checkpoint)
+        self.record = record if isinstance(record, dict) else None
+
+    def chunk_path(self, index: int) -> Path:
+        return self.checkpoint.with_name(f"{self.checkpoint.stem}.chunk{index}.npz")
+
+    def resume(self, made_with: dict) -> list[tuple[dict, dict]]:
+        """The chunks saved for ``made_with`` (JSON-comparable), as (per-robot metrics,
+        entry), up to the first one whose file is missing or damaged; a record made with
+        anything else is dropped and its files removed."""
+        made_with = json.loads(json.dumps(made_with))
+        record = self.record
+        chunks = record.get("chunks") if record else None
+        entries = chunks if isinstance(chunks, list) else []
+        entries = entries[: next((k for k, e in enumerate(entries) if not _entry_ok(e)),
+                                 len(entries))]
+        if record is None or record.get("made_with") != made_with:
+            for entry in entries:
+                self._path_of(entry).unlink(missing_ok=True)
+            self.record = {"made_with": made_with, "chunks": []}
+            return []
+        saved = []
+        for entry in entries:
+            chunk = self._load(entry)
+            if chunk is None:
+                break
+            saved.append((chunk, entry))
+        record["chunks"] = [entry for _, entry in saved]
+        return saved
+
+    def add(self, chunk: dict, entry: dict) -> None:
+        """Writes a finished chunk's file and enters it (the checkpoint, saved next,
+        names it)."""
+        index = len(self.record["chunks"])
+        buffer = io.BytesIO()
+        np.savez(buffer, **chunk)
+        data = buffer.getvalue()
+        path = self.chunk_path(index)
+        files.write_atomic(path, data)
+        self.record["chunks"].append({**entry, "file": path.name,
+                                      "sha256": hashlib.sha256(data).hexdigest()})
+
+    def _path_of(self, entry: dict) -> Path:
+        return self.checkpoint.with_name(Path(str(entry.get("file", ""))).name)
+
+    def _load(self, entry: dict) -> dict | None:
+        """A saved chunk's metrics, or None where its file is missing or not the one
+        written (it is then run again, on the same seed)."""
+        try:
+            data = self._path_of(entry).read_bytes()
+            if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+                return None
+            with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+                return {k: npz[k] for k in npz.files}
+        except (OSError, KeyError, TypeError, ValueError):
+            return None
+
+
+def _entry_ok(entry) -> bool:
+    """Whether a checkpoint's chunk entry has the fields `ComparisonProgress` writes."""
+    def number(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+    return (isinstance(entry, dict) and isinstance(entry.get("seed"), int)
+            and all(number(entry.get(k)) for k in ("run_s", "compile_s", "elapsed_s"))
+            and entry.get("stopped_by") in (None, "target", "time")
+            and isinstance(entry.get("file"), str) and isinstance(entry.get("sha256"), str))
+
+
+def verify_asked(data: dict, checkpoint: Path) -> dict | None:
+    """The check in MobileSim a checkpoint's run was asked for (its ``verify``), checked:
+    None where none was asked; a damaged one is a one-line `InputError`."""
+    asked = data.get("verify")
+    if asked is None:
+        return None
+    fields = {"seconds": (int, float), "starts": int, "repeats": int, "logs": str}
+    if (not isinstance(asked, dict)
+            or not all(isinstance(asked.get(k), t) and not isinstance(asked.get(k), bool)
+                       for k, t in fields.items())
+            or not (np.isfinite(asked["seconds"]) and asked["seconds"] > 0
+                    and asked["starts"] > 0 and asked["repeats"] > 0)
+            or not all(isinstance(asked.get(k), (str, type(None)))
+                       for k in ("aria", "mobilesim"))):
+        raise InputError("damaged checkpoint: 'verify' must hold seconds, starts, repeats "
+                         "and logs (and aria, mobilesim)", checkpoint)
+    return asked
+
+
 class Tuner:
     """A tuning run; `run` continues it from wherever its checkpoint left off.
 
@@ -208,6 +308,8 @@ class Tuner:
         self.landscape: dict | None = None
         self.outputs = dict(outputs)
         self.commands = [command]  # the run's command, then each resume's
+        self.verify: dict | None = None  # the check in MobileSim the run was asked for
+        self.progress = ComparisonProgress(self.checkpoint)
         self._comparison: tuple[evaluate.Evaluator, evaluate.Evaluator | None] | None = None
         self._warming: Future | None = None
 
@@ -221,6 +323,8 @@ class Tuner:
         tuner.history = list(data["history"])[: int(data["completed"])]
         tuner.landscape = data.get("landscape")
         tuner.commands = [*data.get("commands", []), command]
+        tuner.verify = verify_asked(data, checkpoint)
+        tuner.progress = ComparisonProgress(checkpoint, data.get("comparison"))
         return tuner
 
     def save(self) -> None:
@@ -229,7 +333,8 @@ class Tuner:
             "settings": self.settings.to_json(), "completed": len(self.history),
             "state": self.optimizer.dump(self.state), "history": self.history,
             "landscape": self.landscape, "outputs": self.outputs,
-            "commands": self.commands})
+            "commands": self.commands, "verify": self.verify,
+            "comparison": self.progress.record})
 
     # --- generations -------------------------------------------------------------------
 
@@ -389,14 +494,32 @@ class Tuner:
         """Chunks of ``eval_robots`` robots per map (each on its own fresh seeds, the same
         for both gain sets) until the 95 % interval of the objective's ratio (tuned over
         seed gains) is within ``eval_target`` of the ratio, or until another chunk would
-        end past ``eval_time`` of wall time (the first chunk always runs).
-        ``chunk_done(status)`` is called after each chunk."""
+        end past ``eval_time`` of wall time (the first chunk always runs). Each chunk is
+        checkpointed with the decision taken after it; the chunks a checkpoint holds for
+        the same tuned gains and comparison settings are taken from it, not run again.
+        ``chunk_done(status)`` is called after each chunk (``status['saved']``: taken from
+        the checkpoint)."""
         s = self.settings
         used = {record["seed"] for record in self.history}
-        chunks: list[dict] = []
-        seeds: list[int] = []
-        began = time.perf_counter()
-        run_s = compile_s = 0.0
+        evaluator, _ = self._comparison_evaluators()
+        saved = self.progress.resume({
+            "tuned": tuned, "maps": [m.name for m in self.maps], "engine":
+            evaluator.engine_name, **{k: getattr(s, k) for k in (
+                "eval_robots", "eval_seconds", "eval_target", "eval_time")}})
+        chunks = [chunk for chunk, _ in saved]
+        seeds = [entry["seed"] for _, entry in saved]
+        run_s = sum(entry["run_s"] for _, entry in saved)
+        compile_s = sum(entry["compile_s"] for _, entry in saved)
+        began = time.perf_counter() - (saved[-1][1]["elapsed_s"] if saved else 0.0)
+        for k, (_, entry) in enumerate(saved):
+            status = self._chunk_status(chunks[: k + 1], entry["elapsed_s"],
+                                        entry["stopped_by"])
+            if chunk_done is not None:
+                chunk_done(status | {"saved": True})
+            if entry["stopped_by"]:
+                return status["per_robot"], Sizing(seeds, status["objective_ratio"],
+                                                   entry["stopped_by"], began, run_s,
+                                                   compile_s)
         while True:
             seed = evaluation_seed(s.seed, len(chunks))
             assert seed not in used, "evaluation seeds must be fresh"
@@ -406,24 +529,36 @@ class Tuner:
             seeds.append(seed)
             run_s, compile_s = run_s + chunk_run_s, compile_s + chunk_compile_s
             chunk_s = time.perf_counter() - chunk_began
-            per_robot = {k: np.concatenate([c[k] for c in chunks], axis=2)
-                         for k in chunks[0]}
-            interval = scoring.ratio_interval(per_robot, s.objective, s.weights,
-                                              s.relative_error)
-            width = interval.half_width()
             elapsed = time.perf_counter() - began
+            status = self._chunk_status(chunks, elapsed, None)
+            width = status["half_width"]
             stopped = None
             if width is not None and width <= s.eval_target:
                 stopped = "target"
             elif elapsed + chunk_s > s.eval_time:
                 stopped = "time"
+            status["stopped_by"] = stopped
+            self.progress.add(chunk, {"seed": seed, "run_s": chunk_run_s,
+                                      "compile_s": chunk_compile_s, "elapsed_s": elapsed,
+                                      "stopped_by": stopped})
+            self.save()
             if chunk_done is not None:
-                chunk_done({"chunks": len(chunks),
-                            "robots_per_map": len(chunks) * s.eval_robots,
-                            "objective_ratio": interval, "half_width": width,
-                            "elapsed_s": elapsed, "stopped_by": stopped})
+                chunk_done(status | {"saved": False})
             if stopped:
-                return per_robot, Sizing(seeds, interval, stopped, began, run_s, compile_s)
+                return status["per_robot"], Sizing(seeds, status["objective_ratio"],
+                                                   stopped, began, run_s, compile_s)
+
+    def _chunk_status(self, chunks: list[dict], elapsed: float, stopped: str | None
+                      ) -> dict:
+        """The comparison after ``chunks``: their robots together and the objective
+        ratio's interval over them."""
+        s = self.settings
+        per_robot = {k: np.concatenate([c[k] for c in chunks], axis=2) for k in chunks[0]}
+        interval = scoring.ratio_interval(per_robot, s.objective, s.weights,
+                                          s.relative_error)
+        return {"chunks": len(chunks), "robots_per_map": len(chunks) * s.eval_robots,
+                "objective_ratio": interval, "half_width": interval.half_width(),
+                "elapsed_s": elapsed, "stopped_by": stopped, "per_robot": per_robot}
 
     def _per_map(self, per_robot: dict) -> dict:
         """Per map: both gain sets' summaries and every paired metric's ratios."""

@@ -25,12 +25,13 @@ EXAMPLES = """examples:
   mjxbot mobilesim --robot p3dx --gains results/p3dx/robust-controller.json
   mjxbot mobilesim --maps map1,map2,map3 --gains results/seed-controller.json \\
       --starts 3 --repeats 2 --seconds 600 --json ms.json --plot ms.png
-  mjxbot mobilesim --gains gains.json --logs ms-logs --reuse-logs   # rescore, rerun none
+  mjxbot mobilesim --gains gains.json --logs ms-logs --fresh   # rerun every run
   mjxbot mobilesim --simulator amrisim --mobilesim /opt/amrisim/AMRISim/AMRISim --maps map1
 
 Needs ARIA, MobileSim (or AMRISim), Xvfb and g++ (docs/MOBILESIM.md). Runs are real time
-and run in parallel: 600 s takes about 10 minutes however many runs there are. Ctrl-C
-stops them; finished logs stay, and --reuse-logs picks them up."""
+and run in parallel: 600 s takes about 10 minutes however many runs there are. A run
+whose simulator crashes, hangs or does not start is retried once on another port. Ctrl-C
+stops them; finished logs stay, and the same command again reuses them."""
 
 
 def add_parser(sub) -> None:
@@ -71,8 +72,12 @@ def add_parser(sub) -> None:
     p.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
                    help="where runs' maps, logs and the built controller go (default "
                         "mobilesim-logs)")
-    p.add_argument("--reuse-logs", action="store_true",
-                   help="keep complete logs of the same runs instead of running them again")
+    reuse = p.add_mutually_exclusive_group()
+    reuse.add_argument("--fresh", action="store_true",
+                       help="run every run again, even where --logs holds a complete log "
+                            "of it (by default such a log is reused, so an interrupted "
+                            "check goes on where it stopped)")
+    reuse.add_argument("--reuse-logs", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--runtime-gains", action="store_true",
                    help="pass the gains on the controller's command line instead of "
                         "compiling in the exported ARIA header")
@@ -111,13 +116,11 @@ def run(args: argparse.Namespace) -> int:
         done = _run_simulator(args, toolchain, plans, folders)
     except KeyboardInterrupt:
         sys.stderr.write(f"mjxbot mobilesim: interrupted; every process it started is "
-                         f"stopped; complete logs stay in {logs} (continue with "
-                         f"--logs {logs} --reuse-logs)\n")
+                         f"stopped; complete logs stay in {logs} (the same command again "
+                         f"reuses them)\n")
         return EXIT_INTERRUPTED
     runs, statuses, _ = done[0]
-    failed = [s for _, st, _ in done for s in st if s.error is not None]
-    for status in failed:
-        sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: {status.error}\n")
+    _print_faults([s for _, st, _ in done for s in st])
     scores = session.score_runs(plan, runs, statuses)
     cfg = sim.SimConfig(physics=common.physics_config(args), controller=chosen.controller,
                         robot=robot, start_mode="map")
@@ -125,12 +128,19 @@ def run(args: argparse.Namespace) -> int:
     both = _predict(args, plans, cfg, engine)
     predicted = {k: v[0] for k, v in both.items()}
     baseline_scores = ratios = None
+    basis = {"runs": session.rests_on(plan, runs, scores), "rule": session.RESTS_ON_RULE}
     if args.baseline:
         baseline_scores = session.score_runs(plans[1], *done[1][:2])
+        basis["baseline_runs"] = session.rests_on(plans[1], runs, baseline_scores)
+        basis["pairs"] = session.rests_on(plan, runs, baseline_scores, scores)
         ratios = session.paired_ratios(plan, runs, baseline_scores, scores,
                                        {k: v[::-1] for k, v in both.items()})
+        for name, entry in ratios.items():
+            if not basis["pairs"][name]["enough"]:
+                entry.pop("mobilesim", None)  # too few pairs for MobileSim's ratios
     per_map = session.report(plan, runs, scores, predicted)
     _print_report(per_map, ratios, args, toolchain.simulator_name)
+    short = _print_basis(basis)
     if args.json:
         files.write_json_atomic(args.json, {
             **provenance.stamp(), "command": args.command_line,
@@ -150,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
             "tolerance": {"relative": compare.RELATIVE_TOLERANCE,
                           "mobilesim_sd": compare.SD_TOLERANCE,
                           "standard_error": compare.SE_TOLERANCE},
-            "maps": per_map, "ratios": ratios,
+            "rests_on": basis, "maps": per_map, "ratios": ratios,
             "baseline_runs": None if not args.baseline else session.per_run_json(
                 plans[1], *done[1][:2], baseline_scores)})
         print(f"wrote {args.json}")
@@ -163,7 +173,39 @@ def run(args: argparse.Namespace) -> int:
                            f"{common.describe_gains(chosen.gains, chosen.controller)}, "
                            f"{args.seconds:g} s per run")
         print(f"wrote {args.plot}")
-    return EXIT_FAILURE if failed else EXIT_OK
+    return EXIT_FAILURE if short else EXIT_OK
+
+
+def _print_faults(statuses: list) -> None:
+    """One line per run that was retried, and per run that failed twice with its output's
+    last lines."""
+    for status in statuses:
+        if status.error is not None:
+            sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} failed: "
+                             f"{status.error}\n"
+                             + "".join(f"    {line}\n" for line in status.tail))
+        elif status.failures:
+            sys.stderr.write(f"mjxbot mobilesim: run {status.spec.name} was retried on "
+                             f"another port after: {status.failures[0]}\n")
+
+
+def _print_basis(basis: dict) -> list[str]:
+    """How many runs the comparison rests on, per map where too few finished; returns
+    those maps' lines."""
+    short = []
+    for what, per_map in basis.items():
+        if what == "rule":
+            continue
+        for name, entry in per_map.items():
+            if not entry["enough"]:
+                short.append(f"{name}: {entry['runs']} of {entry['planned']} "
+                             f"{'pairs' if what == 'pairs' else what.replace('_', ' ')} "
+                             f"finished, {entry['needed']} needed")
+    done = sum(e["runs"] for e in basis["runs"].values())
+    planned = sum(e["planned"] for e in basis["runs"].values())
+    print(f"the comparison rests on {done} of {planned} run(s)"
+          + ("" if not short else "; too few for a verdict on " + "; ".join(short)))
+    return short
 
 
 def _plans(args: argparse.Namespace, loaded: list, logs: Path, chosen: gains.GainsFile,
@@ -210,7 +252,7 @@ def _run_simulator(args, toolchain, plans: list[session.Plan], folders: list[Pat
                desc=f"{toolchain.simulator_name} (real time)", file=sys.stderr,
                dynamic_ncols=True, mininterval=2.0)
     with bar:
-        done = session.run_plans(plans, toolchain, folders, args.reuse_logs,
+        done = session.run_plans(plans, toolchain, folders, not args.fresh,
                                  lambda done, total: bar.update(round(done) - bar.n))
     reused = sum(r for _, _, r in done)
     if reused:

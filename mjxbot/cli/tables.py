@@ -228,7 +228,8 @@ def verification_lines(record: dict) -> list[str]:
     interval."""
     if not record["verified"] and "maps" not in record:
         return [record["how"]]
-    lines = [f"verified in MobileSim: {record['how']}",
+    verdict = "verified" if record["verified"] else "not verified"
+    lines = [f"{verdict} in MobileSim: {record['how']}",
              f"{'map':<8}{'metric':<22}{'MobileSim [95 %]':>24}{'a rerun [95 %]':>16}"
              f"{'never stuck [95 %]':>24}{'mjxbot [95 %]':>24}"]
     unseen = []  # maps where no MobileSim run got stuck
@@ -248,6 +249,10 @@ def verification_lines(record: dict) -> list[str]:
                          f"{tuned.k} of {tuned.n}")
             if not (seed.k or tuned.k):
                 unseen.append(name)
+    for failure in record.get("failed_runs", []):
+        name = failure.split(": ", 1)[0]
+        lines.append(f"failed twice: {failure}")
+        lines += [f"    {line}" for line in record.get("failed_run_lines", {}).get(name, [])]
     if unseen:
         lines.append(f"note: no MobileSim run got stuck on {', '.join(unseen)}. A few runs "
                      "leave a stuck rate of several % possible, and one stuck run moves a "

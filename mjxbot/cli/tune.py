@@ -29,7 +29,9 @@ EXAMPLES = """examples:
   mjxbot tune --maps random:64 --scale gpu --out rooms.json       # 64 procedural rooms
   mjxbot tune --resume gains.checkpoint.json   # continue an interrupted tune
 
-Press Ctrl-C to stop: finished generations are kept in the checkpoint."""
+Press Ctrl-C to stop: finished generations, the final comparison's finished chunks and
+--verify's finished MobileSim runs are kept, and --resume goes on from them (also after
+a kill or a crash)."""
 
 # Command-line destinations of the settings (the rest are named as the settings are).
 WEIGHTS = ("collision_mm", "stuck_mm", "clearance_mm_per_mm", "coverage_mm_per_percent",
@@ -147,6 +149,10 @@ def _add_verify(p: argparse.ArgumentParser) -> None:
                             "(default 2, as mjxbot mobilesim)")
     check.add_argument("--verify-logs", metavar="DIR",
                        help="where --verify's MobileSim logs go (default: beside --out)")
+    check.add_argument("--verify-fresh", action="store_true",
+                       help="run every MobileSim run of --verify again, even where "
+                            "--verify-logs holds a complete log of it (by default such "
+                            "a log is reused)")
     options.add_toolchain(p, "for --verify")
 
 
@@ -199,7 +205,6 @@ def given(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     tuner = _tuner(args)
-    settings = tuner.settings
     try:
         result = _search(tuner)
     except Interrupted as stopped:
@@ -216,8 +221,9 @@ def run(args: argparse.Namespace) -> int:
         comparison = _compare(tuner, result)
     except KeyboardInterrupt:
         sys.stderr.write(f"mjxbot tune: interrupted in the final comparison; all "
-                         f"generations are saved in {tuner.checkpoint}; 'mjxbot tune "
-                         f"--resume {tuner.checkpoint}' runs the comparison again\n")
+                         f"generations and its finished chunks are saved in "
+                         f"{tuner.checkpoint}; 'mjxbot tune --resume {tuner.checkpoint}' "
+                         f"goes on from them\n")
         return EXIT_INTERRUPTED
     print(tables.tune_table(comparison))
     out = Path(tuner.outputs["out"])
@@ -225,9 +231,8 @@ def run(args: argparse.Namespace) -> int:
     content["verification"] = NOT_ASKED
     gains.write(out, content)
     print(f"wrote {out}")
-    if args.verify:
-        content["verification"] = _verify(args, content, out, tuner.maps, comparison,
-                                          settings)
+    if tuner.verify is not None:
+        content["verification"] = _verify(args, tuner, content, out, comparison)
         gains.write(out, content)
         print(f"wrote {out} (verification: "
               f"{'verified' if content['verification']['verified'] else 'not verified'})")
@@ -236,8 +241,19 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if comparison["failures"] else EXIT_OK
 
 
+def _verify_options(args: argparse.Namespace, out: Path) -> dict | None:
+    """The check in MobileSim that ``--verify`` asks for (None without it), as the
+    checkpoint keeps it."""
+    if not args.verify:
+        return None
+    return {"seconds": args.verify_seconds, "starts": args.verify_starts,
+            "repeats": args.verify_repeats, "aria": args.aria, "mobilesim": args.mobilesim,
+            "logs": str(Path(args.verify_logs or out.with_name(out.stem + "-mobilesim")))}
+
+
 def _tuner(args: argparse.Namespace) -> Tuner:
-    """A new run from the settings given, or the checkpoint's run resumed."""
+    """A new run from the settings given, or the checkpoint's run resumed (with the check
+    in MobileSim its first command asked for, unless ``--verify`` is given again)."""
     import jax
 
     scale = args.scale
@@ -254,7 +270,13 @@ def _tuner(args: argparse.Namespace) -> Tuner:
                                  models.get(settings.robot), loading)
         tuner = Tuner.resumed(data, settings, loaded, checkpoint, args.command_line,
                               args.engine)
-        print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done", flush=True)
+        if args.verify:
+            tuner.verify = _verify_options(args, Path(tuner.outputs["out"]))
+            tuner.save()  # a later resume checks in MobileSim as this one asks
+        chunks = len((tuner.progress.record or {}).get("chunks", []))
+        print(f"resuming {checkpoint}: {len(tuner.history)} generation(s) done"
+              + (f", {chunks} chunk(s) of the final comparison" if chunks else "")
+              + (", then the check in MobileSim" if tuner.verify else ""), flush=True)
         return tuner
     settings = tune_settings.from_given(given(args), scale)
     out = Path(args.out)
@@ -265,7 +287,9 @@ def _tuner(args: argparse.Namespace) -> Tuner:
     loaded = world.load_maps(",".join(settings.maps), settings.seed,
                              models.get(settings.robot), loading)
     outputs = {"out": str(out), "plot": str(Path(args.plot or out.with_suffix(".png")))}
-    return Tuner(settings, loaded, checkpoint, args.command_line, outputs, args.engine)
+    tuner = Tuner(settings, loaded, checkpoint, args.command_line, outputs, args.engine)
+    tuner.verify = _verify_options(args, out)
+    return tuner
 
 
 def _search(tuner: Tuner) -> TuneResult:
@@ -339,7 +363,8 @@ def _compare(tuner: Tuner, result: TuneResult) -> dict:
         width = status["half_width"]
         bar.write(f"  {status['robots_per_map']} robots/map: objective ratio "
                   f"{tables.fmt_interval(status['objective_ratio'])}"
-                  + (f" (+-{100 * width:.0f} %)" if width is not None else ""),
+                  + (f" (+-{100 * width:.0f} %)" if width is not None else "")
+                  + (" (from the checkpoint)" if status["saved"] else ""),
                   file=sys.stderr)
         if not status["stopped_by"]:
             bar.reset()
@@ -349,13 +374,16 @@ def _compare(tuner: Tuner, result: TuneResult) -> dict:
                              chunk_done)
 
 
-def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
-            comparison: dict, settings: tune_settings.TuneSettings) -> dict:
-    """`verify.verify` with a progress bar; a missing toolchain is one line and a record
-    saying so. Ctrl-C stops MobileSim and records the verification as interrupted."""
+def _verify(args: argparse.Namespace, tuner: Tuner, content: dict, out: Path,
+            comparison: dict) -> dict:
+    """`verify.verify` as the run asked (`verify_options`), with a progress bar; a missing
+    toolchain is one line and a record saying so. Ctrl-C stops MobileSim and records the
+    verification as interrupted; its finished runs' logs stay for ``--resume``."""
     from tqdm import tqdm
 
-    logs = Path(args.verify_logs or out.with_name(out.stem + "-mobilesim"))
+    asked, loaded, settings = tuner.verify, tuner.maps, tuner.settings
+    logs = Path(asked["logs"])
+    seconds, starts, repeats = asked["seconds"], asked["starts"], asked["repeats"]
     chosen = gains.GainsFile(dict(content["gains"]), content["controller"], content,
                              content["robot"])
     if controllers.get(chosen.controller).cpp_sources == ():
@@ -363,28 +391,31 @@ def _verify(args: argparse.Namespace, content: dict, out: Path, loaded: list,
                                     "to run in MobileSim")
         sys.stderr.write(f"mjxbot tune: {record['how']}\n")
         return record
-    runs = 2 * len(loaded) * args.verify_starts * args.verify_repeats
-    print(f"verify: {runs} MobileSim runs of {args.verify_seconds:g} s at once (the tuned "
-          f"and the seed gains, {args.verify_starts} start(s) x {args.verify_repeats} "
-          f"repeat(s) per map; real time); logs in {logs}", flush=True)
-    bar = tqdm(total=round(runs * args.verify_seconds), unit="robot-s",
+    runs = 2 * len(loaded) * starts * repeats
+    print(f"verify: {runs} MobileSim runs of {seconds:g} s at once (the tuned "
+          f"and the seed gains, {starts} start(s) x {repeats} "
+          f"repeat(s) per map; real time; complete logs of the same runs reused"
+          f"{' only without --verify-fresh' if args.verify_fresh else ''}); logs in {logs}",
+          flush=True)
+    bar = tqdm(total=round(runs * seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
                mininterval=2.0)
     try:
         with bar:
             record = verify.verify(
-                chosen, str(out), models.get(settings.robot), loaded, comparison,
-                args.verify_seconds,
-                args.verify_starts, settings.seed, logs, args.aria, args.mobilesim,
-                repeats=args.verify_repeats,
-                progress=lambda done, total: bar.update(round(done) - bar.n))
+                chosen, str(out), models.get(settings.robot), loaded, comparison, seconds,
+                starts, settings.seed, logs, asked["aria"], asked["mobilesim"],
+                repeats=repeats, progress=lambda done, total: bar.update(round(done) - bar.n),
+                fresh=args.verify_fresh)
     except InputError as err:
         record = verify.unavailable(describe(err, args))
         sys.stderr.write(f"mjxbot tune: --verify skipped: {describe(err, args)}\n")
         return record
     except KeyboardInterrupt:
         sys.stderr.write(f"mjxbot tune: --verify interrupted; every MobileSim process it "
-                         f"started is stopped; {out} holds the unverified result\n")
+                         f"started is stopped; {out} holds the unverified result; "
+                         f"'mjxbot tune --resume {tuner.checkpoint}' goes on with the "
+                         f"runs not finished\n")
         return verify.unavailable("interrupted")
     print("\n".join(tables.verification_lines(record)))
     return record

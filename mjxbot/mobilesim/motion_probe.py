@@ -268,7 +268,8 @@ def run(toolchain: tools.Toolchain, robots: list[RobotModel], logs: Path
                             command=(str(exe), "-mjxbotLog",
                                      str((logs / f"{robot.name}-motion.log").resolve()),
                                      "-mjxbotRobot", robot.name),
-                            robot=robot.name, robot_file=runner.model_file(robot))
+                            robot=robot.name, robot_file=runner.model_file(robot),
+                            hang_s=runner.PROBE_HANG_S)
              for robot in robots]
     for status in runner.run_all(toolchain, specs):
         if status.error is not None:

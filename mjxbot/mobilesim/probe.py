@@ -63,7 +63,8 @@ def run(toolchain: tools.Toolchain, loaded: list[maps.Map], n: int, seed: int, l
             name=f"{m.name}-probe", map_file=map_file, log=log, cycles=n,
             command=(str(exe), "-mjxbotPoses", str(pose_file.resolve()), "-mjxbotLog",
                      str(log.resolve()), "-mjxbotRobot", robot.name),
-            robot=robot.name, robot_file=runner.model_file(robot)))
+            robot=robot.name, robot_file=runner.model_file(robot),
+            hang_s=runner.PROBE_HANG_S))
     for status in runner.run_all(toolchain, specs):
         if status.error is not None:
             raise InputError(f"the sonar probe failed: {status.error}", status.spec.log)

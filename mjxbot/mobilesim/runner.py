@@ -6,6 +6,11 @@ listens on (it moves to another if the one asked for is taken), then starts the 
 against it. Runs are real time: 600 s of robot time takes 10 minutes however many run at
 once, each pair using under 1 % of a core.
 
+A run whose simulator crashes, hangs (its log stops growing for `HANG_TIMEOUT_S`),
+refuses the client its port or never starts, or whose client exits early, is started once
+more on a port no other run had; the first attempt's files move to ``failed/``. A run that
+fails twice is reported with the last lines of both processes' output.
+
 Every process is started in a session of its own, so a Ctrl-C at the terminal reaches only
 mjxbot, which then stops the processes it started, and only those; logs of finished runs
 stay. Output of each process goes to a file beside the run's log.
@@ -36,7 +41,11 @@ READY = re.compile(r"(?:Ready for a client to connect on|Listening on) TCP port 
 FIRST_PORT = 8101
 PORT_STRIDE = 4  # MobileSim may take the next port if its own is briefly busy
 START_TIMEOUT_S = 60.0  # MobileSim's start (it retries a busy port for a few seconds)
-STALL_TIMEOUT_S = 30.0  # a controller that logs nothing for this long has failed
+CONNECT_TIMEOUT_S = 30.0  # from the client's start to its first logged line
+HANG_TIMEOUT_S = 10.0  # a run whose log stops growing for this long has hung
+PROBE_HANG_S = 30.0  # the probes log a line per pose or experiment, seconds apart
+ATTEMPTS = 2  # a failed run is started once more, on another port
+TAIL_LINES = 3  # lines of each process's output a failure report quotes
 POLL_S = 0.5
 
 
@@ -51,6 +60,8 @@ class RunSpec:
     command: tuple[str, ...]  # the client and its own options
     robot: str = models.DEFAULT  # the simulator's robot model (its -r)
     robot_file: Path | None = None  # the user's model file that defines it, if any
+    hang_s: float | None = None  # silence of the log after which the run has hung
+    #                              (None: HANG_TIMEOUT_S)
 
     def client_args(self, port: int) -> list[str]:
         return [*self.command, "-rh", "localhost", "-rrtp", str(port)]
@@ -98,7 +109,10 @@ class RunStatus:
     spec: RunSpec
     cycles: int = 0
     done: bool = False
-    error: str | None = None  # why the run failed, if it did
+    error: str | None = None  # why the run failed, if it did (its last attempt's reason)
+    attempts: int = 0  # times it was started (0: a complete log reused)
+    failures: list[str] = dataclasses.field(default_factory=list)  # each failed attempt's
+    tail: list[str] = dataclasses.field(default_factory=list)  # last output of the last one
 
 
 def _free_display() -> int:
@@ -118,15 +132,19 @@ def _port_free(port: int) -> bool:
     return True
 
 
-def _free_ports(n: int) -> list[int]:
-    ports, port = [], FIRST_PORT
-    while len(ports) < n:
-        if port > 65000:
-            raise InputError(f"no {n} free TCP ports from {FIRST_PORT} on")
-        if all(_port_free(port + k) for k in range(PORT_STRIDE)):
-            ports.append(port)
-        port += PORT_STRIDE
-    return ports
+class _Ports:
+    """Free blocks of ``PORT_STRIDE`` TCP ports from ``FIRST_PORT`` on, each handed out
+    once: a retried run gets a port no other run of the session had."""
+
+    def __init__(self):
+        self.next = FIRST_PORT
+
+    def take(self) -> int:
+        while self.next <= 65000:
+            port, self.next = self.next, self.next + PORT_STRIDE
+            if all(_port_free(port + k) for k in range(PORT_STRIDE)):
+                return port
+        raise InputError(f"no free TCP ports left from {FIRST_PORT} on")
 
 
 class _Children:
@@ -185,40 +203,122 @@ def _terminate_raises() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _wait_ready(proc: subprocess.Popen, output: Path) -> int:
-    """The port MobileSim listens on, once it says so."""
-    deadline = time.monotonic() + START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        text = output.read_text(errors="replace")
-        found = READY.search(text)
-        if found:
-            return int(found.group(1))
-        if proc.poll() is not None:
-            last = (text.strip().splitlines() or ["no output"])[-1]
-            raise RuntimeError(f"MobileSim exited ({proc.returncode}): {last[-200:]}")
-        time.sleep(0.2)
-    raise RuntimeError(f"MobileSim did not open a port within {START_TIMEOUT_S:g} s")
-
-
-def _count_cycles(log: Path, status: RunStatus, offset: list[int]) -> None:
-    """Adds the cycle lines written since the last call (follows the file)."""
+def _tail(path: Path, skip: tuple[str, ...] = ()) -> list[str]:
+    """The last `TAIL_LINES` non-empty lines of a process's output (none if it has none),
+    leaving out lines that start with ``skip``."""
     try:
-        with open(log, "rb") as f:
-            f.seek(offset[0])
-            chunk = f.read()
-    except FileNotFoundError:
-        return
-    complete = chunk[: chunk.rfind(b"\n") + 1]
-    offset[0] += len(complete)
-    status.cycles += sum(1 for line in complete.splitlines() if line[:1].isdigit())
+        text = path.read_text(errors="replace")
+    except OSError:
+        return []
+    lines = [line.strip()[-200:] for line in text.splitlines()
+             if line.strip() and not line.startswith(skip)]
+    return lines[-TAIL_LINES:]
+
+
+# The controller's own chatter, each state change: no help in saying why a run failed.
+_FSM_LINES = ("Wandering", "Following", "Obstacle", "Turning")
+
+
+class _Attempt:
+    """One start of a run: the simulator on its port, then, once it listens, the client;
+    `poll` follows it until it finished or failed."""
+
+    def __init__(self, tools: Toolchain, spec: RunSpec, port: int, children: _Children,
+                 env: dict):
+        self.tools, self.spec, self.children, self.env = tools, spec, children, env
+        spec.log.parent.mkdir(parents=True, exist_ok=True)
+        self.sim_output = spec.log.with_suffix(".mobilesim.txt")
+        self.client_output = spec.log.with_suffix(".controller.txt")
+        self.client_output.unlink(missing_ok=True)
+        self.sim = children.start(tools.simulator_args(spec.map_file.resolve(), port,
+                                                       spec.robot), env, self.sim_output)
+        self.client: subprocess.Popen | None = None
+        self.port = port
+        self.deadline = time.monotonic() + START_TIMEOUT_S
+        self.cycles, self.offset = 0, 0
+
+    def poll(self, now: float) -> str | None:
+        """None while the run goes on; '' once it finished; else why it failed."""
+        name = self.tools.simulator_name
+        if self.client is None:
+            found = READY.search(self.sim_output.read_text(errors="replace"))
+            if found:
+                self.port = int(found.group(1))
+                self.spec.log.unlink(missing_ok=True)
+                self.client = self.children.start(self.spec.client_args(self.port), self.env,
+                                                  self.client_output)
+                self.deadline = now + CONNECT_TIMEOUT_S
+            elif self.sim.poll() is not None:
+                return f"{name} exited with code {self.sim.returncode} before it opened a port"
+            elif now > self.deadline:
+                return f"{name} did not open a port within {START_TIMEOUT_S:g} s"
+            return None
+        hang_s = self.spec.hang_s or HANG_TIMEOUT_S
+        if self._count():
+            self.deadline = now + hang_s
+        code = self.client.poll()
+        if code is not None:
+            self._count()
+            if code == 0 and self.cycles >= self.spec.cycles:
+                return ""
+            if self.sim.poll() is not None:
+                return (f"{name} exited with code {self.sim.returncode} after "
+                        f"{self.cycles} cycles")
+            return f"the client exited with code {code} after {self.cycles} cycles"
+        if self.sim.poll() is not None:
+            return f"{name} exited with code {self.sim.returncode} after {self.cycles} cycles"
+        if now > self.deadline:
+            if self.cycles == 0:
+                return (f"nothing logged within {CONNECT_TIMEOUT_S:g} s of the client's "
+                        f"start (on port {self.port})")
+            return (f"no cycle logged for {hang_s:g} s after {self.cycles} "
+                    f"cycles ({name} hung?)")
+        return None
+
+    def _count(self) -> bool:
+        """Adds the lines logged since the last call (follows the file); whether any."""
+        try:
+            with open(self.spec.log, "rb") as f:
+                f.seek(self.offset)
+                chunk = f.read()
+        except FileNotFoundError:
+            return False
+        complete = chunk[: chunk.rfind(b"\n") + 1]
+        self.offset += len(complete)
+        added = sum(1 for line in complete.splitlines() if line[:1].isdigit())
+        self.cycles += added
+        return added > 0
+
+    def stop(self) -> None:
+        if self.client is not None:
+            _Children.end(self.client)
+        _Children.end(self.sim)
+
+    def tail(self) -> list[str]:
+        """The last lines of the simulator's and the client's output."""
+        return ([f"{self.tools.simulator_name}: {line}" for line in _tail(self.sim_output)]
+                + [f"client: {line}" for line in _tail(self.client_output, _FSM_LINES)])
+
+    def keep(self, number: int) -> None:
+        """Moves this attempt's log and outputs into ``failed/`` beside the log, as
+        NAME.tryN.*, so that the next attempt starts clean and this one stays readable."""
+        folder = self.spec.log.parent / "failed"
+        folder.mkdir(exist_ok=True)
+        for path in (self.spec.log, self.sim_output, self.client_output):
+            if path.exists():
+                suffix = path.name[len(self.spec.name):]
+                path.replace(folder / f"{self.spec.name}.try{number}{suffix}")
 
 
 def run_all(tools: Toolchain, specs: list[RunSpec],
             progress: Callable[[float], None] | None = None) -> list[RunStatus]:
     """Runs every spec at once; ``progress(robot_seconds)`` after each poll.
 
-    Returns one status per spec. A KeyboardInterrupt (Ctrl-C or SIGTERM) stops every
-    process started here and is re-raised; the logs written so far stay.
+    A run that fails (its simulator crashed, hung, refused its port or never started; its
+    client exited early) is started once more on another port; one that fails twice is
+    reported in its status with the last lines of both processes' output. Returns one
+    status per spec. A KeyboardInterrupt (Ctrl-C or SIGTERM) stops every process started
+    here and is re-raised; the logs written so far stay.
     """
     children = _Children()
     statuses = [RunStatus(spec) for spec in specs]
@@ -239,8 +339,12 @@ def run_all(tools: Toolchain, specs: list[RunSpec],
                                    "320x240x16", "-nolisten", "tcp"], env,
                                   first / "xvfb.txt")
             _wait_display(display, xvfb)
-            pairs = _start_pairs(tools, specs, statuses, children, env)
-            _follow(pairs, statuses, progress)
+            ports = _Ports()
+            attempts = [_Attempt(tools, spec, ports.take(), children, env) for spec in specs]
+            for status in statuses:
+                status.attempts = 1
+            _follow(attempts, statuses, progress, lambda spec: _Attempt(
+                tools, spec, ports.take(), children, env))
     finally:
         children.stop()
     return statuses
@@ -255,65 +359,34 @@ def _wait_display(display: int, xvfb: subprocess.Popen) -> None:
         time.sleep(0.1)
 
 
-def _start_pairs(tools, specs, statuses, children, env):
-    """Starts MobileSim for every run, then each controller once its MobileSim is ready."""
-    ports = _free_ports(len(specs))
-    sims = []
-    for spec, port in zip(specs, ports):
-        spec.log.parent.mkdir(parents=True, exist_ok=True)
-        output = spec.log.with_suffix(".mobilesim.txt")
-        proc = children.start(tools.simulator_args(spec.map_file.resolve(), port,
-                                                   spec.robot), env, output)
-        sims.append((proc, output))
-    pairs = []
-    for spec, status, (sim, output) in zip(specs, statuses, sims):
-        try:
-            port = _wait_ready(sim, output)
-        except RuntimeError as err:
-            status.error, status.done = str(err), True
-            pairs.append((sim, None, [0]))
-            continue
-        spec.log.unlink(missing_ok=True)
-        controller = children.start(spec.client_args(port), env,
-                                    spec.log.with_suffix(".controller.txt"))
-        pairs.append((sim, controller, [0]))
-    return pairs
-
-
-def _follow(pairs, statuses, progress) -> None:
-    """Polls the logs until every controller has exited."""
-    last_growth = {id(s): time.monotonic() for s in statuses}
+def _follow(attempts: list[_Attempt], statuses: list[RunStatus],
+            progress: Callable[[float], None] | None,
+            again: Callable[[RunSpec], _Attempt]) -> None:
+    """Polls every run until each finished or failed twice; a failed one starts again."""
     while not all(s.done for s in statuses):
         time.sleep(POLL_S)
         now = time.monotonic()
-        for (sim, controller, offset), status in zip(pairs, statuses):
+        for k, (attempt, status) in enumerate(zip(attempts, statuses)):
             if status.done:
                 continue
-            before = status.cycles
-            _count_cycles(status.spec.log, status, offset)
-            if status.cycles > before:
-                last_growth[id(status)] = now
-            code = controller.poll()
-            if code is not None:
-                _count_cycles(status.spec.log, status, offset)
+            outcome = attempt.poll(now)
+            status.cycles = attempt.cycles
+            if outcome is None:
+                continue
+            attempt.stop()
+            if outcome == "":
                 status.done = True
-                if code != 0 or status.cycles < status.spec.cycles:
-                    status.error = _controller_failure(status, code)
-                _Children.end(sim)
-            elif now - last_growth[id(status)] > STALL_TIMEOUT_S:
+                continue
+            status.tail = attempt.tail()
+            status.failures.append(outcome)
+            if status.attempts < ATTEMPTS:
+                attempt.keep(status.attempts)
+                attempts[k] = again(status.spec)
+                status.attempts += 1
+                status.cycles = 0
+            else:
+                status.error = (outcome if status.attempts == 1 else
+                                f"failed {status.attempts} times; the last: {outcome}")
                 status.done = True
-                status.error = (f"no cycle logged for {STALL_TIMEOUT_S:g} s (after "
-                                f"{status.cycles} cycles)")
-                _Children.end(controller)
-                _Children.end(sim)
         if progress is not None:
             progress(sum(s.cycles for s in statuses) * CONTROL_PERIOD_S)
-
-
-def _controller_failure(status: RunStatus, code: int) -> str:
-    output = status.spec.log.with_suffix(".controller.txt")
-    lines = [line for line in output.read_text(errors="replace").splitlines()
-             if line.strip() and not line.startswith(("Wandering", "Following",
-                                                      "Obstacle", "Turning"))]
-    last = lines[-1][-200:] if lines else "no output"
-    return f"the controller exited with {code} after {status.cycles} cycles: {last}"

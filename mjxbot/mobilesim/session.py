@@ -10,6 +10,7 @@ controller's ``rand()`` with ``srand(r + 1)``: repeat 0 is the report's default 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -102,9 +103,33 @@ def _reusable(log_path: Path, notes: tuple[str, ...], expected: dict[str, float]
                     for k, v in expected.items()))
 
 
+def needed(planned: int) -> int:
+    """How many of ``planned`` runs (or pairs) of a map a verdict on them needs: two
+    thirds, and at least two (all of them, where fewer are planned)."""
+    return min(planned, max(2, -(-2 * planned // 3)))
+
+
+RESTS_ON_RULE = ("a map's verdict needs two thirds of its planned runs (pairs, where two "
+                 "gain sets are compared), and at least two, to have finished")
+
+
+def rests_on(plan: Plan, runs: list[Run], *scored: list[dict | None]) -> dict:
+    """Per map: how many of its runs finished (with several score lists, the pairs whose
+    runs all finished), of how many planned, how many a verdict `needed`, and whether
+    that is enough."""
+    out = {}
+    for i, m in enumerate(plan.maps):
+        mine = [k for k, run in enumerate(runs) if run.map_index == i]
+        done = sum(all(s[k] is not None for s in scored) for k in mine)
+        out[m.name] = {"runs": done, "planned": len(mine), "needed": needed(len(mine)),
+                       "enough": done >= needed(len(mine))}
+    return out
+
+
 def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
     """The controller built, each run's map written and its spec made; complete logs of
-    the same runs marked done (with ``reuse``). Returns (specs, statuses, to do, reused)."""
+    the same runs (the same map, start, repeat, robot, controller, gains, length and
+    simulator) marked done (with ``reuse``). Returns (specs, statuses, to do, reused)."""
     logs.mkdir(parents=True, exist_ok=True)
     ctl = controllers.get(plan.chosen.controller)
     header = None
@@ -122,8 +147,11 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
         m = plan.maps[run.map_index]
         map_file = logs / f"{m.name}-s{run.start_index}.map"
         starts = np.array([run.start])
-        files.write_atomic(map_file, maps.aria_map_text(rosmap.as_aria_map(m), starts).encode())
-        notes = _spec_notes(plan, run)
+        text = maps.aria_map_text(rosmap.as_aria_map(m), starts).encode()
+        files.write_atomic(map_file, text)
+        notes = (*_spec_notes(plan, run),
+                 f"map_digest: {hashlib.sha256(text).hexdigest()[:16]}",
+                 f"simulator: {toolchain.simulator} {toolchain.mobilesim}")
         log = logs / f"{run.name(m)}.log"
         spec = runner.RunSpec(
             name=run.name(m), map_file=map_file, log=log, cycles=plan.cycles,
@@ -147,9 +175,9 @@ def run_plans(plans: list[Plan], toolchain: tools.Toolchain, logs: list[Path], r
     """Runs in MobileSim every run of every plan not already logged (with ``reuse``), all
     at once; plan ``k`` logs into ``logs[k]``.
 
-    Returns per plan its runs, their statuses and how many were reused. Ctrl-C stops the
-    runs in flight (KeyboardInterrupt is re-raised); complete logs stay for a later
-    ``reuse``.
+    Returns per plan its runs, their statuses and how many were reused. A run that fails
+    is retried once (`runner.run_all`). Ctrl-C stops the runs in flight
+    (KeyboardInterrupt is re-raised); complete logs stay for a later ``reuse``.
     """
     prepared = [_prepare(plan, toolchain, folder, reuse) for plan, folder in zip(plans, logs)]
     todo = [(k, i) for k, (_, _, to_do, _) in enumerate(prepared) for i in to_do]
@@ -262,13 +290,16 @@ def paired_ratios(plan: Plan, runs: list[Run], baseline_scores: list[dict | None
 
 def report(plan: Plan, runs: list[Run], scores: list[dict | None], predicted: dict
            ) -> dict:
-    """Per map: MobileSim's runs and mjxbot's robots, compared metric by metric."""
+    """Per map: MobileSim's runs and mjxbot's robots, compared metric by metric, where
+    enough runs finished (`rests_on`; else no rows)."""
     per_map = {}
+    basis = rests_on(plan, runs, scores)
     for i, m in enumerate(plan.maps):
         done = [s for run, s in zip(runs, scores) if run.map_index == i and s is not None]
         robots = {k: v[i] for k, v in predicted.items()}
-        rows = compare.compare(compare.stack_runs(done), robots) if done else []
-        per_map[m.name] = {"runs": len(done), "robots": int(np.size(robots["failure"])),
+        enough = basis[m.name]["enough"] and done
+        rows = compare.compare(compare.stack_runs(done), robots) if enough else []
+        per_map[m.name] = {**basis[m.name], "robots": int(np.size(robots["failure"])),
                            "failed_robots": int(np.count_nonzero(robots["failure"])),
                            "rows": rows}
     return per_map
@@ -281,6 +312,8 @@ def per_run_json(plan: Plan, runs, statuses, scores) -> list[dict]:
             "name": run.name(plan.maps[run.map_index]), "map": plan.maps[run.map_index].name,
             "start_index": run.start_index, "start": list(run.start), "repeat": run.repeat,
             "log": str(status.spec.log), "cycles": status.cycles, "error": status.error,
+            "attempts": status.attempts, "failed_attempts": status.failures,
+            "last_lines": status.tail if status.error is not None else [],
             "metrics": None if score is None else json.loads(json.dumps(
                 {k: np.asarray(v).tolist() for k, v in score.items()}))})
     return out

@@ -16,6 +16,11 @@ runs per map seldom sees (`mjxbot.stats.stuck_aware_ratio_t`): each gain set's s
 is drawn from the Jeffreys posterior of its stuck runs (half the draws of the map's runs,
 half of every map's), and a stuck run's values are MobileSim's stuck runs', else the
 final comparison's stuck robots' (``stand_ins``).
+
+A run that fails is retried once; one that fails twice leaves its pair out. The check
+verifies only where every map keeps enough pairs (`session.needed`: two thirds of them,
+at least two), and says how many it rests on. Complete logs of the same runs are reused
+(unless ``fresh``), so an interrupted check goes on where it stopped.
 """
 
 from __future__ import annotations
@@ -39,10 +44,12 @@ def verify(chosen: gains.GainsFile, label: str, robot: RobotModel, maps: list[Ma
            comparison: dict, seconds: float, starts: int, seed: int, logs: Path,
            aria: str | None = None,
            mobilesim: str | None = None, repeats: int = 2,
-           progress: Callable[[float, float], None] | None = None) -> dict:
-    """Runs the chosen and the seed gains in MobileSim and returns the gains file's
-    ``verification`` record. A missing ARIA, MobileSim, Xvfb or g++ raises `InputError`
-    (one line); a run that fails is listed in the record and leaves its pair out."""
+           progress: Callable[[float, float], None] | None = None,
+           fresh: bool = False) -> dict:
+    """Runs the chosen and the seed gains in MobileSim (reusing complete logs of the same
+    runs unless ``fresh``) and returns the gains file's ``verification`` record. A
+    missing ARIA, MobileSim, Xvfb or g++ raises `InputError` (one line); a run that fails
+    twice is listed in the record and leaves its pair out."""
     from mjxbot.mobilesim import session, tools
 
     toolchain = tools.find(aria, mobilesim)
@@ -52,8 +59,8 @@ def verify(chosen: gains.GainsFile, label: str, robot: RobotModel, maps: list[Ma
     baseline = session.Plan(robot=robot, maps=maps, starts=plan.starts, repeats=repeats,
                             seconds=seconds, chosen=gains.resolve("seed"), gains_label="seed")
     done = session.run_plans([plan, baseline], toolchain, [logs / "tuned", logs / "seed"],
-                             reuse=False, progress=progress)
-    (runs, tuned_statuses, _), (_, seed_statuses, _) = done
+                             reuse=not fresh, progress=progress)
+    (runs, tuned_statuses, tuned_reused), (_, seed_statuses, seed_reused) = done
     tuned_scores = session.score_runs(plan, runs, tuned_statuses)
     seed_scores = session.score_runs(baseline, runs, seed_statuses)
     ratios = session.paired_ratios(plan, runs, seed_scores, tuned_scores, None,
@@ -76,11 +83,18 @@ def verify(chosen: gains.GainsFile, label: str, robot: RobotModel, maps: list[Ma
                       if m.name in comparison["maps"] else None},
             "mobilesim": entry.get("mobilesim"),
         }
-    failed = [s.spec.name + ": " + s.error for s in (*tuned_statuses, *seed_statuses)
-              if s.error is not None]
+    named = [(f"{folder}/{s.spec.name}", s)
+             for folder, statuses in (("tuned", tuned_statuses), ("seed", seed_statuses))
+             for s in statuses]
+    failed = [f"{name}: {s.error}" for name, s in named if s.error is not None]
+    basis = session.rests_on(plan, runs, seed_scores, tuned_scores)
+    short = [f"{name} {b['runs']} of {b['planned']} (needs {b['needed']})"
+             for name, b in basis.items() if not b["enough"]]
+    pairs = sum(b["runs"] for b in basis.values())
+    planned = sum(b["planned"] for b in basis.values())
     n_maps = len(maps)
     return {
-        "verified": not failed,
+        "verified": not short,
         "how": (f"the tuned and the seed gains in MobileSim, {n_maps} map(s) x {starts} "
                 f"start(s) x {repeats} repeat(s) x {seconds:g} s, all "
                 f"{2 * n_maps * starts * repeats} runs at once; ratios tuned over seed "
@@ -90,13 +104,21 @@ def verify(chosen: gains.GainsFile, label: str, robot: RobotModel, maps: list[Ma
                 "drawn from its Jeffreys posterior, in half the draws over the map's runs "
                 "and in half over every map's) beside the "
                 "final comparison's paired bootstrap (mjxbot)"
-                + (f"; {len(failed)} run(s) failed" if failed else "")),
+                + f"; rests on {pairs} of {planned} pairs"
+                + (f" ({len(failed)} run(s) failed twice)" if failed else "")
+                + (f"; not verified: too few pairs on {', '.join(short)}" if short else "")),
         "created": provenance.now(),
         "toolchain": {"aria": str(toolchain.aria), "mobilesim": str(toolchain.mobilesim)},
         "seconds": seconds, "starts_per_map": starts, "repeats_per_start": repeats,
         "seed": seed,
         "starts": {m.name: s.tolist() for m, s in zip(maps, plan.starts)},
-        "logs": str(logs), "failed_runs": failed, "maps": per_map,
+        "logs": str(logs), "failed_runs": failed,
+        "failed_run_lines": {name: s.tail for name, s in named if s.error is not None},
+        "retried_runs": [f"{name}: {s.failures[0]}" for name, s in named
+                         if s.failures and s.error is None],
+        "rests_on": {"pairs": pairs, "planned": planned, "rule": session.RESTS_ON_RULE,
+                     "maps": basis},
+        "reused_logs": tuned_reused + seed_reused, "maps": per_map,
         "runs": _per_run(plan, runs, seed_scores, tuned_scores),
     }
 
