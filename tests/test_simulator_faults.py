@@ -153,3 +153,103 @@ def test_an_interrupted_check_goes_on_from_its_complete_logs(fakes, tmp_path):
     assert session._reusable(logs / "tuned" / "map1-s0-r0.log", notes,
                              {**gains.resolve("seed").gains, "p": 0.05})
     assert not session._reusable(changed, notes, {**gains.resolve("seed").gains, "p": 0.05})
+
+
+def test_mobilesim_reports_retried_and_failed_runs_and_reuses_complete_logs(
+        fakes, tmp_path, capsys):
+    """Three runs: one crashes once (retried), one never starts (twice): the comparison
+    rests on 2 of 3, enough; the same command again reruns only the failed one."""
+    fakes({"logs/map1-s0": ["crash"], "logs/map1-s1": ["exit", "exit"]})
+    logs, out = tmp_path / "logs", tmp_path / "ms.json"
+    command = ["mobilesim", "--maps", "map1", "--starts", "3", "--repeats", "1",
+               "--seconds", "3", "--robots", "1", "--logs", str(logs), "--json", str(out)]
+    assert cli.main(command) == 0
+    captured = capsys.readouterr()
+    assert "run map1-s0-r0 was retried on another port after: MobileSim exited" in captured.err
+    assert "run map1-s1-r0 failed: failed 2 times" in captured.err
+    assert "    MobileSim: MobileSim: error: could not load the map" in captured.err
+    assert "the comparison rests on 2 of 3 run(s)" in captured.out
+    record = json.loads(out.read_text())
+    assert record["rests_on"]["runs"]["map1"] == {"runs": 2, "planned": 3, "needed": 2,
+                                                 "enough": True}
+    assert [r["attempts"] for r in record["runs"]] == [2, 2, 1]
+    assert record["runs"][1]["error"] and record["runs"][1]["last_lines"]
+    assert record["maps"]["map1"]["runs"] == 2 and record["maps"]["map1"]["rows"]
+
+    # The same command again: the two complete logs are reused, the failed run (its
+    # starts counted on from the first command's two) fails again.
+    fakes({"logs/map1-s1": ["exit", "exit", "exit", "exit"]})
+    assert cli.main(command) == 0
+    captured = capsys.readouterr()
+    assert "reused 2 complete log(s)" in captured.out
+    assert "run map1-s1-r0 failed" in captured.err
+    (logs / "map1-s2-r0.log").unlink()  # and its rerun fails too: 1 of 3, refused
+    fakes({"logs/map1-s1": ["exit"] * 6, "logs/map1-s2": ["ok", "exit", "exit"]})
+    assert cli.main(command) == 1
+    captured = capsys.readouterr()
+    assert "the comparison rests on 1 of 3 run(s); too few for a verdict on map1: 1 of 3 " \
+           "runs finished, 2 needed" in captured.out
+    assert json.loads(out.read_text())["maps"]["map1"]["rows"] == []
+
+
+def _real_toolchain_or_skip() -> tools.Toolchain:
+    try:
+        return tools.find()
+    except InputError as err:
+        if os.environ.get("MJXBOT_REQUIRE_MOBILESIM") == "1":
+            pytest.fail(f"MJXBOT_REQUIRE_MOBILESIM=1 but {err}")
+        pytest.skip(f"no MobileSim here ({name_flags(str(err))})")
+
+
+def _simulator_on_port(port: str) -> int | None:
+    """The pid of the MobileSim process started with ``-p port``, if any."""
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            args = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if args and args[0].endswith((b"MobileSim", b"AMRISim")) and b"-p" in args and \
+                args[args.index(b"-p") + 1:args.index(b"-p") + 2] == [port.encode()]:
+            return int(entry.name)
+    return None
+
+
+@pytest.mark.slow
+def test_a_mobilesim_killed_mid_run_is_retried_and_the_verdict_stays_honest(tmp_path):
+    """Two real 6 s runs; the test kills one run's MobileSim once its controller has
+    logged 20 cycles. That run is retried on another port and completes; the check rests
+    on both runs and says the one was retried."""
+    toolchain = _real_toolchain_or_skip()
+    logs, out = tmp_path / "logs", tmp_path / "ms.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mjxbot.cli", "mobilesim", "--maps", "map1", "--starts", "1",
+         "--repeats", "2", "--seconds", "6", "--robots", "1", "--aria", str(toolchain.aria),
+         "--mobilesim", str(toolchain.mobilesim), "--logs", str(logs), "--json", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    victim = logs / "map1-s0-r1.log"
+    killed = None
+    deadline = time.time() + 400
+    while killed is None and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+        if victim.exists() and sum(line[:1].isdigit()
+                                   for line in victim.read_text().splitlines()) >= 20:
+            port = runner.READY.search(victim.with_suffix(".mobilesim.txt").read_text())
+            killed = _simulator_on_port(port.group(1))
+            os.kill(killed, signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert killed is not None, stderr
+    assert proc.returncode == 0, stderr
+    assert "run map1-s0-r1 was retried on another port after: " in stderr
+    record = json.loads(out.read_text())
+    first, second = record["runs"]
+    assert first["attempts"] == 1 and first["error"] is None
+    assert second["attempts"] == 2 and second["error"] is None
+    assert "MobileSim exited with code -9" in second["failed_attempts"][0] or \
+        "client exited" in second["failed_attempts"][0]
+    assert second["cycles"] == 60 and np.isfinite(second["metrics"]["follow_fraction"])
+    assert record["rests_on"]["runs"]["map1"]["runs"] == 2
+    assert "the comparison rests on 2 of 2 run(s)" in stdout
+    tried = (logs / "failed" / "map1-s0-r1.try1.log").read_text()
+    assert "# end" not in tried and sum(line[:1].isdigit() for line in tried.splitlines()) >= 20
