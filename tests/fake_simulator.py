@@ -1,7 +1,8 @@
 """A toolchain of stand-ins (``tests/fakesim/``) for MobileSim, its controller, g++ and
 Xvfb, so that the fault handling of `mjxbot mobilesim` and `mjxbot tune --verify` is
-tested where none of them is installed: each fake "run" replays a real MobileSim log at
-a tick per cycle, and misbehaves on cue (``fakesim/mobilesim.py`` lists how)."""
+tested where none of them is installed: each fake "run", whatever its map and start,
+replays the cycles of one real MobileSim log (map1's first start) at a tick per cycle,
+and misbehaves on cue (``fakesim/mobilesim.py`` lists how)."""
 
 from __future__ import annotations
 

@@ -17,9 +17,9 @@ import sys
 import time
 from pathlib import Path
 
+import fake_simulator
 import numpy as np
 import pytest
-import fake_simulator
 
 from mjxbot import cli, gains, maps
 from mjxbot.cli.flags import name_flags
@@ -63,8 +63,8 @@ def _plan(m: maps.Map, starts: int, seconds: float = 3.0) -> session.Plan:
 def test_a_failed_run_is_retried_once_on_another_port(fakes, tmp_path, fault, words):
     toolchain = fakes({"logs/map1-s0": [fault]})
     logs = tmp_path / "logs"
-    (runs, statuses, reused), = session.run_plans([_plan(maps.load_map("map1"), 1)],
-                                                  toolchain, [logs], reuse=True)
+    (_, statuses, _), = session.run_plans([_plan(maps.load_map("map1"), 1)],
+                                            toolchain, [logs], reuse=True)
     (status,) = statuses
     assert status.error is None and status.attempts == 2, status
     assert len(status.failures) == 1 and words in status.failures[0], status.failures

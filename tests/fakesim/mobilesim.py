@@ -3,9 +3,10 @@ to the one client that connects, and misbehaves as the test asks.
 
 ``FAKESIM_FAULTS`` (JSON) maps a run's map file, as ``FOLDER/NAME`` (its folder's name and
 its stem, e.g. ``tuned/map1-s0``), to what each start of it does in turn: ``ok``,
-``crash`` (a segmentation fault after 5 ticks), ``hang`` (silent after 5 ticks, socket
-open), ``refuse`` (says it listens but does not), ``nostart`` (says nothing, waits) or
-``exit`` (an error at once). Starts are counted in files beside the map.
+``slow`` (a tick every four cycles' time), ``crash`` (a segmentation fault after 5
+ticks), ``hang`` (silent after 5 ticks, socket open), ``refuse`` (says it listens but
+does not), ``nostart`` (says nothing, waits) or ``exit`` (an error at once). Starts are
+counted in files beside the map.
 ``FAKESIM_TICK_S`` is the cycle (default 0.01 s).
 """
 
@@ -38,6 +39,8 @@ def main() -> None:
     port = int(args[args.index("-p") + 1])
     tick = float(os.environ.get("FAKESIM_TICK_S", "0.01"))
     mode = behaviour(map_file)
+    if mode == "slow":
+        tick *= 4
     if mode == "nostart":
         time.sleep(3600)
     if mode == "exit":
