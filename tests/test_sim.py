@@ -328,7 +328,9 @@ def test_a_robot_that_breaks_is_reported_and_left_out(three_maps, batches):
     assert summary["failed_robots"] == 1 and summary["rmse_mm"]["n"] <= 1
     assert np.isnan(per_robot["rmse_mm"][0, 1, 0])
     lines = metrics.failure_report(per_robot, ["map1", "map2", "map3"], ["the seed gains"])
-    assert lines == ["robot 0 on map2 with the seed gains failed at 0.0 s: inside a wall"]
+    assert lines == ["robot 0 on map2 (from x 0 mm, y 4000 mm, heading 0.0 deg) with the "
+                     "seed gains failed at 0.0 s: inside a wall"]
+    np.testing.assert_array_equal(per_robot["start_pose"][0, 1, 0], starts[1, 0])
     left = per_robot["left_map"][0]
     assert left[2, 1] and np.count_nonzero(left) == 1
     assert per_robot["left_map_time_s"][0, 2, 1] == 0.0

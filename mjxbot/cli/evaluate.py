@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
+import shlex
 import sys
 import warnings
 
 import numpy as np
 
-from mjxbot import config, files, metrics, provenance, stats, world
+from mjxbot import config, files, maps, metrics, provenance, stats, units, world
 from mjxbot.cli import common, options, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
 from mjxbot.robot import models
@@ -57,8 +59,10 @@ def run(args: argparse.Namespace) -> int:
           f"({robot_cycles / evaluator.run_s:.3g} robot-cycles/s; compile "
           f"{evaluator.compile_s:.1f} s)")
     failures = metrics.failure_report(per_robot, [m.name for m in loaded], [described])
-    for line in failures:
-        sys.stderr.write(f"mjxbot eval: {line}\n")
+    lost = lost_robots(per_robot, loaded, args, chosen.gains, controller,
+                       evaluator.engine_name)
+    for line, robot_lost in zip(failures, lost):
+        sys.stderr.write(f"mjxbot eval: {line}\n    replay it: {robot_lost['replay']}\n")
     overflow = sum(s["overflow_cycles"] for s in summaries.values())
     if overflow:
         warnings.warn(f"{overflow} robot-cycle(s) {common.OVERFLOW}", stacklevel=1)
@@ -76,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
             "per_robot": {m.name: {k: np.asarray(v[0, i]).tolist()
                                    for k, v in per_robot.items()}
                           for i, m in enumerate(loaded)},
-            "failures": failures,
+            "failures": failures, "lost_robots": lost,
             "run_s": evaluator.run_s, "compile_s": evaluator.compile_s})
         print(f"wrote {args.json}")
     return EXIT_FAILURE if failures else EXIT_OK
@@ -92,3 +96,52 @@ def summarize(per_robot: dict, loaded: list) -> dict:
         summaries[m.name] |= stats.single_summary({k: v[i] for k, v in every_map.items()},
                                                   every_map)
     return summaries
+
+
+def lost_robots(per_robot: dict, loaded: list, args: argparse.Namespace, gains: dict,
+                controller: str, engine: str) -> list[dict]:
+    """Each robot the physics lost (NaN, inside a wall, flung), in `metrics.failure_report`'s
+    order: its map, start (mm, deg), gains, failure, and the `mjxbot replay` command that
+    runs it again on its own, with its key (``--batch-index``), start and engine."""
+    failure = np.asarray(per_robot["failure"])[0]
+    out = []
+    for m_index, r in zip(*np.nonzero(failure)):
+        m = loaded[m_index]
+        x, y, th = np.asarray(per_robot["start_pose"][0, m_index, r], np.float64).tolist()
+        start = [units.m_to_mm(x), units.m_to_mm(y), units.rad_to_deg(th)]
+        when = float(per_robot["failure_time_s"][0, m_index, r])
+        out.append({
+            "map": m.name, "map_source": m.source, "map_index": int(m_index),
+            "robot": int(r), "start_mm_deg": start, "controller": controller,
+            "gains": {k: float(v) for k, v in gains.items()},
+            "failure": metrics.FAILURES[failure[m_index, r]], "failure_time_s": when,
+            "replay": _replay_command(m, int(m_index), int(r), start, when, args,
+                                      controller, engine)})
+    return out
+
+
+def _replay_command(m: maps.Map, m_index: int, r: int, start: list[float], when: float,
+                    args: argparse.Namespace, controller: str, engine: str) -> str:
+    """The `mjxbot replay` command of robot ``r`` on map ``m_index`` of this batch, until
+    a second after it failed. A procedural room has no file: the command names one to
+    write it to."""
+    room = m.source.startswith("random:")
+    builtin = m.name in maps.builtin_names() and m.source == f"maps/{m.name}.mjxmap"
+    words = ["mjxbot", "replay", "--map",
+             f"{m.name}.mjxmap" if room else m.name if builtin else m.source]
+    if args.gains:
+        words += ["--gains", args.gains]
+    words += ["--controller", controller]
+    if args.robot:
+        words += ["--robot", args.robot]
+    words += [f"--start={start[0]!r},{start[1]!r},{start[2]!r}", "--seed", str(args.seed),
+              "--batch-index", f"{m_index},{r}",
+              "--seconds", f"{min(args.seconds, math.ceil(when) + 1.0):g}", "--engine", engine]
+    if args.sonar_noise_mm is not None:
+        words += ["--sonar-noise-mm", repr(args.sonar_noise_mm)]
+    if args.contact_slots is not None:
+        words += ["--contact-slots", str(args.contact_slots)]
+    if args.ros_unknown:
+        words += ["--ros-unknown", args.ros_unknown]
+    note = f"  # {m.name} is procedural room {m.source}: save it as {m.name}.mjxmap"
+    return shlex.join(words) + (note if room else "")

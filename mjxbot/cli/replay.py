@@ -39,10 +39,27 @@ def add_parser(sub) -> None:
                    help="index of the map's start pose (default 0), 'free' for a pose "
                         "drawn from free space, or 'x,y,heading' in mm,mm,deg")
     options.add_simulation(p)
+    p.add_argument("--batch-index", metavar="MAP,ROBOT", type=batch_index, default=(0, 0),
+                   help="draw the robot's random numbers (sonar noise, rand() seed, a "
+                        "free start) as robot ROBOT on map MAP (both counted from 0) of a "
+                        "batch with this --seed, as mjxbot eval's report of a lost robot "
+                        "gives (default 0,0)")
     p.add_argument("--plot", metavar="PATH.png", help="draw the traversal")
     p.add_argument("--json", metavar="PATH", help="write the metrics as JSON")
     p.add_argument("--viewer", action="store_true",
                    help="watch in MuJoCo's viewer (needs a display)")
+
+
+def batch_index(text: str) -> tuple[int, int]:
+    """``MAP,ROBOT``: two indices from 0."""
+    try:
+        m_index, robot_index = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not MAP,ROBOT (two whole numbers)"
+                                         ) from None
+    if m_index < 0 or robot_index < 0:
+        raise argparse.ArgumentTypeError(f"'{text}': the indices count from 0")
+    return m_index, robot_index
 
 
 def start_pose(spec: str, m: maps.Map, robot: RobotModel) -> np.ndarray | None:
@@ -87,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
     cycles = config.cycles(args.seconds)
     # One robot: C MuJoCo unless MJX is asked for (auto means the C engine here).
     engine = "mujoco" if args.engine == "auto" else engines.resolve(args.engine)
-    runner = replay_lib.Replay(cfg, m, chosen.gains, args.seed, start, engine=engine)
+    runner = replay_lib.Replay(cfg, m, chosen.gains, args.seed, start, *args.batch_index,
+                               engine=engine)
     on_cycle = _viewer(runner) if args.viewer else None
     began = time.perf_counter()
     result, trace = runner.run(cycles, on_cycle)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjxbot import controllers
+from mjxbot import controllers, units
 from mjxbot.metrics import registry
 from mjxbot.metrics.accumulate import FAILURES
 
@@ -34,9 +34,18 @@ def summarize(per_robot: dict) -> dict:
 
 
 def failure_report(per_robot: dict, map_names: list[str], gain_labels: list[str]) -> list[str]:
-    """One line per failed robot of a (gain set, map, robot) batch: which, when and why."""
+    """One line per failed robot of a (gain set, map, robot) batch: which, where it
+    started (with ``start_pose`` in ``per_robot``), when and why."""
     failure = np.asarray(per_robot["failure"])
     when = np.asarray(per_robot["failure_time_s"])
-    return [f"robot {r} on {map_names[m]} with {gain_labels[g]} failed at "
-            f"{when[g, m, r]:.1f} s: {FAILURES[failure[g, m, r]]}"
-            for g, m, r in zip(*np.nonzero(failure))]
+    starts = per_robot.get("start_pose")
+    lines = []
+    for g, m, r in zip(*np.nonzero(failure)):
+        where = ""
+        if starts is not None:
+            x, y, th = np.asarray(starts[g, m, r], np.float64)
+            where = (f" (from x {units.m_to_mm(x):.0f} mm, y {units.m_to_mm(y):.0f} mm, "
+                     f"heading {units.rad_to_deg(th):.1f} deg)")
+        lines.append(f"robot {r} on {map_names[m]}{where} with {gain_labels[g]} failed at "
+                     f"{when[g, m, r]:.1f} s: {FAILURES[failure[g, m, r]]}")
+    return lines

@@ -40,7 +40,8 @@ class Evaluator:
     def run(self, gain_sets: controllers.Params, seconds: float, seed: int,
             progress: Callable[[int, int, float], None] | None = None,
             starts: np.ndarray | None = None, srands: np.ndarray | None = None) -> dict:
-        """Per-robot metrics with leading axes (gain set, map, robot), as NumPy.
+        """Per-robot metrics with leading axes (gain set, map, robot), as NumPy, with
+        each robot's start (``start_pose``) and final pose (``pose``), SI.
 
         ``gain_sets`` holds (G,) arrays, one per parameter of the controller. The keys
         depend on the seed, map and robot only, so every gain set meets the same start
@@ -65,7 +66,7 @@ class Evaluator:
                 raise ValueError(f"starts must be (maps, robots, 3), got {starts.shape}")
             poses = starts[batch.map_index, batch.robot_index]
         if srands is None:
-            seeds = _srands(batch.keys)
+            seeds = srands_of(batch.keys)
         else:
             seeds = jnp.asarray(np.asarray(srands, np.uint32)[batch.robot_index])
         gains, map_index, key_data, poses, seeds = spread(
@@ -77,6 +78,7 @@ class Evaluator:
                                                 self.world, map_index, replicate)
         engine = self.engines[n_sets]
         state = engine.start(keys, poses, seeds)
+        start_pose = gather(state.carry.move.start)  # before `advance` donates the state
         began = time.perf_counter()
         state = engine.advance(gains, state, 1 if engine.name == "mujoco" else 0)  # compiles
         jax.block_until_ready(state.touched)
@@ -94,7 +96,7 @@ class Evaluator:
         jax.block_until_ready(state.touched)
         self.run_s = time.perf_counter() - began
         self.sharding = state.touched.sharding
-        out = gather(sim.results(self.cfg, state))
+        out = {**gather(sim.results(self.cfg, state)), "start_pose": start_pose}
         shape = (n_sets, len(self.maps), self.n_robots)
         return {k: np.asarray(v)[:n].reshape(shape + np.shape(v)[1:])
                 for k, v in out.items()}
@@ -102,8 +104,8 @@ class Evaluator:
 
 @jax.jit
 @jax.vmap
-def _srands(key):
-    """Each robot's ``srand`` seed, drawn from its key."""
+def srands_of(key):
+    """Each robot's ``srand`` seed, drawn from its key, as a batch draws it."""
     return jax.random.bits(jax.random.fold_in(key, 1), dtype=jnp.uint32)
 
 

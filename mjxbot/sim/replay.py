@@ -17,7 +17,7 @@ import numpy as np
 from mjxbot import controllers, sim, world
 from mjxbot.config import CONTROL_PERIOD_S
 from mjxbot.robot import mjcf
-from mjxbot.sim import engines
+from mjxbot.sim import engines, evaluate
 
 
 class Trace(NamedTuple):
@@ -41,8 +41,9 @@ class Replay:
     def __init__(self, cfg: sim.SimConfig, m, gains: controllers.Params, seed: int,
                  start: np.ndarray | None = None, map_index: int = 0, robot_index: int = 0,
                  engine: str = "mujoco"):
-        """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key as
-        the batch does; ``engine`` computes the contacts (`mjxbot.engines`)."""
+        """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key, and
+        with it the start, the sonar noise and the ``rand()`` seed, as the batch does;
+        ``engine`` computes the contacts (`mjxbot.engines`)."""
         self.cfg = cfg
         self.world, _ = world.one_map(m, cfg.robot)
         self.map_index = jnp.zeros(1, jnp.int32)
@@ -51,7 +52,7 @@ class Replay:
         self.engine = engines.make(engine, self.rb, cfg, self.world, self.map_index)
         key = sim.robot_key(seed, map_index, robot_index)[None]
         pose = jnp.full((1, 3), jnp.nan) if start is None else jnp.asarray(start)[None]
-        self.state = self.engine.start(key, pose)
+        self.state = self.engine.start(key, pose, evaluate.srands_of(key))
         self.model = self.rb.model
         self.data = mujoco.MjData(self.model)  # what a viewer shows
 
