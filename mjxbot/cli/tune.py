@@ -394,9 +394,9 @@ def _verify(args: argparse.Namespace, tuner: Tuner, content: dict, out: Path,
     runs = 2 * len(loaded) * starts * repeats
     print(f"verify: {runs} MobileSim runs of {seconds:g} s at once (the tuned "
           f"and the seed gains, {starts} start(s) x {repeats} "
-          f"repeat(s) per map; real time; complete logs of the same runs reused"
-          f"{' only without --verify-fresh' if args.verify_fresh else ''}); logs in {logs}",
-          flush=True)
+          f"repeat(s) per map; real time; "
+          f"{'every run anew' if args.verify_fresh else 'complete logs of the same runs reused'}"
+          f"); logs in {logs}", flush=True)
     bar = tqdm(total=round(runs * seconds), unit="robot-s",
                desc="MobileSim (real time)", file=sys.stderr, dynamic_ncols=True,
                mininterval=2.0)
