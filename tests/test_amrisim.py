@@ -94,7 +94,7 @@ def test_a_live_amrisim_run_completes_and_is_scored(tmp_path):
     x, y, th = run["start"]
     start = np.array([units.mm_to_m(x), units.mm_to_m(y), units.deg_to_rad(th)], np.float32)
     _, trace = replay.Replay(sim.SimConfig(), maps.load_map("map1"), controllers.SEED_GAINS,
-                             0, start).run(CYCLES)
+                             0, start, srand=1).run(CYCLES)  # repeat 0's srand(1)
     ours = units.m_to_mm(trace.pose[:, :2])
     assert np.hypot(*(logged[-1, :2] - logged[0, :2])) > 200  # it moved
     assert np.abs(ours - logged[:, :2]).max() < 15.0

@@ -14,8 +14,9 @@ run's seed and the generation number, so a resumed run continues exactly as an
 uninterrupted one would. The final comparison is checkpointed chunk by chunk too (each
 chunk's per-robot metrics in a file beside the checkpoint, `ComparisonProgress`), so a
 run killed during it resumes with the chunks done and the decisions taken, and ends
-with the comparison it would have made. With ``grid_offsets`` > 1 every map is tuned on as it is and
-shifted within MobileSim's 20 mm grid, so that the gains cannot fit one map's cells.
+with the comparison it would have made. With ``grid_offsets`` > 1 every map is tuned on
+as it is and shifted within MobileSim's 20 mm grid, so that the gains cannot fit one
+map's cells.
 """
 
 from __future__ import annotations

@@ -40,9 +40,10 @@ class Replay:
 
     def __init__(self, cfg: sim.SimConfig, m, gains: controllers.Params, seed: int,
                  start: np.ndarray | None = None, map_index: int = 0, robot_index: int = 0,
-                 engine: str = "mujoco"):
+                 engine: str = "mujoco", srand: int | None = None):
         """``m`` is the map; ``seed``, ``map_index`` and ``robot_index`` pick the key, and
-        with it the start, the sonar noise and the ``rand()`` seed, as the batch does;
+        with it the start, the sonar noise and the ``rand()`` seed, as the batch does
+        (``srand`` seeds ``rand()`` instead, as a C program's ``srand`` would);
         ``engine`` computes the contacts (`mjxbot.engines`)."""
         self.cfg = cfg
         self.world, _ = world.one_map(m, cfg.robot)
@@ -52,7 +53,8 @@ class Replay:
         self.engine = engines.make(engine, self.rb, cfg, self.world, self.map_index)
         key = sim.robot_key(seed, map_index, robot_index)[None]
         pose = jnp.full((1, 3), jnp.nan) if start is None else jnp.asarray(start)[None]
-        self.state = self.engine.start(key, pose, evaluate.srands_of(key))
+        seeds = evaluate.srands_of(key) if srand is None else jnp.full(1, srand, jnp.uint32)
+        self.state = self.engine.start(key, pose, seeds)
         self.model = self.rb.model
         self.data = mujoco.MjData(self.model)  # what a viewer shows
 
