@@ -98,6 +98,7 @@ def main(argv: list[str]) -> int:
                     specs.append(runner.RunSpec(
                         name=f"{name}/{base}{kind}", map_file=map_file, log=log,
                         cycles=POSES, robot=robot.name, robot_file=runner.model_file(robot),
+                        hang_s=runner.PROBE_HANG_S,
                         command=(str(exe), "-mjxbotPoses", str(pose_file), "-mjxbotLog",
                                  str(log.resolve()), "-mjxbotRobot", robot.name)))
         run(toolchain, specs)

@@ -239,7 +239,7 @@ def run(toolchain: tools.Toolchain, poses: dict[str, tuple[maps.Map, np.ndarray]
             command=(str(exe), "-mjxbotPoses", str(pose_file.resolve()), "-mjxbotLog",
                      str(log.resolve()), "-mjxbotRobot", robot.name, "-mjxbotHeader",
                      f"noise: {how}"),
-            robot=robot_name, robot_file=robot_file))
+            robot=robot_name, robot_file=robot_file, hang_s=runner.PROBE_HANG_S))
     for status in runner.run_all(toolchain, specs):
         if status.error is not None:
             raise InputError(f"the laser probe failed: {status.error}", status.spec.log)

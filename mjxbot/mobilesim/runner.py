@@ -301,13 +301,13 @@ class _Attempt:
 
     def keep(self, number: int) -> None:
         """Moves this attempt's log and outputs into ``failed/`` beside the log, as
-        NAME.tryN.*, so that the next attempt starts clean and this one stays readable."""
+        LOG.tryN.*, so that the next attempt starts clean and this one stays readable."""
         folder = self.spec.log.parent / "failed"
         folder.mkdir(exist_ok=True)
+        stem = self.spec.log.stem  # the outputs are named after the log
         for path in (self.spec.log, self.sim_output, self.client_output):
             if path.exists():
-                suffix = path.name[len(self.spec.name):]
-                path.replace(folder / f"{self.spec.name}.try{number}{suffix}")
+                path.replace(folder / f"{stem}.try{number}{path.name[len(stem):]}")
 
 
 def run_all(tools: Toolchain, specs: list[RunSpec],
