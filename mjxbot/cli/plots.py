@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -98,7 +99,7 @@ def side_by_side(path: str | Path, maps: list[Map], left: list[list], right: lis
             _frame(ax, m)
             ax.set_title(f"{m.name}: {label}, {len(paths)} run(s)", fontsize=10)
     _state_legend(axes[0, 1])
-    fig.suptitle(title, fontsize=11)
+    fig.suptitle(textwrap.fill(title, 120), fontsize=11)
     fig.tight_layout()
     save(fig, path)
 
