@@ -52,6 +52,11 @@ void FixedFSM::printParameters(FILE *out) const {
             iMin, iMax);
 }
 
+void FixedFSM::printState(FILE *out) const {
+    fprintf(out, " %.17g %.17g %.17g %.17g", dState[0], dState[1], iState[0], iState[1]);
+    SeedFsm::printState(out);
+}
+
 // The report's updatePID on one side's state; a wall's first cycle has no derivative.
 double FixedFSM::followTurn(int side, double reading) {
     double error = FOLLOW_WALL_DISTANCE - reading;

@@ -13,6 +13,7 @@ public:
     FixedFSM();
     virtual bool setParameter(const char *name, double value);
     virtual void printParameters(FILE *out) const;
+    virtual void printState(FILE *out) const;
 
     double pGain, iGain, dGain, iMin, iMax;
     // Per side (0 left, 1 right): the last reading, the integrator, and whether the

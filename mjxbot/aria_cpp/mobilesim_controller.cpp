@@ -1,10 +1,9 @@
-// The report's controller (wanderAndAvoid.cpp and .h, compiled unchanged), or with
-// -DMJXBOT_ROBUST mjxbot's robust one (robustFollow.cpp and .h), with -DMJXBOT_FIXED
-// the fixed one (fixedFollow.cpp and .h), or with -DMJXBOT_LASER the laser one
-// (laserFollow.cpp and .h, which reads the robot's first laser, connected as ARIA's
-// ArLaserConnector connects it), connected to a robot or MobileSim, with the standard
-// ARIA main() the report leaves out and a task that logs every cycle for `mjxbot
-// mobilesim`.
+// A controller's C++ twin (twin.h: the report's wanderAndAvoid.cpp compiled unchanged,
+// mjxbot's fixedFollow.cpp, robustFollow.cpp or laserFollow.cpp, or a user's own),
+// connected to a robot or MobileSim, with the standard ARIA main() the report leaves out
+// and a task that logs every cycle for `mjxbot mobilesim`. A twin compiled with
+// -DMJXBOT_LASER reads the robot's first laser, connected as ARIA's ArLaserConnector
+// connects it.
 //
 // usage: mobilesim_controller -mjxbotLog FILE -mjxbotCycles N [-mjxbotSrand S]
 //            [-mjxbotParam NAME VALUE]... [-mjxbotHeader TEXT]... [ARIA options]
@@ -29,57 +28,12 @@
 #include <Aria.h>
 
 #include "mjxbot_sim.h"
-#if defined(MJXBOT_LASER)
-#include "laserFollow.h"
-typedef LaserFSM Controller;
-#elif defined(MJXBOT_ROBUST)
-#include "robustFollow.h"
-typedef RobustFSM Controller;
-#elif defined(MJXBOT_FIXED)
-#include "fixedFollow.h"
-typedef FixedFSM Controller;
-#else
-#include "wanderAndAvoid.h"
-#ifdef MJXBOT_GAINS_HEADER
-#include MJXBOT_GAINS_HEADER
-#endif
-typedef FSM Controller;
-// The seed's PID globals, defined in wanderAndAvoid.cpp.
-extern double pGain, iGain, dGain, iMin, iMax;
-#endif
+#include "twin.h"
 
 namespace {
 
-#if defined(MJXBOT_ROBUST) || defined(MJXBOT_FIXED) || defined(MJXBOT_LASER)
-bool setParameter(Controller *fsm, const char *name, double value) {
-    return fsm->setParameter(name, value);
-}
-
-void printParameters(const Controller *fsm, FILE *out) { fsm->printParameters(out); }
-#else
-struct SeedGain {
-    const char *name;
-    double *value;
-} const SEED_GAINS[] = {{"p", &pGain}, {"i", &iGain}, {"d", &dGain}, {"i_min", &iMin},
-                        {"i_max", &iMax}};
-
-bool setParameter(Controller *, const char *name, double value) {
-    for (const SeedGain &gain : SEED_GAINS) {
-        if (strcmp(gain.name, name) == 0) {
-            *gain.value = value;
-            return true;
-        }
-    }
-    return false;
-}
-
-void printParameters(const Controller *, FILE *out) {
-    for (const SeedGain &gain : SEED_GAINS) {
-        fprintf(out, "%s%s=%.17g", gain.name == SEED_GAINS[0].name ? "" : " ", gain.name,
-                *gain.value);
-    }
-}
-#endif
+using mjxbot::printParameters;
+using mjxbot::setParameter;
 
 class CycleLog {
 public:
@@ -226,10 +180,7 @@ int main(int argc, char **argv) {
         srand(srandSeed);
     }
     Controller fsm;  // its constructor: its parameters and the first wander distance
-#if defined(MJXBOT_GAINS_HEADER) && !defined(MJXBOT_ROBUST) && !defined(MJXBOT_FIXED) && \
-    !defined(MJXBOT_LASER)
-    mjxbotApplyTunedGains();
-#endif
+    mjxbot::applyGainsHeader();
     for (size_t k = 0; k < params.size(); k++) {
         if (!setParameter(&fsm, params[k].first.c_str(), params[k].second)) {
             usage(("unknown parameter " + params[k].first).c_str());

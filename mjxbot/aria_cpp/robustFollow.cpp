@@ -169,6 +169,12 @@ void RobustFSM::printParameters(FILE *out) const {
             entryMm, cornerMm, stallCycles, backoffMs, backoffSpeedMmS, recoverTurnDeg);
 }
 
+void RobustFSM::printState(FILE *out) const {
+    fprintf(out, " %.17g %.17g %.17g %.17g %d %d", filtered[0], filtered[1], iState[0],
+            iState[1], stallCount, recoverLeft ? 1 : 0);
+    SeedFsm::printState(out);
+}
+
 // The PID on one side's reading: P on the clamped error, I clamped, D on the filtered
 // reading's change; the first cycle of a wall starts the filter (no derivative kick).
 double RobustFSM::followTurn(int side, double reading) {

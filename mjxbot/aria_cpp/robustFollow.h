@@ -13,6 +13,7 @@ public:
     explicit RobustFSM(const char *name);
     virtual bool setParameter(const char *name, double value);
     virtual void printParameters(FILE *out) const;
+    virtual void printState(FILE *out) const;
 
     // Parameters (mjxbot's names in the comments).
     double pGain;  // p

@@ -1,6 +1,7 @@
 // The report's FSM as mjxbot's controllers share it (see seedFsm.h). Compiled against ARIA
 // (or the test stand-in) with fixedFollow.cpp or robustFollow.cpp (and laserFollow.cpp).
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include <Aria.h>
@@ -26,6 +27,11 @@ void SeedFsm::restartWander() {
     currentState = WANDER;
     startWanderX = myRobot->getX();
     startWanderY = myRobot->getY();
+}
+
+void SeedFsm::printState(FILE *out) const {
+    fprintf(out, " %d %.17g %.17g %.17g", obstacleLeft ? 1 : 0, startWanderX, startWanderY,
+            wanderDistance);
 }
 
 bool SeedFsm::mayFollow(int) const {

@@ -20,6 +20,10 @@ public:
     virtual bool setParameter(const char *name, double value) = 0;
     // Writes "name=value" for every parameter, separated by spaces.
     virtual void printParameters(FILE *out) const = 0;
+    // Writes the state that persists between cycles, each value after a space: a derived
+    // controller's own, then obstacleLeft, startWanderX, startWanderY, wanderDistance
+    // (`mjxbot parity` compares them with the JAX state's `cpp_state`).
+    virtual void printState(FILE *out) const;
 
     ArActionDesired desiredState;
 

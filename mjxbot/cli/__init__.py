@@ -16,13 +16,25 @@ import warnings
 from collections.abc import Iterator, Sequence
 
 from mjxbot import provenance, runtime
-from mjxbot.cli import bench, evaluate, export, maps, mobilesim, options, replay, robots, tune
+from mjxbot.cli import (
+    bench,
+    evaluate,
+    export,
+    maps,
+    mobilesim,
+    options,
+    parity,
+    replay,
+    robots,
+    tune,
+)
 from mjxbot.cli.flags import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, describe, name_flags
 from mjxbot.errors import InputError
 
 # In the order `mjxbot --help` lists them.
 COMMANDS = {"replay": replay, "eval": evaluate, "tune": tune, "export": export,
-            "bench": bench, "mobilesim": mobilesim, "maps": maps, "robots": robots}
+            "bench": bench, "mobilesim": mobilesim, "parity": parity, "maps": maps,
+            "robots": robots}
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 

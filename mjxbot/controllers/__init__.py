@@ -4,8 +4,9 @@
 ``get("path/to/file.py")``: a file that defines ``CONTROLLER``, an instance of
 `Controller` (see docs/CONTROLLERS.md). A controller is named in settings by that
 string, so configurations stay hashable and a run's checkpoint and gains file can name
-it. A file is loaded once and again only when it changes (as Python keeps its imported
-modules), so every lookup of a name during one run gives the same controller.
+it. A file's controller finds its C++ twin's files beside it (unless it sets
+``cpp_dir``). A file is loaded once and again only when it changes (as Python keeps its
+imported modules), so every lookup of a name during one run gives the same controller.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from mjxbot.controllers.base import (
     Parameter,
     Params,
     Readings,
+    Twin,
 )
 from mjxbot.controllers.laser import LASER
 from mjxbot.controllers.robust import ROBUST
@@ -64,6 +66,7 @@ __all__ = [
     "Parameter",
     "Params",
     "Readings",
+    "Twin",
     "get",
     "names",
 ]
@@ -108,4 +111,6 @@ def _load(path: Path) -> Controller:
                          "mjxbot.controllers.Controller)", path)
     if not found.name:
         raise InputError("its CONTROLLER has no name", path)
+    if found.cpp_sources and found.cpp_dir is None:
+        found.cpp_dir = path.resolve().parent
     return found

@@ -8,13 +8,14 @@ builds its state (`init`) and runs one 100 ms cycle as a pure function of pytree
 sector `Readings` out. Parameters are a dict of arrays (one value per robot in a batch),
 traced, so new values never recompile. `mode` says which FSM state a controller's state
 is in, for the metrics; `header` writes its parameters as an ARIA C++ header, and
-`cpp_sources` names its C++ twin's files in ``mjxbot/aria_cpp/`` where it has one.
+`twin` says where its C++ twin is (`Twin`), where it has one.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import jax
@@ -33,6 +34,27 @@ STATE_NAMES = ("WANDER", "FOLLOW_WALL_LEFT", "FOLLOW_WALL_RIGHT", "OBSTACLE_INFR
 RAND_MAX = crand.RAND_MAX  # glibc's: the draws are raw rand() values in [0, RAND_MAX]
 
 Params = dict[str, Any]  # parameter name -> value (a float, or an array over robots)
+# Where the built-in controllers' C++ twins are.
+ARIA_CPP = Path(__file__).resolve().parent.parent / "aria_cpp"
+
+
+@dataclasses.dataclass(frozen=True)
+class Twin:
+    """A controller's C++ twin: its ``sources``, the ``header`` that declares its ARIA
+    action class ``cls`` (the last source's name with ``.h``), and a macro its programs
+    are compiled with (``define``, or None)."""
+
+    sources: tuple[Path, ...]
+    cls: str
+    define: str | None = None
+
+    @property
+    def header(self) -> Path:
+        return self.sources[-1].with_suffix(".h")
+
+    @property
+    def folder(self) -> Path:
+        return self.sources[-1].parent
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,8 +189,13 @@ class Controller:
     name: str = ""
     parameters: tuple[Parameter, ...] = ()
     fsm: FsmParams = FsmParams()
-    cpp_sources: tuple[str, ...] = ()  # its C++ twin's files in mjxbot/aria_cpp/, if any
-    cpp_define: str | None = None  # the macro that selects it in mobilesim_controller.cpp
+    # Its C++ twin (see `twin`): its files, in ``cpp_dir`` (None: mjxbot/aria_cpp/; a
+    # controller loaded from a file: that file's folder), the ArAction class its header
+    # declares and a macro its programs are compiled with.
+    cpp_sources: tuple[str, ...] = ()
+    cpp_class: str = ""
+    cpp_define: str | None = None
+    cpp_dir: Path | None = None
     sensor: str = "sonar"  # what it reads: a robot without one cannot run it
 
     # --- parameters --------------------------------------------------------------------
@@ -229,11 +256,31 @@ class Controller:
         """The FSM state (one of `STATE_NAMES`) that ``state`` is in."""
         return state.mode
 
+    def cpp_state(self, state) -> dict[str, jnp.ndarray]:
+        """The parts of ``state`` that the C++ twin's ``printState`` writes, by name, in
+        its order (default: none), for `mjxbot parity` to compare beside the outputs."""
+        return {}
+
+    # --- the C++ twin -------------------------------------------------------------------
+
+    def twin(self) -> Twin | None:
+        """Where its C++ twin is (None: it has none)."""
+        if not self.cpp_sources:
+            return None
+        folder = ARIA_CPP if self.cpp_dir is None else Path(self.cpp_dir)
+        return Twin(tuple(folder / name for name in self.cpp_sources), self.cpp_class,
+                    self.cpp_define)
+
     # --- export -------------------------------------------------------------------------
 
     def header(self, values: dict[str, float], notes: dict[str, str]) -> str:
         """The parameters as an ARIA C++ header (constants, and how to use them)."""
         raise NotImplementedError(f"the {self.name} controller has no C++ header")
+
+    @property
+    def writes_header(self) -> bool:
+        """Whether it has a `header` of its own."""
+        return type(self).header is not Controller.header
 
     def __repr__(self) -> str:
         return f"<controller {self.name}>"

@@ -224,7 +224,6 @@ class RobustController(Controller):
     name = "robust"
     parameters = PARAMETERS
     cpp_sources = ("seedFsm.cpp", "robustFollow.cpp")
-    cpp_define = "MJXBOT_ROBUST"
     cpp_class = "RobustFSM"
 
     def init(self, srand, dtype=jnp.float32) -> RobustState:
@@ -246,6 +245,13 @@ class RobustController(Controller):
         return Sensed(read_sectors(obs, self.fsm),
                       jnp.stack([s for s, _ in slopes]), jnp.stack([v for _, v in slopes]),
                       jnp.stack([beside(obs, params["entry_mm"], side) for side in (0, 1)]))
+
+    def cpp_state(self, state):
+        pid = state.pid
+        return {"filtered_left": pid.filtered[0], "filtered_right": pid.filtered[1],
+                "i_left": pid.i_state[0], "i_right": pid.i_state[1],
+                "stall_count": state.stall_count, "recover_left": state.recover_left,
+                **seed.fsm_cpp_state(state)}
 
     def transition(self, params: Params, state: RobustState, obs: Observation, draws):
         """One call of the C++ twin's ``fire`` given the cycle's raw draws."""

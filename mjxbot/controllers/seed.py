@@ -214,6 +214,13 @@ def turn_randomly(params: FsmParams, state, obs: Observation, draws: Draws):
     return where_tree(done, restart_wander(state, obs, new_distance), state)
 
 
+def fsm_cpp_state(state) -> dict:
+    """What every twin of the seed's FSM prints after its own state (``SeedFsm``'s
+    ``printState``)."""
+    return {"obstacle_left": state.obstacle_left, "start_x": state.start_wander_x_mm,
+            "start_y": state.start_wander_y_mm, "wander_distance": state.wander_distance_mm}
+
+
 def wander_distance_squared(state, obs: Observation):
     """``distanceBetween(...)`` squared: sqrt in float32 can round an exact Pythagorean
     distance up past the (whole-mm) wander distance."""
@@ -282,10 +289,20 @@ class SeedController(Controller):
         self.variant = self.name = variant
         self.cpp_sources = (("wanderAndAvoid.cpp",) if variant == "seed"
                             else ("seedFsm.cpp", "fixedFollow.cpp"))
-        self.cpp_define = None if variant == "seed" else "MJXBOT_FIXED"
+        self.cpp_class = "FSM" if variant == "seed" else "FixedFSM"
+        # The report's gains are globals of wanderAndAvoid.cpp, not members.
+        self.cpp_define = "MJXBOT_SEED" if variant == "seed" else None
 
     def derive(self, values):
         return {**values, "i_min": -values["i_max"]}
+
+    def cpp_state(self, state):
+        pid = state.pid
+        sides = ({"d_state": pid.d_state[0], "i_state": pid.i_state[0]}
+                 if self.variant == "seed" else
+                 {"d_left": pid.d_state[0], "d_right": pid.d_state[1],
+                  "i_left": pid.i_state[0], "i_right": pid.i_state[1]})
+        return {**sides, **fsm_cpp_state(state)}
 
     def check(self, values):
         if values["i_min"] > values["i_max"]:

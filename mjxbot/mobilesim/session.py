@@ -133,14 +133,15 @@ def _prepare(plan: Plan, toolchain: tools.Toolchain, logs: Path, reuse: bool):
     logs.mkdir(parents=True, exist_ok=True)
     ctl = controllers.get(plan.chosen.controller)
     header = None
-    if plan.chosen.record and not plan.runtime_gains:
+    # A controller without a header of its own (a user's) takes a gains file at run time.
+    at_run_time = plan.runtime_gains or (plan.chosen.record and not ctl.writes_header)
+    if plan.chosen.record and not at_run_time:
         header = logs / f"tuned_{ctl.name}.h"
         files.write_atomic(header, aria_header.aria_header(plan.chosen, plan.gains_label)
                            .encode())
-    controller = tools.build_controller(toolchain, logs / "build", ctl.cpp_sources,
-                                        ctl.cpp_define, header)
+    controller = tools.build_controller(toolchain, logs / "build", ctl.twin(), header)
     expected = {k: float(v) for k, v in plan.chosen.gains.items()}
-    runtime = expected if plan.runtime_gains else None
+    runtime = expected if at_run_time else None
     specs, statuses, todo = [], [], []
     reused = 0
     for run in plan.runs():

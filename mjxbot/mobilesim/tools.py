@@ -28,6 +28,7 @@ from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 
+from mjxbot.controllers.base import Twin
 from mjxbot.errors import InputError, SettingError
 from mjxbot.robot import models
 
@@ -40,7 +41,7 @@ _SIM_NAMES = {"mobilesim": ("MobileSim", "MOBILESIM", OFFICIAL_MOBILESIM),
               "amrisim": ("AMRISim", "AMRISIM", OFFICIAL_AMRISIM)}
 CONTROLLER_MAIN = "mobilesim_controller.cpp"
 HEADERS = ("wanderAndAvoid.h", "seedFsm.h", "robustFollow.h", "fixedFollow.h", "laserFollow.h",
-           "mjxbot_sim.h", "linux_prelude.h")
+           "mjxbot_sim.h", "linux_prelude.h", "twin.h")
 HIDE = "MJXBOT_HIDE_TOOLS"
 INSTALL_HINT = ("build both from source with shared/mobilesim/build.sh DIR (AMRISim: "
                 "scripts/build_amrisim.sh DIR ARIA_DIR), or install the official packages")
@@ -202,25 +203,37 @@ def _source_dir():
     return resources.files("mjxbot") / "aria_cpp"
 
 
-def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...],
-           gains_header: Path | None = None, defines: tuple[str, ...] = ()) -> Path:
-    """A program of ``sources`` linked against ARIA, cached by content."""
+def twin_flags(twin: Twin) -> list[str]:
+    """What compiles a program that drives ``twin`` (aria_cpp/twin.h): its folder on the
+    include path, its header and class, and its macro."""
+    flags = [f"-I{twin.folder}", f'-DMJXBOT_TWIN_HEADER="{twin.header}"',
+             f"-DMJXBOT_TWIN_CLASS={twin.cls}"]
+    return flags + ([f"-D{twin.define}"] if twin.define else [])
+
+
+def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str | Path, ...],
+           gains_header: Path | None = None, twin: Twin | None = None) -> Path:
+    """A program of ``sources`` (names in aria_cpp/, or paths) linked against ARIA,
+    driving ``twin`` where given, cached by content."""
     src_dir = _source_dir()
-    digest = hashlib.sha256(str(tools.aria).encode() + " ".join(defines).encode())
-    for source in sources + HEADERS:
-        digest.update((src_dir / source).read_bytes())
+    flags = twin_flags(twin) if twin is not None else []
+    digest = hashlib.sha256(str(tools.aria).encode() + " ".join(flags).encode())
+    inputs = [src_dir / n for n in sources + HEADERS]
+    if twin is not None:
+        inputs.append(twin.header)
     if gains_header is not None:
-        digest.update(gains_header.read_bytes())
+        inputs.append(gains_header)
+    for source in inputs:
+        digest.update(Path(source).read_bytes())
     exe = Path(build_dir).resolve() / f"{name}-{digest.hexdigest()[:12]}"
     if exe.exists():
         return exe
     exe.parent.mkdir(parents=True, exist_ok=True)
     with resources.as_file(src_dir) as src:
         command = [str(tools.gxx), "-O2", "-std=c++14", "-include",
-                   str(src / "linux_prelude.h"), f"-I{src}", *tools.include_flags()]
+                   str(src / "linux_prelude.h"), f"-I{src}", *tools.include_flags(), *flags]
         if gains_header is not None:
             command.append(f'-DMJXBOT_GAINS_HEADER="{Path(gains_header).resolve()}"')
-        command += [f"-D{define}" for define in defines]
         partial = exe.with_name(exe.name + ".partial")
         command += ["-o", str(partial), *(str(src / n) for n in sources),
                     f"-L{tools.aria / 'lib'}", "-lAria", "-lpthread", "-ldl", "-lrt",
@@ -234,13 +247,13 @@ def _build(tools: Toolchain, build_dir: Path, name: str, sources: tuple[str, ...
     return exe
 
 
-def build_controller(tools: Toolchain, build_dir: Path, sources: tuple[str, ...],
-                     define: str | None = None, gains_header: Path | None = None) -> Path:
-    """A controller's C++ (``sources`` in aria_cpp/, compiled with ``define``) in the
-    MobileSim program, linked against ARIA, with the parameters of an `mjxbot export`
-    header compiled in (or the controller's own defaults without one)."""
-    return _build(tools, build_dir, f"controller-{Path(sources[-1]).stem}",
-                  (CONTROLLER_MAIN, *sources), gains_header, (define,) if define else ())
+def build_controller(tools: Toolchain, build_dir: Path, twin: Twin,
+                     gains_header: Path | None = None) -> Path:
+    """A controller's C++ twin in the MobileSim program (aria_cpp/mobilesim_controller.cpp),
+    linked against ARIA, with the parameters of an `mjxbot export` header compiled in (or
+    the controller's own defaults without one)."""
+    return _build(tools, build_dir, f"controller-{twin.sources[-1].stem}",
+                  (CONTROLLER_MAIN, *twin.sources), gains_header, twin)
 
 
 def build_probe(tools: Toolchain, build_dir: Path) -> Path:

@@ -1,11 +1,10 @@
-// A minimal stand-in for the parts of ARIA that the seed controller (wanderAndAvoid.cpp),
-// the robust one (robustFollow.cpp) and the laser one (laserFollow.cpp) use, for the
-// cycle-by-cycle comparisons in tests/test_seed_faithful.py, test_robust_faithful.py and
-// test_laser_faithful.py. Written for these
-// tests from the documented semantics (the reference notes aria-mobilesim.md, §1); it is
-// not ARIA. Units are ARIA's: mm, degrees, ms.
-#ifndef MJXBOT_TESTS_ARIA_STUB_H
-#define MJXBOT_TESTS_ARIA_STUB_H
+// A minimal stand-in for the parts of ARIA that mjxbot's controllers' C++ twins use, for
+// `mjxbot parity` (parity_harness.cpp) and the tests' cycle-by-cycle comparisons: a twin
+// compiled against it runs without a robot, on the cycles the harness feeds it. Written from
+// the documented semantics of ARIA's classes; it is not ARIA. Units are ARIA's: mm, degrees,
+// ms.
+#ifndef MJXBOT_STANDIN_ARIA_H
+#define MJXBOT_STANDIN_ARIA_H
 
 #include <cmath>
 #include <cstdio>  // the seed calls printf without including it
@@ -247,4 +246,4 @@ private:
     const char *myDescription;
 };
 
-#endif  // MJXBOT_TESTS_ARIA_STUB_H
+#endif  // MJXBOT_STANDIN_ARIA_H
