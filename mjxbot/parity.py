@@ -15,6 +15,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import itertools
+import re
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
@@ -37,6 +39,7 @@ OUTPUTS = ("state", "speed", "delta_heading", "left", "right", "front")
 ABSOLUTE_TOLERANCE = 1e-2
 RELATIVE_TOLERANCE = 1e-5
 PERIOD_MS = 100
+NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])")  # a literal in C++ code
 
 
 # --- compiling the twin ----------------------------------------------------------------------
@@ -92,7 +95,7 @@ class Plan:
 
 
 REGIMES = ("open", "wall", "corridor", "sudden_wall", "thresholds", "chaos")
-REGIME_WEIGHTS = (0.2, 0.3, 0.12, 0.13, 0.15, 0.1)
+REGIME_WEIGHTS = (0.12, 0.32, 0.1, 0.1, 0.3, 0.06)
 
 
 def _plan(rng: np.random.Generator, cycles: int) -> Plan:
@@ -109,24 +112,54 @@ def _plan(rng: np.random.Generator, cycles: int) -> Plan:
     return Plan(np.array(starts), regime, speed, heading)
 
 
-def _near(rng, n: int) -> np.ndarray:
-    """Near readings, a third of them on a round number (a multiple of 50, or one off):
-    where a controller's thresholds are."""
-    values = rng.uniform(0, 1500, n)
-    snap = rng.random(n) < 0.35
-    values[snap] = 50 * np.round(values[snap] / 50) + rng.integers(-1, 2, snap.sum())
-    return np.maximum(values, 0)
+def _round(rng, n: int, marks: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Readings where a controller's thresholds are, or one off: mostly on its
+    `landmarks` (numbers in its code, then their sums), else a multiple of 50 up to
+    2.5 m."""
+    pools = [pool for pool in marks if len(pool)] + [50 * np.arange(51)]
+    share = np.array([0.4, 0.45][:len(pools) - 1] + [0.15])
+    kind = rng.choice(len(pools), n, p=share / share.sum())
+    values = np.array([rng.choice(pools[k]) for k in kind], int).reshape(n)
+    return values + rng.integers(-1, 2, n)
 
 
-def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float) -> np.ndarray:
+def landmarks(twin: Twin, values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Where a controller's branches are likely to turn: the whole numbers from 10 to
+    10 m in its twin's code (comments and strings left out) and among its parameters'
+    values; and the sums of two of them from 100 up (``OBSTACLE_DISTANCE + 1000``)."""
+    numbers = set(values.values())
+    for path in (*twin.sources, twin.header):
+        code = re.sub(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\])*"', " ", path.read_text(),
+                      flags=re.S)
+        numbers.update(float(n) for n in NUMBER.findall(code))
+    base = np.array(sorted(n for n in numbers if 10 <= n <= 10_000 and n == int(n)), int)
+    large = base[base >= 100]
+    sums = np.unique((large[:, None] + large[None]).ravel())
+    return base, np.setdiff1d(sums[sums <= 10_000], base)
+
+
+def _arc(rng, th_deg: np.ndarray, centre: float, widest: float = 60.0) -> np.ndarray:
+    """The units facing within a random half-width of ``centre`` (deg)."""
+    off = np.abs((th_deg - centre + 180.0) % 360.0 - 180.0)
+    return off < rng.uniform(10.0, widest)
+
+
+def _centre(rng) -> float:
+    """Where something is: ahead, beside (most often), ahead to one side, or anywhere."""
+    return float(rng.choice([0.0, 90.0, -90.0, 45.0, -45.0, rng.uniform(-180, 180)],
+                            p=(0.2, 0.25, 0.25, 0.1, 0.1, 0.1)))
+
+
+def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float,
+            marks: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     """(T, N) whole-mm readings of N units facing ``th_deg``, at most ``top``: open space,
     a wall on one side that drifts nearer and farther, a corridor, a wall appearing
-    ahead, readings on round numbers, or noise, by the plan's segments."""
+    ahead, round numbers on an arc of units, or noise, by the plan's segments."""
     cycles, n = len(plan.regime), len(th_deg)
     far = np.where(rng.random((cycles, n)) < 0.6, top, rng.uniform(1500, top, (cycles, n)))
     out = far.copy()
     bounds = [*plan.starts.tolist(), cycles]
-    for start, end in zip(bounds[:-1], bounds[1:]):
+    for start, end in itertools.pairwise(bounds):
         rows = slice(start, end)
         length = end - start
         regime = REGIMES[plan.regime[start]]
@@ -134,25 +167,26 @@ def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float) -> np.ndarray:
         def wall(centre, rows=rows, length=length):
             """A wall facing ``centre`` (deg) at a distance that drifts."""
             off = np.radians((th_deg - centre + 180.0) % 360.0 - 180.0)
-            seen = np.abs(off) < np.radians(rng.uniform(40, 80))
+            seen = _arc(rng, th_deg, centre)
             distance = np.abs(rng.uniform(100, 1400) + np.cumsum(
                 rng.uniform(-1, 1) * rng.uniform(0, 20) + rng.normal(0, 5, length)))
             reading = distance[:, None] / np.maximum(np.cos(off), 0.2)[None]
             out[rows] = np.where(seen[None], np.minimum(reading, out[rows]), out[rows])
 
         if regime == "wall":
-            wall(rng.choice([90.0, -90.0, 0.0, 45.0, -45.0, rng.uniform(-180, 180)]))
+            wall(_centre(rng))
         elif regime == "corridor":
             wall(90.0)
             wall(-90.0)
         elif regime == "sudden_wall":
             appear = start + int(rng.integers(0, length))
-            ahead = np.abs((th_deg + 180.0) % 360.0 - 180.0) < rng.uniform(15, 60)
-            rest = slice(appear, end)
-            out[rest] = np.where(ahead[None], rng.uniform(0, 1300), out[rest])
-        elif regime == "thresholds":
-            pick = rng.random((length, n)) < 0.5
-            out[rows] = np.where(pick, _near(rng, length * n).reshape(length, n), out[rows])
+            distance = _round(rng, 1, marks)[0] if rng.random() < 0.5 else rng.uniform(0, 1300)
+            ahead = _arc(rng, th_deg, 0.0)
+            out[appear:end] = np.where(ahead[None], distance, out[appear:end])
+        elif regime == "thresholds":  # each cycle: ahead, and beside or anywhere
+            for row in range(start, end):
+                for centre in (0.0, _centre(rng)):
+                    out[row, _arc(rng, th_deg, centre)] = _round(rng, 1, marks)[0]
         elif regime == "chaos":
             out[rows] = rng.uniform(0, top, (length, n))
     return np.clip(np.rint(out), 0, top).astype(np.int64)
@@ -181,13 +215,13 @@ def _clock(rng, cycles: int) -> np.ndarray:
 
 
 def _stalls(rng, plan: Plan) -> np.ndarray:
-    """Bursts of stall flags (1 to 25 cycles, about one every 60 cycles), and most
+    """Bursts of stall flags (1 to 25 cycles, about one every 100 cycles), and most
     cycles of a stop."""
     cycles = len(plan.regime)
     stalled = np.zeros(cycles, bool)
     t = 0
     while t < cycles:
-        t += int(rng.geometric(1 / 60))
+        t += int(rng.geometric(1 / 100))
         stalled[t:t + int(rng.integers(1, 26))] = True
         t += 25
     stopped = (plan.speed == 0) & (rng.random(cycles) < 0.7)
@@ -230,12 +264,16 @@ def tables(robot: RobotModel) -> dict[str, object]:
     return found
 
 
-def random_cycles(robot: RobotModel, cycles: int, seed: int) -> dict[str, np.ndarray]:
+def random_cycles(robot: RobotModel, cycles: int, seed: int,
+                  marks: tuple[np.ndarray, np.ndarray] | None = None
+                  ) -> dict[str, np.ndarray]:
     """Random values of every varying field of an `Observation` for ``cycles`` cycles
     of ``robot``: the readings of each table (``<table>_mm``: one a unit of the table,
-    near and far, walls that drift and appear, round numbers, noise), and the pose,
-    clock and stall flags of `SCALARS`, on one plan of segments."""
+    near and far, walls that drift and appear, readings on round numbers and on the
+    ``marks`` (`landmarks`), noise), and the pose, clock and stall flags of `SCALARS`,
+    on one plan of segments."""
     rng = np.random.default_rng(seed)
+    marks = (np.array([], int), np.array([], int)) if marks is None else marks
     plan = _plan(rng, cycles)
     poses = _poses(rng, plan)
     given = tables(robot)
@@ -247,7 +285,7 @@ def random_cycles(robot: RobotModel, cycles: int, seed: int) -> dict[str, np.nda
         table = given.get(name.removesuffix("_mm")) if name.endswith("_mm") else None
         if table is not None:
             top = float(getattr(table, "max_mm", UNREPORTED_MM))
-            out[name] = _ranges(field_rng, plan, _headings(table), top)
+            out[name] = _ranges(field_rng, plan, _headings(table), top, marks)
         elif name in SCALARS:
             out[name] = SCALARS[name][0](field_rng, plan, poses)
         else:
@@ -403,7 +441,7 @@ def check(controller: Controller, robot: RobotModel, cycles: int, seed: int,
         raise InputError(problem)
     exe = compile_twin(twin, build_dir)
     values = controller.defaults() if params is None else dict(params)
-    inputs = random_cycles(robot, cycles, seed)
+    inputs = random_cycles(robot, cycles, seed, landmarks(twin, values))
     cpp, declared = run_cpp(exe, robot, inputs, seed, params)
     ours = run_jax(controller, robot, values, {k: v[None] for k, v in inputs.items()},
                    [seed])

@@ -45,3 +45,28 @@ def pytest_unconfigure(config):
         shutil.rmtree(folder, ignore_errors=True)
         del os.environ[CACHE_DIR]
 
+
+
+@pytest.fixture(scope="session")
+def twin_builds(tmp_path_factory):
+    """Where the session keeps the C++ twins it compiles (`mjxbot.parity.compile_twin`
+    names each by its inputs' contents, so each twin is compiled once), shared by the
+    pytest-xdist workers of one session."""
+    base = tmp_path_factory.getbasetemp()
+    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "twins"
+
+
+@pytest.fixture(scope="session")
+def twin_exe(twin_builds):
+    """The parity harness of a controller's twin (or of another `Twin`), compiled once
+    a session; skips without g++."""
+    from toolcheck import program_or_skip
+
+    from mjxbot import parity
+
+    def compiled(controller, twin=None):
+        program_or_skip("g++", "the C++ twin cannot be compiled to compare it with the JAX "
+                        "controller")
+        return parity.compile_twin(twin or controller.twin(), twin_builds)
+
+    return compiled

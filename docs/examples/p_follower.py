@@ -3,7 +3,9 @@ when something is ahead. Load it with ``--controller docs/examples/p_follower.py
 
 It reads the same sectors as the seed (`read_sectors`), keeps its state in a NamedTuple
 and reports its mode as one of the shared FSM states, so every metric means what it does
-for the built-in controllers.
+for the built-in controllers. Its C++ twin, an ARIA action, is ``p_follower.cpp`` and
+``p_follower.h`` beside it: ``mjxbot parity`` checks the two agree, ``mjxbot mobilesim``
+runs the twin in MobileSim.
 """
 
 from typing import NamedTuple
@@ -28,6 +30,8 @@ class State(NamedTuple):
 
 class PFollower(Controller):
     name = "p_follower"
+    cpp_sources = ("p_follower.cpp",)  # beside this file; p_follower.h declares the class
+    cpp_class = "PFollower"
     parameters = (
         Parameter("p", 0.1, (0.0, 5.0), (0.01, 1.0),
                   unit="deg of heading change per cycle per mm of error"),

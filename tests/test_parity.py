@@ -1,0 +1,144 @@
+"""`mjxbot parity`: every controller with a C++ twin against it on random cycles, and the
+check itself: the cycles it draws reach the branches, and a one-character change to a twin
+gives a first mismatch."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from toolcheck import program_or_skip
+
+from mjxbot import cli, controllers, parity
+from mjxbot.controllers import Observation
+from mjxbot.robot import models
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
+CYCLES = 400
+
+
+def run_parity(capsys, twin_builds, *args) -> tuple[int, list[str], str]:
+    code = cli.main(["parity", "--build", str(twin_builds), "--cycles", str(CYCLES), *args])
+    out, err = capsys.readouterr()
+    return code, out.splitlines(), err
+
+
+@pytest.mark.parametrize("robot", ["peoplebot-sh", "p3dx", "amigo"])
+def test_every_observation_field_gets_random_values(robot):
+    model = models.get(robot)
+    cycles = parity.random_cycles(model, 50, 3)
+    assert set(cycles) | set(parity.tables(model)) == set(Observation._fields)
+    assert cycles["sonar_mm"].shape == (50, len(model.sonar))
+    for name, values in cycles.items():
+        assert len(values) == 50, name
+        assert np.all(np.asarray(values, np.float32) == values), f"{name}: not exact in float32"
+
+
+def test_random_cycles_reach_near_far_sudden_stalled_and_long():
+    """Readings near and far, walls that appear from one cycle to the next, readings on
+    the landmarks and one off, stalls in bursts, stops and long runs, irregular cycles."""
+    robot = models.get("peoplebot-sh")
+    marks = parity.landmarks(controllers.ROBUST.twin(), controllers.ROBUST.defaults())
+    assert {100, 500, 650, 1000}.issubset(marks[0]) and 1100 in marks[1]
+    cycles = parity.random_cycles(robot, 3000, 11, marks)
+    sonar = cycles["sonar_mm"]
+    assert 0.1 < (sonar < 1000).mean() < 0.5 and (sonar == 5000).mean() > 0.2
+    front = sonar[:, np.abs(robot.sonar.th_deg) < 20].min(axis=1)
+    assert ((front[:-1] > 2000) & (front[1:] < 1000)).sum() > 20  # sudden walls
+    for value in (500, 650, 1000, 1100, 1101):  # the twin's thresholds, and one off
+        assert (front == value).sum() >= 3, value
+    stalled = cycles["stalled"]
+    assert 0.05 < stalled.mean() < 0.4
+    assert ((stalled[1:] != stalled[:-1]).sum()) > 40  # bursts, not one long stall
+    moved = np.hypot(np.diff(cycles["x_mm"]), np.diff(cycles["y_mm"]))
+    assert (moved < 10).mean() > 0.03 and (moved > 100).mean() > 0.1
+    steps = np.diff(cycles["time_ms"])
+    assert (steps == 100).mean() > 0.8 and ((steps != 100) & (steps < 111)).sum() > 50
+    assert (steps > 200).sum() > 5
+
+
+@pytest.mark.parametrize("controller", ["seed", "fixed", "robust", str(EXAMPLE)])
+@pytest.mark.parametrize("robot", ["peoplebot-sh", "p3dx"])
+def test_controllers_match_their_twins(capsys, twin_builds, controller, robot):
+    program_or_skip("g++", "the C++ twin cannot be compiled")
+    code, out, _ = run_parity(capsys, twin_builds, "--controller", controller,
+                              "--robot", robot, "--seed", "5")
+    assert (code, out[-1]) == (0, f"{CYCLES} cycles, no mismatch"), out
+
+
+def test_the_cycles_reach_every_state_of_the_builtin_controllers(twin_exe, twin_builds):
+    for controller in (controllers.SEED, controllers.ROBUST):
+        result = parity.check(controller, models.get("peoplebot-sh"), 1000, 2, twin_builds)
+        assert result.mismatch is None
+        states = np.bincount(result.jax["state"].astype(int), minlength=6)
+        used = 6 if controller is controllers.ROBUST else 5
+        assert (states[:used] >= 10).all(), (controller.name, states)
+
+
+# A one-character change to a twin: (file, text, changed text, controller).
+MUTATIONS = [
+    ("p_follower.cpp", "FOLLOW_WALL_DISTANCE = 500", "FOLLOW_WALL_DISTANCE = 501", EXAMPLE),
+    ("p_follower.cpp", "bool near = side < FIND", "bool near = side > FIND", EXAMPLE),
+    ("p_follower.cpp", "blocked = frontSonar <", "blocked = frontSonar >", EXAMPLE),
+    ("p_follower.cpp", "pGain = 0.1;", "pGain = 0.2;", EXAMPLE),  # its declared default
+    ("seedFsm.cpp", "if (frontSonar < followFrontLimit())",
+     "if (frontSonar > followFrontLimit())", "robust"),
+    ("seedFsm.h", "OBSTACLE_DISTANCE = 100", "OBSTACLE_DISTANCE = 101", "robust"),
+    ("robustFollow.cpp", "ANGLE_RANGE_MM = 2000", "ANGLE_RANGE_MM = 1000", "robust"),
+    ("robustFollow.cpp", "mSecSince() > backoffMs", "mSecSince() < backoffMs", "robust"),
+    ("wanderAndAvoid.h", "FIND_WALL_DISTANCE 1000", "FIND_WALL_DISTANCE 1001", "seed"),
+    ("wanderAndAvoid.cpp", "if (currentDistance > wanderDistance)",
+     "if (currentDistance < wanderDistance)", "seed"),
+]
+
+
+@pytest.mark.parametrize(("name", "text", "changed", "controller"), MUTATIONS,
+                         ids=[f"{m[0]}:{m[2]}" for m in MUTATIONS])
+def test_a_one_character_change_to_a_twin_gives_a_first_mismatch(
+        capsys, tmp_path, twin_builds, name, text, changed, controller):
+    program_or_skip("g++", "the C++ twin cannot be compiled")
+    original = controllers.get(str(controller))
+    folder = original.twin().folder
+    for path in folder.iterdir():
+        if path.suffix in (".cpp", ".h", ".py"):
+            shutil.copy(path, tmp_path / path.name)
+    source = (tmp_path / name).read_text()
+    assert source.count(text) == 1 and len(changed) == len(text)
+    assert sum(a != b for a, b in zip(text, changed)) == 1
+    spec = str(tmp_path / Path(controller).name) if str(controller).endswith(".py") else None
+    if spec is None:  # a built-in: its twin's copy, through the library
+        result = parity.check(original, models.get("peoplebot-sh"), CYCLES, 5, twin_builds)
+        assert result.mismatch is None  # unchanged, it passes
+        (tmp_path / name).write_text(source.replace(text, changed))
+        twin = original.twin()
+        copy = controllers.Twin(tuple(tmp_path / s.name for s in twin.sources), twin.cls,
+                                twin.define)
+        result = parity.check(original, models.get("peoplebot-sh"), CYCLES, 5, twin_builds,
+                              twin=copy)
+        assert result.mismatch is not None, f"{name}: {changed} was not caught"
+        return
+    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec, "--seed", "5")
+    assert (code, out[-1]) == (0, f"{CYCLES} cycles, no mismatch"), out  # unchanged
+    (tmp_path / name).write_text(source.replace(text, changed))
+    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec, "--seed", "5")
+    assert code == 1, out
+    assert out[1].startswith(("first mismatch: cycle ", "first mismatch: parameters: ")), out
+
+
+def test_without_gxx_one_line_and_exit_2(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("MJXBOT_HIDE_TOOLS", "1")
+    code = cli.main(["parity", "--controller", "robust", "--build", str(tmp_path)])
+    _, err = capsys.readouterr()
+    assert code == 2 and len(err.splitlines()) == 1 and "g++ not found" in err, err
+
+
+def test_a_controller_without_a_twin_is_refused(capsys, tmp_path):
+    plain = tmp_path / "plain.py"
+    plain.write_text(EXAMPLE.read_text().replace('    cpp_sources = ("p_follower.cpp",)', "")
+                     .replace('    cpp_class = "PFollower"\n', ""))
+    code = cli.main(["parity", "--controller", str(plain), "--build", str(tmp_path)])
+    _, err = capsys.readouterr()
+    assert code == 2 and "declares no C++ twin" in err, err
