@@ -117,7 +117,7 @@ def _round(rng, n: int, marks: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     `landmarks` (numbers in its code, then their sums), else a multiple of 50 up to
     2.5 m."""
     pools = [pool for pool in marks if len(pool)] + [50 * np.arange(51)]
-    share = np.array([0.4, 0.45][:len(pools) - 1] + [0.15])
+    share = np.array([*[0.4, 0.45][:len(pools) - 1], 0.15])
     kind = rng.choice(len(pools), n, p=share / share.sum())
     values = np.array([rng.choice(pools[k]) for k in kind], int).reshape(n)
     return values + rng.integers(-1, 2, n)
@@ -360,7 +360,7 @@ def run_cpp(exe: Path, robot: RobotModel, inputs: dict[str, np.ndarray], srand: 
     if len(rows) != len(lines) - len(tables(robot)) or len(widths) > 1:
         raise InputError("the C++ twin wrote a result line for not every cycle, or lines "
                          "of different lengths")
-    values = np.array(rows, np.float64).reshape(len(rows), -1)
+    values = np.array(rows, np.float64).reshape(len(rows), -1 if rows else len(OUTPUTS))
     names = [*OUTPUTS, *(f"state_{k}" for k in range(values.shape[1] - len(OUTPUTS)))]
     return {name: values[:, k] for k, name in enumerate(names)}, declared
 

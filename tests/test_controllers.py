@@ -4,7 +4,6 @@ controller adds to the seed's FSM (stall recovery, capture, derivative filter)."
 from __future__ import annotations
 
 import json
-import subprocess
 from pathlib import Path
 
 import jax
@@ -14,7 +13,7 @@ import pytest
 from project_scripts import load_script
 from toolcheck import program_or_skip
 
-from mjxbot import cli, config, controllers, gains
+from mjxbot import cli, config, controllers, gains, parity
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     OBSTACLE_INFRONT,
@@ -194,16 +193,10 @@ def test_robust_gains_file_and_header_carry_every_parameter(tmp_path):
     header = aria_header.aria_header(loaded, "robust.json")
     for name, value in values.items():
         assert f"#define MJXBOT_{name.upper()} {float(value)!r}" in header
-    gxx = program_or_skip("g++", "the header cannot be compiled into robustFollow.cpp")
+    program_or_skip("g++", "the header cannot be compiled into robustFollow.cpp")
     (tmp_path / "robust.h").write_text(header)
-    exe = tmp_path / "harness"
-    subprocess.run([gxx, "-std=c++17", f'-DMJXBOT_GAINS_HEADER="{tmp_path / "robust.h"}"',
-                    "-I", str(ROOT / "tests" / "seed_cpp"), "-I",
-                    str(ROOT / "mjxbot" / "aria_cpp"), "-o", str(exe),
-                    str(ROOT / "tests" / "seed_cpp" / "twin_harness.cpp")], check=True)
-    first = subprocess.run([str(exe), "1"], input="0\n", capture_output=True, text=True,
-                           check=True).stdout.splitlines()[0]  # an empty sonar table
-    compiled = {k: float(v) for k, v in (item.split("=") for item in first[2:].split())}
+    exe = parity.compile_twin(ROBUST.twin(), tmp_path, gains_header=tmp_path / "robust.h")
+    _, compiled = parity.run_cpp(exe, models.get("peoplebot-sh"), {}, 1)  # no cycles
     assert compiled == values
 
 

@@ -1,29 +1,25 @@
 """The robust controller in JAX against its C++ twin, cycle by cycle.
 
 ``mjxbot/aria_cpp/robustFollow.cpp`` (the code `mjxbot mobilesim --controller robust` builds
-against the real ARIA) is compiled against the ARIA stand-in of ``tests/seed_cpp`` with
-``twin_harness.cpp``, which feeds it cycles from stdin; the same cycles go through
-`mjxbot.controllers.ROBUST.step` in one jitted `jax.lax.scan`. Both sides draw from glibc's
-``rand()`` after the same ``srand``, so a branch that draws differently shows up as a
-difference. The cycles are the seed test's random regimes (every state and transition of
-the FSM) with bursts of stall flags, so that recoveries start from every state, back off,
-turn on the spot when backing off stalls too, and end.
+against the real ARIA) is compiled against the ARIA stand-in with `mjxbot parity`'s harness,
+which feeds it cycles from stdin; the same cycles go through `mjxbot.controllers.ROBUST.step`
+in one jitted `jax.lax.scan` (`mjxbot.parity`). Both sides draw from glibc's ``rand()``
+after the same ``srand``, so a branch that draws differently shows up as a difference. The
+cycles are the seed test's random regimes (every state and transition of the FSM) with
+bursts of stall flags, so that recoveries start from every state, back off, turn on the
+spot when backing off stalls too, and end.
 """
 
 from __future__ import annotations
 
-import functools
-import subprocess
+import dataclasses
 from collections import Counter
-from pathlib import Path
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_seed_faithful import BATCH, LENGTH, PEOPLEBOT, random_batch, sonar_table_line
-from toolcheck import program_or_skip
+from test_seed_faithful import BATCH, LENGTH, PEOPLEBOT, random_batch
 
+from mjxbot import parity
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
@@ -31,20 +27,11 @@ from mjxbot.controllers import (
     ROBUST,
     STATE_NAMES,
     WANDER,
-    Observation,
 )
 from mjxbot.robot import models
 from mjxbot.robot.model import SonarTable
 
-CPP_DIR = Path(__file__).parent / "seed_cpp"
-SOURCE_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
-OUTPUTS = ("state", "speed", "delta_heading", "filtered_left", "filtered_right",
-           "i_left", "i_right", "stall_count", "obstacle_left", "recover_left", "start_x",
-           "start_y", "wander_distance", "left", "right", "front")
-# float32 against double: the filter and the output carry rounding; states never do.
-TOLERANCE = {"delta_heading": 1e-2, "filtered_left": 1e-2, "filtered_right": 1e-2}
 MIN_COUNT = 300
-SONAR = PEOPLEBOT.sonar
 OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "capture_mm": 90.0, "max_turn_deg": 12.0, "angle_weight": 0.6, "entry_mm": 800.0,
          "corner_mm": 850.0, "stall_cycles": 3.0,
@@ -52,25 +39,9 @@ OTHER = {"p": 0.11, "i": 0.002, "d": 3.5, "i_max": 150.0, "smoothing": 0.3,
          "backoff_speed_mm_s": 150.0, "recover_turn_deg": 45.0}
 
 
-def compile_harness(tmp_path_factory, twin: str) -> Path:
-    """``tests/seed_cpp/twin_harness.cpp`` for the ``twin`` ("robust" or "fixed")
-    compiled against the ARIA stand-in."""
-    gxx = program_or_skip("g++", "the C++ twin cannot be compiled to compare the JAX "
-                          "controller with it")
-    exe = tmp_path_factory.mktemp(twin) / f"{twin}_harness"
-    define = ["-DMJXBOT_FIXED"] if twin == "fixed" else []
-    proc = subprocess.run(
-        [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", *define, "-I", str(CPP_DIR), "-I",
-         str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / "twin_harness.cpp")],
-        capture_output=True, text=True, check=False)
-    assert proc.returncode == 0, f"compiling the {twin} harness failed:\n{proc.stderr}"
-    assert "warning" not in proc.stderr, proc.stderr
-    return exe
-
-
 @pytest.fixture(scope="module")
-def harness(tmp_path_factory) -> Path:
-    return compile_harness(tmp_path_factory, "robust")
+def harness(twin_exe):
+    return twin_exe(ROBUST)
 
 
 def with_stalls(seqs: dict, seed: int) -> dict:
@@ -86,65 +57,31 @@ def with_stalls(seqs: dict, seed: int) -> dict:
     return {**seqs, "stalled": stalled}
 
 
-def run_cpp(harness: Path, seq: dict, srand: int, params: dict | None,
-            outputs: tuple[str, ...] = OUTPUTS, sonar: SonarTable = SONAR
-            ) -> tuple[dict, dict]:
-    """One sequence through a twin for a robot with ``sonar`` (its table)."""
-    n = len(sonar)
-    table = np.concatenate([seq["sonar"], seq["x"][:, None], seq["y"][:, None]], axis=1)
-    lines = [sonar_table_line(sonar)]
-    lines += [" ".join(map(str, row[:n + 2])) + f" {th:.3f} {t} {int(s)}"
-              for row, th, t, s in zip(table.tolist(), seq["th"], seq["time"], seq["stalled"])]
-    args = [str(harness), str(srand)]
-    args += [f"{k}={v!r}" for k, v in (params or {}).items()]
-    proc = subprocess.run(args, input="\n".join(lines) + "\n", capture_output=True,
-                          text=True, check=False)
-    assert proc.returncode == 0, proc.stderr
-    out = proc.stdout.splitlines()
-    assert out[0].startswith("P ")
-    declared = {k: float(v) for k, v in (item.split("=") for item in out[0][2:].split())}
-    rows = np.array(" ".join(r[2:] for r in out[1:]).split(), np.float64)
-    rows = rows.reshape(len(seq["x"]), len(outputs))
-    return {name: rows[:, k] for k, name in enumerate(outputs)}, declared
+def observations(seqs: dict) -> dict:
+    """The seed test's sequences as the Observation's fields (the draws left out: both
+    sides draw from their own rand())."""
+    return {"sonar_mm": seqs["sonar"], "x_mm": seqs["x"], "y_mm": seqs["y"],
+            "th_deg": seqs["th"], "time_ms": seqs["time"], "stalled": seqs["stalled"]}
 
 
-@functools.partial(jax.jit, static_argnames="table")
-def run_ours(params, srands, sonar, x, y, th, time_ms, stalled, table: SonarTable = SONAR):
-    def one(srand, *xs):
-        def body(state, cycle):
-            s, xx, yy, tt, ms, st = cycle
-            new, cmd, rd = ROBUST.step(params, state, Observation(s, table, xx, yy, tt, ms, st))
-            return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg,
-                         new.pid.filtered[0], new.pid.filtered[1], new.pid.i_state[0],
-                         new.pid.i_state[1], new.stall_count, new.obstacle_left,
-                         new.recover_left, new.start_wander_x_mm, new.start_wander_y_mm,
-                         new.wander_distance_mm, rd.left, rd.right, rd.front)
-
-        return jax.lax.scan(body, ROBUST.init(srand), xs)[1]
-
-    return jax.vmap(one)(srands, sonar, x, y, th, time_ms, stalled)
+def with_sonar(robot, table: SonarTable):
+    """``robot`` with ARIA's sonar table ``table``."""
+    return dataclasses.replace(robot, sonar=table)
 
 
-def compare(harness, seqs: dict, params: dict, srands: np.ndarray,
-            table: SonarTable = SONAR) -> dict:
-    f32 = {k: jnp.float32(v) for k, v in params.items()}
-    ours = run_ours(f32, jnp.asarray(srands, jnp.uint32),
-                    *(jnp.asarray(seqs[k], dtype) for k, dtype in (
-                        ("sonar", jnp.float32), ("x", jnp.float32), ("y", jnp.float32),
-                        ("th", jnp.float32), ("time", jnp.int32), ("stalled", bool))),
-                    table=table)
-    ours = {name: np.asarray(v, np.float64) for name, v in zip(OUTPUTS, ours)}
-    given = None if params == ROBUST.defaults() else params
-    runs = [run_cpp(harness, {k: v[b] for k, v in seqs.items()}, int(srands[b]), given,
-                    sonar=table)
-            for b in range(len(srands))]
-    cpp = {name: np.stack([r[0][name] for r in runs]) for name in OUTPUTS}
-    for declared in (r[1] for r in runs):
+def compare(harness, controller, seqs: dict, params: dict, srands: np.ndarray,
+            robot=PEOPLEBOT) -> dict:
+    """Every sequence through both sides; no cycle differs; ours, (B, T) by name."""
+    inputs = observations(seqs)
+    ours = parity.run_jax(controller, robot, params, inputs, srands)
+    given = None if params == controller.defaults() else params
+    for b in range(len(srands)):
+        cpp, declared = parity.run_cpp(harness, robot, {k: v[b] for k, v in inputs.items()},
+                                       int(srands[b]), given)
         assert declared == pytest.approx(params, rel=1e-12)
-    mismatches = {name: int((np.abs(ours[name] - cpp[name]) > TOLERANCE.get(name, 0.0)).sum())
-                  for name in OUTPUTS}
-    assert sum(mismatches.values()) == 0, mismatches
-    return ours
+        mismatch = parity.first_mismatch({k: v[b] for k, v in ours.items()}, cpp)
+        assert mismatch is None, f"sequence {b}: {mismatch}"
+    return {k: v.astype(np.float64) for k, v in ours.items()}
 
 
 def transitions(states: np.ndarray) -> Counter:
@@ -154,15 +91,15 @@ def transitions(states: np.ndarray) -> Counter:
 
 
 def test_cpp_defaults_are_the_declared_defaults(harness):
-    seq = with_stalls(random_batch(seed=5), 5)
-    _, declared = run_cpp(harness, {k: v[0][:3] for k, v in seq.items()}, 1, None)
+    seq = observations(with_stalls(random_batch(seed=5), 5))
+    _, declared = parity.run_cpp(harness, PEOPLEBOT, {k: v[0][:3] for k, v in seq.items()}, 1)
     assert declared == ROBUST.defaults()
 
 
 @pytest.mark.parametrize("params", [ROBUST.defaults(), OTHER], ids=["defaults", "other"])
 def test_robust_matches_its_cpp_twin_cycle_by_cycle(harness, params):
     seqs = with_stalls(random_batch(seed=2024), 7)
-    ours = compare(harness, seqs, params, np.arange(BATCH) + 3)
+    ours = compare(harness, ROBUST, seqs, params, np.arange(BATCH) + 3)
     assert ours["state"].size == BATCH * LENGTH == 100_000
     counts = Counter(ours["state"].astype(int).ravel().tolist())
     assert all(counts[s] >= MIN_COUNT for s in range(len(STATE_NAMES))), counts
@@ -196,6 +133,7 @@ def test_the_twin_finds_its_sonars_by_angle_in_any_robots_table(harness, name):
                for _, _, th in table.units]
     short = {k: v[:6, :1500] for k, v in seqs.items()}
     short["sonar"] = seqs["sonar"][:6, :1500][:, :, nearest]
-    ours = compare(harness, short, OTHER, np.arange(6) + 11, table)
+    ours = compare(harness, ROBUST, short, OTHER, np.arange(6) + 11,
+                   with_sonar(PEOPLEBOT, table))
     following = np.isin(ours["state"], [FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT]).sum()
     assert following == 0 if name == "pioneer-lx" else following > 200

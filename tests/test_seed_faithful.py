@@ -1,11 +1,12 @@
 """Our JAX seed controller against the report's own C++, cycle by cycle.
 
 ``mjxbot/aria_cpp`` holds the report's Appendix A/B transcribed verbatim (the same files
-`mjxbot mobilesim` builds against the real ARIA); ``tests/seed_cpp`` holds a minimal stand-in
-for the ARIA classes it uses (``Aria.h``) and a harness that feeds it cycles from stdin and
-routes its ``rand()`` calls to draws given with each cycle. The same cycles go through
-`SeedController.transition` (``mjxbot.controllers.SEED``) inside one jitted `jax.lax.scan`, and
-every output of every cycle is compared.
+`mjxbot mobilesim` builds against the real ARIA); it is compiled against the ARIA stand-in
+(``mjxbot/aria_cpp/standin/Aria.h``) with ``tests/seed_cpp/harness.cpp``, which feeds it
+cycles from stdin and routes its ``rand()`` calls to draws given with each cycle, so that
+any state can be scripted; and with `mjxbot parity`'s harness, on glibc's ``rand()``. The
+same cycles go through `SeedController.transition` (``mjxbot.controllers.SEED``) inside one
+jitted `jax.lax.scan`, and every output of every cycle is compared.
 
 Both sides draw from glibc's ``rand()`` (`mjxbot.crand` is it in JAX): most cycle-by-cycle
 comparisons hand both the same raw draws, so that any state can be scripted; the
@@ -27,7 +28,7 @@ import numpy as np
 import pytest
 from toolcheck import program_or_skip
 
-from mjxbot import controllers
+from mjxbot import controllers, parity
 from mjxbot.controllers import (
     FOLLOW_WALL_LEFT,
     FOLLOW_WALL_RIGHT,
@@ -43,6 +44,7 @@ from mjxbot.robot import aria, models
 
 CPP_DIR = Path(__file__).parent / "seed_cpp"
 SEED_DIR = Path(__file__).parent.parent / "mjxbot" / "aria_cpp"
+STANDIN_DIR = SEED_DIR / "standin"
 PARAMS = SEED.fsm
 RAND_MAX = crand.RAND_MAX
 NUM_SONAR = 32
@@ -86,7 +88,7 @@ def harness(tmp_path_factory) -> Path:
                           "cannot be checked against it")
     exe = tmp_path_factory.mktemp("seed_cpp") / "harness"
     proc = subprocess.run(
-        [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(CPP_DIR), "-I", str(SEED_DIR), "-o",
+        [gxx, "-std=c++17", "-O1", "-Wall", "-I", str(STANDIN_DIR), "-I", str(SEED_DIR), "-o",
          str(exe), str(CPP_DIR / "harness.cpp")], capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         pytest.fail(f"compiling the seed harness failed:\n{proc.stderr}")
@@ -605,43 +607,29 @@ def test_rand_is_glibcs(harness):
         assert _chi2(counts) < (bins - 1) + 6 * np.sqrt(2 * (bins - 1)), (lo, hi)
 
 
-@jax.jit
-def _run_stepping(gains, state0, sonar, x, y, th, time_ms):
-    """`SEED.step` over cycles: its draws from (and consumed in) its own rand()."""
-    def body(state, xs):
-        s, xx, yy, tt, ms = xs
-        obs = controllers.Observation(s, PEOPLEBOT.sonar, xx, yy, tt, ms, jnp.bool_(False))
-        new, cmd, rd = SEED.step(gains, state, obs)
-        return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg, new.pid.d_state[0],
-                     new.pid.i_state[0], new.obstacle_left, new.start_wander_x_mm,
-                     new.start_wander_y_mm, new.wander_distance_mm, rd.left, rd.right,
-                     rd.front)
-
-    return jax.vmap(lambda st, *xs: jax.lax.scan(body, st, xs)[1])(
-        state0, sonar, x, y, th, time_ms)
-
-
-def test_same_rand_stream_as_the_cpp_with_glibc(harness):
+def test_same_rand_stream_as_the_cpp_with_glibc(twin_exe):
     """With srand(S) on both sides and no draws handed in: the C++ on glibc's rand() and
-    our controller on its own rand() make the same draws and agree on every cycle."""
+    our controller on its own rand() make the same draws and agree on every cycle
+    (`mjxbot parity`'s harness)."""
     seqs = random_batch(seed=77)
     seeds = np.arange(BATCH) + 1
-    state0 = jax.vmap(SEED.init)(jnp.asarray(seeds, jnp.uint32))
-    out = _run_stepping(as_gains(**controllers.SEED_GAINS), state0,
-                        jnp.asarray(seqs["sonar"], jnp.float32),
-                        jnp.asarray(seqs["x"], jnp.float32), jnp.asarray(seqs["y"], jnp.float32),
-                        jnp.asarray(seqs["th"], jnp.float32),
-                        jnp.asarray(seqs["time"], jnp.int32))
-    names = [n for n in OUTPUTS if n != "rand_calls"]
-    ours = {n: np.asarray(v) for n, v in zip(names, out)}
-    cpp = run_cpp_batch(harness, seqs, -seeds)
-    for name in names:
-        tol = 1e-3 if name in ("delta_heading", "d_state", "i_state") else 0.0
-        np.testing.assert_allclose(ours[name], cpp[name], rtol=0, atol=tol, err_msg=name)
+    inputs = {"sonar_mm": seqs["sonar"], "x_mm": seqs["x"], "y_mm": seqs["y"],
+              "th_deg": seqs["th"], "time_ms": seqs["time"],
+              "stalled": np.zeros(seqs["x"].shape, bool)}
+    ours = parity.run_jax(SEED, PEOPLEBOT, controllers.SEED_GAINS, inputs, seeds)
+    exe = twin_exe(SEED)
+    for b in range(BATCH):
+        cpp, declared = parity.run_cpp(exe, PEOPLEBOT, {k: v[b] for k, v in inputs.items()},
+                                       int(seeds[b]))
+        assert declared == controllers.SEED_GAINS
+        mismatch = parity.first_mismatch({k: v[b] for k, v in ours.items()}, cpp)
+        assert mismatch is None, f"sequence {b}: {mismatch}"
     turning = (ours["state"] == TURN_RANDOMLY).sum()
     assert turning > MIN_COUNT  # the draws were exercised
-    assert np.array_equal(np.asarray(state0.wander_distance_mm),
-                          cpp["initial_wander_distance"])
+    initial = np.asarray(jax.vmap(SEED.init)(jnp.asarray(seeds, jnp.uint32))
+                         .wander_distance_mm)
+    # The first cycle runs WANDER, which keeps the constructor's draw.
+    assert np.array_equal(ours["wander_distance"][:, 0], initial)
 
 
 def test_gains_are_traced_and_match_with_working_integrator(harness):

@@ -1,5 +1,6 @@
 // Drives the seed's FSM (mjxbot/aria_cpp/wanderAndAvoid.cpp, compiled as-is against the
-// Aria.h stand-in) one cycle per input line, for tests/test_seed_faithful.py. Modes:
+// ARIA stand-in, mjxbot/aria_cpp/standin/Aria.h) one cycle per input line, with the draws
+// of its rand() calls scripted, for tests/test_seed_faithful.py. Modes:
 //   harness run [P I D I_MIN I_MAX]  stdin: the robot's sonar table (N, then x y th of
 //       each), the raw draw for the constructor's wanderDistance (or -S: glibc's rand()
 //       after srand(S) throughout), then per cycle N sonar ranges,
