@@ -12,7 +12,7 @@ from mjxbot.cli import common, options
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
 
 EXAMPLES = """examples:
-  mjxbot parity --controller robust                      # 1000 cycles, seed 1
+  mjxbot parity --controller robust                      # 5000 cycles, seed 1
   mjxbot parity --controller docs/examples/p_follower.py --cycles 5000 --seed 7
   mjxbot parity --controller seed --robot p3dx           # the P3-DX's 16 sonars"""
 
@@ -28,8 +28,8 @@ def add_parser(sub) -> None:
                    help=f"{', '.join(controllers.names())} or a Python file defining "
                         "CONTROLLER with a C++ twin (docs/CONTROLLERS.md)")
     options.add_robot(p)
-    p.add_argument("--cycles", type=options.positive_int, default=1000,
-                   help="random cycles to compare (default 1000)")
+    p.add_argument("--cycles", type=options.positive_int, default=5000,
+                   help="random cycles to compare (default 5000)")
     p.add_argument("--seed", type=options.non_negative_int, default=1,
                    help="seed of the random cycles and of both sides' srand (default 1)")
     p.add_argument("--build", metavar="DIR", default=None,
