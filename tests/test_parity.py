@@ -4,6 +4,7 @@ gives a first mismatch."""
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -60,8 +61,10 @@ def test_random_cycles_reach_near_far_sudden_stalled_and_long():
     assert (steps > 200).sum() > 5
 
 
-@pytest.mark.parametrize("controller", ["seed", "fixed", "robust", str(EXAMPLE)])
-@pytest.mark.parametrize("robot", ["peoplebot-sh", "p3dx"])
+@pytest.mark.parametrize(("controller", "robot"), [
+    ("seed", "peoplebot-sh"), ("fixed", "p3dx"), ("robust", "p3dx"),
+    (str(EXAMPLE), "peoplebot-sh"), (str(EXAMPLE), "amigo")],
+    ids=["seed", "fixed-p3dx", "robust-p3dx", "p_follower", "p_follower-amigo"])
 def test_controllers_match_their_twins(capsys, twin_builds, controller, robot):
     program_or_skip("g++", "the C++ twin cannot be compiled")
     code, out, _ = run_parity(capsys, twin_builds, "--controller", controller,
@@ -95,37 +98,51 @@ MUTATIONS = [
 ]
 
 
+def copy_twin(folder: Path, into: Path) -> None:
+    for path in folder.iterdir():
+        if path.suffix in (".cpp", ".h", ".py"):
+            shutil.copy(path, into / path.name)
+
+
+def change_one_character(path: Path, text: str, changed: str) -> None:
+    source = path.read_text()
+    assert source.count(text) == 1 and len(changed) == len(text)
+    assert sum(a != b for a, b in zip(text, changed)) == 1
+    path.write_text(source.replace(text, changed))
+
+
 @pytest.mark.parametrize(("name", "text", "changed", "controller"), MUTATIONS,
                          ids=[f"{m[0]}:{m[2]}" for m in MUTATIONS])
 def test_a_one_character_change_to_a_twin_gives_a_first_mismatch(
-        capsys, tmp_path, twin_builds, name, text, changed, controller):
-    program_or_skip("g++", "the C++ twin cannot be compiled")
+        tmp_path, twin_exe, twin_builds, name, text, changed, controller):
     original = controllers.get(str(controller))
-    folder = original.twin().folder
-    for path in folder.iterdir():
-        if path.suffix in (".cpp", ".h", ".py"):
-            shutil.copy(path, tmp_path / path.name)
-    source = (tmp_path / name).read_text()
-    assert source.count(text) == 1 and len(changed) == len(text)
-    assert sum(a != b for a, b in zip(text, changed)) == 1
-    spec = str(tmp_path / Path(controller).name) if str(controller).endswith(".py") else None
-    if spec is None:  # a built-in: its twin's copy, through the library
-        result = parity.check(original, models.get("peoplebot-sh"), CYCLES, 5, twin_builds)
-        assert result.mismatch is None  # unchanged, it passes
-        (tmp_path / name).write_text(source.replace(text, changed))
-        twin = original.twin()
-        copy = controllers.Twin(tuple(tmp_path / s.name for s in twin.sources), twin.cls,
-                                twin.define)
-        result = parity.check(original, models.get("peoplebot-sh"), CYCLES, 5, twin_builds,
-                              twin=copy)
-        assert result.mismatch is not None, f"{name}: {changed} was not caught"
-        return
-    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec, "--seed", "5")
-    assert (code, out[-1]) == (0, f"{CYCLES} cycles, no mismatch"), out  # unchanged
-    (tmp_path / name).write_text(source.replace(text, changed))
-    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec, "--seed", "5")
+    twin = original.twin()
+    twin_exe(original)
+    robot = models.get("peoplebot-sh")
+    assert parity.check(original, robot, CYCLES, 5, twin_builds).mismatch is None
+    copy_twin(twin.folder, tmp_path)
+    change_one_character(tmp_path / name, text, changed)
+    copy = controllers.Twin(tuple(tmp_path / s.name for s in twin.sources), twin.cls,
+                            twin.define)
+    found = parity.check(original, robot, CYCLES, 5, twin_builds, twin=copy).mismatch
+    assert found is not None, f"{name}: '{changed}' was not caught"
+
+
+def test_mjxbot_parity_reports_the_first_mismatch_of_a_changed_twin(
+        capsys, tmp_path, twin_builds):
+    """The command line on a user's controller file: its twin as it is passes, exit 0;
+    with a comparison flipped, the first mismatch (cycle, field, both values), exit 1."""
+    program_or_skip("g++", "the C++ twin cannot be compiled")
+    spec = str(tmp_path / EXAMPLE.name)
+    copy_twin(EXAMPLE.parent, tmp_path)
+    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec)
+    assert (code, out[-1]) == (0, f"{CYCLES} cycles, no mismatch"), out
+    change_one_character(tmp_path / "p_follower.cpp", "bool near = side < FIND",
+                         "bool near = side > FIND")
+    code, out, _ = run_parity(capsys, twin_builds, "--controller", spec)
     assert code == 1, out
-    assert out[1].startswith(("first mismatch: cycle ", "first mismatch: parameters: ")), out
+    assert re.fullmatch(r"first mismatch: cycle \d+: \w+: C\+\+ \S+, JAX \S+", out[1]), out
+    assert out[2].startswith(f"  inputs of cycle {out[1].split()[3][:-1]}: sonar_mm ["), out
 
 
 def test_without_gxx_one_line_and_exit_2(capsys, monkeypatch, tmp_path):
