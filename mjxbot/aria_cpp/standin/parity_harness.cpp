@@ -87,7 +87,8 @@ int main(int argc, char **argv) {
     }
     srand(static_cast<unsigned>(strtoul(argv[1], NULL, 10)));
     ArRobot robot;
-    Controller fsm;
+    Controller fsm;  // its constructor: its parameters and its first draws
+    mjxbot::applyGainsHeader();
     fsm.setRobot(&robot);
     for (int k = 2; k < argc; k++) {
         char name[64];
