@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbot.controllers import crand
+from mjxbot.errors import InputError
 from mjxbot.robot import aria
 from mjxbot.robot.model import RobotModel, SonarTable
 
@@ -267,6 +268,9 @@ class Controller:
         """Where its C++ twin is (None: it has none)."""
         if not self.cpp_sources:
             return None
+        if not self.cpp_class:
+            raise InputError(f"the {self.name} controller names its C++ twin's files "
+                             "(cpp_sources) but not its ArAction class (cpp_class)")
         folder = ARIA_CPP if self.cpp_dir is None else Path(self.cpp_dir)
         return Twin(tuple(folder / name for name in self.cpp_sources), self.cpp_class,
                     self.cpp_define)
