@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     controller = controllers.get(args.controller)
     robot = common.robot(args)
     twin = controller.twin()
-    where = twin.sources[-1] if twin else "none"
+    where = _shown(twin.sources[-1]) if twin else "none"
     print(f"parity: the {controller.name} controller and its C++ twin ({where}) on the "
           f"{robot.name} robot, {args.cycles} random cycles, seed {args.seed}", flush=True)
     with tempfile.TemporaryDirectory(prefix="mjxbot-parity-") as scratch:
@@ -56,3 +56,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"  inputs of cycle {found.cycle}: "
               f"{parity.describe_inputs(result.inputs, found.cycle)}")
     return EXIT_FAILURE
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the working folder where it is inside it."""
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
