@@ -4,7 +4,9 @@ The twin (the files, class and macro its Python declares: `Controller.twin`) is 
 with ``aria_cpp/standin/parity_harness.cpp`` against the ARIA stand-in of that folder, and
 both sides run the same random cycles: every field of an `Observation` (the robot's
 tables as they are; readings, pose, clock and stall flags drawn by `random_cycles`), the
-JAX side in one jitted `jax.lax.scan`, the C++ side one cycle per line of its input. Both
+JAX side in one jitted `jax.lax.scan`, the C++ side one cycle per line of its input; a
+controller that reads the laser gets the robot's laser as ARIA gives it (the bearings and
+mount of `LASER_FIELDS`) and random scans as wide as it. Both
 draw from glibc's ``rand()`` after the same ``srand``. Compared: the FSM state, the
 command and the sector readings of every cycle, the state the twin prints beside them
 (`Controller.cpp_state`), and the parameters the twin declares.
@@ -29,6 +31,7 @@ from mjxbot.controllers.base import ARIA_CPP, Controller, Observation, Params, T
 from mjxbot.errors import InputError
 from mjxbot.mobilesim import tools
 from mjxbot.robot.model import UNREPORTED_MM, RobotModel
+from mjxbot.world import laser
 
 STANDIN = ARIA_CPP / "standin"
 HARNESS = STANDIN / "parity_harness.cpp"
@@ -39,6 +42,9 @@ OUTPUTS = ("state", "speed", "delta_heading", "left", "right", "front")
 ABSOLUTE_TOLERANCE = 1e-2
 RELATIVE_TOLERANCE = 1e-5
 PERIOD_MS = 100
+# The Observation's fields of a controller that reads the laser (the others' are empty).
+LASER_FIELDS = ("laser_mm", "laser_deg", "laser_xy_mm")
+SONAR_WALL_DEG, LASER_WALL_DEG = 60.0, 90.0  # a wall is seen within up to this of it
 NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])")  # a literal in C++ code
 
 
@@ -150,9 +156,10 @@ def _centre(rng) -> float:
                             p=(0.2, 0.25, 0.25, 0.1, 0.1, 0.1)))
 
 
-def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float,
+def _ranges(rng, plan: Plan, th_deg: np.ndarray, least: float, top: float, wall_deg: float,
             marks: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """(T, N) whole-mm readings of N units facing ``th_deg``, at most ``top``: open space,
+    """(T, N) whole-mm readings of N units facing ``th_deg``, from ``least`` to ``top``
+    (far: ``top``; a wall seen by the units within up to ``wall_deg`` of it): open space,
     a wall on one side that drifts nearer and farther, a corridor, a wall appearing
     ahead, round numbers on an arc of units, or noise, by the plan's segments."""
     cycles, n = len(plan.regime), len(th_deg)
@@ -167,7 +174,7 @@ def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float,
         def wall(centre, rows=rows, length=length):
             """A wall facing ``centre`` (deg) at a distance that drifts."""
             off = np.radians((th_deg - centre + 180.0) % 360.0 - 180.0)
-            seen = _arc(rng, th_deg, centre)
+            seen = _arc(rng, th_deg, centre, wall_deg)
             distance = np.abs(rng.uniform(100, 1400) + np.cumsum(
                 rng.uniform(-1, 1) * rng.uniform(0, 20) + rng.normal(0, 5, length)))
             reading = distance[:, None] / np.maximum(np.cos(off), 0.2)[None]
@@ -189,7 +196,7 @@ def _ranges(rng, plan: Plan, th_deg: np.ndarray, top: float,
                     out[row, _arc(rng, th_deg, centre)] = _round(rng, 1, marks)[0]
         elif regime == "chaos":
             out[rows] = rng.uniform(0, top, (length, n))
-    return np.clip(np.rint(out), 0, top).astype(np.int64)
+    return np.clip(np.rint(out), least, top).astype(np.int64)
 
 
 def _poses(rng, plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -228,15 +235,8 @@ def _stalls(rng, plan: Plan) -> np.ndarray:
     return stalled | stopped
 
 
-def _units(table) -> int:
-    return len(table) if hasattr(table, "__len__") else int(table.samples)
-
-
 def _headings(table) -> np.ndarray:
-    th = getattr(table, "th_deg", None)
-    if th is not None:
-        return np.asarray(th, np.float64)
-    return np.linspace(-90.0, 90.0, _units(table))
+    return np.asarray(table.th_deg, np.float64)
 
 
 # How random cycles fill the Observation's fields other than tables and their readings:
@@ -250,9 +250,11 @@ SCALARS: dict[str, tuple[Callable, jnp.dtype]] = {
 }
 
 
-def tables(robot: RobotModel) -> dict[str, object]:
-    """The Observation's tables (fields that are fixed for a robot, such as ``sonar``:
-    the robot's attribute of the same name)."""
+def tables(robot: RobotModel, reads_laser: bool = False) -> dict[str, object]:
+    """The Observation's fields that are fixed for a robot: its tables (such as ``sonar``:
+    the robot's attribute of the same name) and, for a controller that reads the laser,
+    its readings' bearings and its mount as ARIA gives them (``laser_deg``,
+    ``laser_xy_mm``: arrays)."""
     found = {}
     for name in Observation._fields:
         if name in SCALARS or not hasattr(robot, name):
@@ -261,31 +263,52 @@ def tables(robot: RobotModel) -> dict[str, object]:
         if table is None:
             raise InputError(f"the {robot.name} robot has no {name}")
         found[name] = table
+    if reads_laser:
+        if robot.laser is None:
+            raise InputError(f"the {robot.name} robot has no laser")
+        found["laser_deg"] = laser.bearings_deg(robot)
+        found["laser_xy_mm"] = laser.aria_mount_mm(robot.laser)
     return found
 
 
+def _readings(robot: RobotModel, name: str, given: dict[str, object]):
+    """For a field of readings (``<table>_mm``, ``laser_mm``): the headings (deg) of its
+    units, the least and most a reading may be (the laser's: its minimum, and what a
+    miss reads) and the widest half-arc a wall is seen over (the laser's, at its many
+    bearings, `LASER_WALL_DEG`: wide enough for a line fit along the wall); None for any
+    other field."""
+    if name == "laser_mm" and "laser_deg" in given:
+        return (given["laser_deg"], float(robot.laser.min_mm),
+                float(laser.miss_mm(robot.laser)), LASER_WALL_DEG)
+    table = given.get(name.removesuffix("_mm")) if name.endswith("_mm") else None
+    if table is None:
+        return None
+    return (_headings(table), 0.0, float(getattr(table, "max_mm", UNREPORTED_MM)),
+            SONAR_WALL_DEG)
+
+
 def random_cycles(robot: RobotModel, cycles: int, seed: int,
-                  marks: tuple[np.ndarray, np.ndarray] | None = None
-                  ) -> dict[str, np.ndarray]:
+                  marks: tuple[np.ndarray, np.ndarray] | None = None,
+                  reads_laser: bool = False) -> dict[str, np.ndarray]:
     """Random values of every varying field of an `Observation` for ``cycles`` cycles
     of ``robot``: the readings of each table (``<table>_mm``: one a unit of the table,
     near and far, walls that drift and appear, readings on round numbers and on the
-    ``marks`` (`landmarks`), noise), and the pose, clock and stall flags of `SCALARS`,
-    on one plan of segments."""
+    ``marks`` (`landmarks`), noise) and, where ``reads_laser``, of its laser (a reading
+    per bearing of its scan, within its range), and the pose, clock and stall flags of
+    `SCALARS`, on one plan of segments."""
     rng = np.random.default_rng(seed)
     marks = (np.array([], int), np.array([], int)) if marks is None else marks
     plan = _plan(rng, cycles)
     poses = _poses(rng, plan)
-    given = tables(robot)
+    given = tables(robot, reads_laser)
     out = {}
     for name in Observation._fields:
-        if name in given:
+        if name in given or (name in LASER_FIELDS and not reads_laser):
             continue
         field_rng = np.random.default_rng(rng.integers(2**63))
-        table = given.get(name.removesuffix("_mm")) if name.endswith("_mm") else None
-        if table is not None:
-            top = float(getattr(table, "max_mm", UNREPORTED_MM))
-            out[name] = _ranges(field_rng, plan, _headings(table), top, marks)
+        readings = _readings(robot, name, given)
+        if readings is not None:
+            out[name] = _ranges(field_rng, plan, *readings, marks)
         elif name in SCALARS:
             out[name] = SCALARS[name][0](field_rng, plan, poses)
         else:
@@ -301,11 +324,12 @@ def _dtype(name: str):
 # --- the two sides ---------------------------------------------------------------------------
 
 @functools.partial(jax.jit, static_argnames=("controller", "fixed"))
-def _run_jax(controller: Controller, fixed: tuple, params: Params, srands, inputs):
+def _run_jax(controller: Controller, fixed: tuple, constants: dict, params: Params, srands,
+             inputs):
     def one(srand, inputs):
         def body(state, cycle):
             new, command, readings = controller.step(
-                params, state, Observation(**dict(fixed), **cycle))
+                params, state, Observation(**dict(fixed), **constants, **cycle))
             return new, (controller.mode(new), command.speed_mm_s,
                          command.delta_heading_deg, *readings,
                          *controller.cpp_state(new).values())
@@ -319,13 +343,25 @@ def run_jax(controller: Controller, robot: RobotModel, params: dict[str, float],
             inputs: dict[str, np.ndarray], srands) -> dict[str, np.ndarray]:
     """Sequences of cycles ((B, T, ...) per field) through ``controller.step``, robot b's
     ``rand()`` seeded with ``srands[b]``: every output (B, T) by name, `OUTPUTS` then its
-    `cpp_state`."""
-    fixed = tuple(tables(robot).items())
+    `cpp_state`; with the laser's fields where ``inputs`` hold its readings."""
+    fixed = tables(robot, "laser_mm" in inputs)
+    static = tuple((k, v) for k, v in fixed.items() if not isinstance(v, np.ndarray))
+    constants = {k: jnp.asarray(v) for k, v in fixed.items() if isinstance(v, np.ndarray)}
     arrays = {k: jnp.asarray(v, _dtype(k)) for k, v in inputs.items()}
-    out = _run_jax(controller, fixed, {k: jnp.float32(v) for k, v in params.items()},
+    out = _run_jax(controller, static, constants,
+                   {k: jnp.float32(v) for k, v in params.items()},
                    jnp.asarray(srands, jnp.uint32), arrays)
     names = [*OUTPUTS, *controller.cpp_state(controller.init(jnp.uint32(0)))]
     return {name: np.asarray(v) for name, v in zip(names, out, strict=True)}
+
+
+def _table_line(name: str, table) -> str:
+    """A fixed field on one line: its name, its count of values, the values (a table's:
+    x, y and heading of each unit)."""
+    if isinstance(table, np.ndarray):
+        return f"{name} {table.size} " + " ".join(repr(float(v)) for v in table.ravel())
+    return f"{name} {len(table.units)} " + " ".join(
+        str(float(v)) for unit in table.units for v in unit)
 
 
 def _cycle_lines(inputs: dict[str, np.ndarray]) -> list[str]:
@@ -343,9 +379,10 @@ def run_cpp(exe: Path, robot: RobotModel, inputs: dict[str, np.ndarray], srand: 
             ) -> tuple[dict[str, np.ndarray], dict[str, float]]:
     """One sequence of cycles ((T, ...) per field) through the compiled twin: its outputs
     (T, ...) by position (`OUTPUTS`, then its printed state as ``state_0``, ...) and the
-    parameters it declares (its own, or ``params`` set by name)."""
-    lines = [f"{name} {_units(t)} " + " ".join(str(float(v)) for unit in t.units for v in unit)
-             for name, t in tables(robot).items()]
+    parameters it declares (its own, or ``params`` set by name); the robot's laser given
+    where ``inputs`` hold its readings."""
+    fixed = tables(robot, "laser_mm" in inputs)
+    lines = [_table_line(name, table) for name, table in fixed.items()]
     lines += _cycle_lines(inputs)
     args = [str(exe), str(srand), *(f"{k}={float(v)!r}" for k, v in (params or {}).items())]
     done = subprocess.run(args, input="\n".join(lines) + "\n", capture_output=True,
@@ -357,7 +394,7 @@ def run_cpp(exe: Path, robot: RobotModel, inputs: dict[str, np.ndarray], srand: 
     declared = {k: float(v) for k, v in (item.split("=") for item in out[0][2:].split())}
     rows = [line[2:].split() for line in out[1:]]
     widths = {len(r) for r in rows}
-    if len(rows) != len(lines) - len(tables(robot)) or len(widths) > 1:
+    if len(rows) != len(lines) - len(fixed) or len(widths) > 1:
         raise InputError("the C++ twin wrote a result line for not every cycle, or lines "
                          "of different lengths")
     values = np.array(rows, np.float64).reshape(len(rows), -1 if rows else len(OUTPUTS))
@@ -441,7 +478,8 @@ def check(controller: Controller, robot: RobotModel, cycles: int, seed: int,
         raise InputError(problem)
     exe = compile_twin(twin, build_dir)
     values = controller.defaults() if params is None else dict(params)
-    inputs = random_cycles(robot, cycles, seed, landmarks(twin, values))
+    inputs = random_cycles(robot, cycles, seed, landmarks(twin, values),
+                           reads_laser=controller.sensor == "laser")
     cpp, declared = run_cpp(exe, robot, inputs, seed, params)
     ours = run_jax(controller, robot, values, {k: v[None] for k, v in inputs.items()},
                    [seed])

@@ -32,7 +32,7 @@ def test_cpp_defaults_are_the_seed_gains(harness):
 @pytest.mark.parametrize("params", [FIXED.defaults(), LIVE], ids=["seed-gains", "live-pid"])
 def test_fixed_matches_its_cpp_twin_cycle_by_cycle(harness, params):
     seqs = with_stalls(random_batch(seed=99), 1)
-    ours = compare(harness, FIXED, seqs, params, np.arange(BATCH) + 5)
+    ours = compare(harness, FIXED, observations(seqs), params, np.arange(BATCH) + 5)
     assert ours["state"].size == BATCH * LENGTH
     counts = Counter(ours["state"].astype(int).ravel().tolist())
     assert min(counts[s] for s in range(5)) >= 300, counts

@@ -2,63 +2,36 @@
 
 ``mjxbot/aria_cpp/laserFollow.cpp`` (with robustFollow.cpp and seedFsm.cpp, the code
 `mjxbot mobilesim --controller laser` builds against the real ARIA) is compiled against
-the ARIA stand-in of ``tests/seed_cpp`` (its ArLaser holds the scan the harness reads)
-with ``twin_harness.cpp -DMJXBOT_LASER``; the same cycles go through
-`mjxbot.controllers.LASER.step` in one jitted `jax.lax.scan`. The scans are cast in a
-random scene around the robot that changes every few seconds: a wall on each side at
-0.1-2.5 m and up to 45 deg to the heading (or none), a wall ahead at 0.05-5 m (or none)
-and now and then a short obstacle, the walls drifting from cycle to cycle, ranges in
-whole mm; odometry, time and bursts of stalls are the robust test's.
+the ARIA stand-in with `mjxbot parity`'s harness (the stand-in's ArLaser holds the scan
+the harness reads); the same cycles go through `mjxbot.controllers.LASER.step` in one
+jitted `jax.lax.scan` (`mjxbot.parity`). The scans are cast in a random scene around the
+robot that changes every few seconds: a wall on each side at 0.1-2.5 m and up to 45 deg
+to the heading (or none), a wall ahead at 0.05-5 m (or none) and now and then a short
+obstacle, the walls drifting from cycle to cycle, ranges in whole mm; odometry, time and
+bursts of stalls are the robust test's.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
-import subprocess
 from collections import Counter
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_robust_faithful import CPP_DIR, OTHER, SOURCE_DIR, with_stalls
-from test_seed_faithful import random_batch, sonar_table_line
-from toolcheck import program_or_skip
+from test_robust_faithful import OTHER, compare, observations, with_stalls
+from test_seed_faithful import random_batch
 
-from mjxbot.controllers import (
-    FOLLOW_WALL_LEFT,
-    FOLLOW_WALL_RIGHT,
-    LASER,
-    RECOVER,
-    STATE_NAMES,
-    Observation,
-)
+from mjxbot.controllers import FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT, LASER, RECOVER, STATE_NAMES
 from mjxbot.robot import models
 from mjxbot.robot.model import SonarTable
 from mjxbot.world import laser
 
-OUTPUTS = ("state", "speed", "delta_heading", "filtered_left", "filtered_right",
-           "i_left", "i_right", "stall_count", "obstacle_left", "recover_left", "start_x",
-           "start_y", "wander_distance", "left", "right", "front")
-# float32 against double: the line fit, the filter and the output carry rounding.
-TOLERANCE = {"delta_heading": 1e-2, "filtered_left": 1e-2, "filtered_right": 1e-2,
-             "left": 1e-2, "right": 1e-2, "i_left": 1e-1, "i_right": 1e-1}
 SEQUENCES, CYCLES = 8, 2500
 
 
 @pytest.fixture(scope="module")
-def harness(tmp_path_factory):
-    gxx = program_or_skip("g++", "the C++ twin cannot be compiled to compare the JAX "
-                          "controller with it")
-    exe = tmp_path_factory.mktemp("laser") / "laser_harness"
-    proc = subprocess.run(
-        [gxx, "-std=c++17", "-O1", "-Wall", "-Wextra", "-DMJXBOT_LASER", "-I", str(CPP_DIR),
-         "-I", str(SOURCE_DIR), "-o", str(exe), str(CPP_DIR / "twin_harness.cpp")],
-        capture_output=True, text=True, check=False)
-    assert proc.returncode == 0, f"compiling the laser harness failed:\n{proc.stderr}"
-    assert "warning" not in proc.stderr, proc.stderr
-    return exe
+def harness(twin_exe):
+    return twin_exe(LASER)
 
 
 def _ray_segment(o, bearing, a, b):
@@ -123,84 +96,24 @@ def scene_scans(rng, n: int, robot) -> np.ndarray:
 
 
 def sequences(robot, seed: int, count: int = SEQUENCES, cycles: int = CYCLES) -> dict:
+    """The Observation's fields of ``count`` sequences: the robust test's odometry, time
+    and stalls, every sonar reading 5 m, and scans of the scene (`scene_scans`)."""
     base = with_stalls(random_batch(seed=seed), seed)
     rng = np.random.default_rng(seed)
-    seqs = {k: np.concatenate([v, v])[:count, :cycles] if v.ndim > 1 else v
-            for k, v in base.items() if k in ("x", "y", "th", "time", "stalled")}
-    seqs["laser"] = np.stack([scene_scans(rng, cycles, robot) for _ in range(count)])
-    return seqs
-
-
-def run_cpp(harness, seq: dict, srand: int, params: dict | None, robot) -> dict:
-    sonars = len(robot.sonar)
-    bearings = laser.bearings_deg(robot)
-    mount = laser.aria_mount_mm(robot.laser)
-    lines = [sonar_table_line(robot.sonar),
-             " ".join([str(len(bearings)), f"{mount[0]:g}", f"{mount[1]:g}",
-                       *(f"{b:.9g}" for b in bearings)])]
-    sonar = " ".join(["5000"] * sonars)
-    for k in range(len(seq["x"])):
-        lines.append(" ".join([sonar, " ".join(map(str, seq["laser"][k].tolist())),
-                               f"{float(seq['x'][k])!r} {float(seq['y'][k])!r}",
-                               f"{seq['th'][k]:.3f}",
-                               str(seq["time"][k]), str(int(seq["stalled"][k]))]).strip())
-    args = [str(harness), str(srand), *(f"{k}={v!r}" for k, v in (params or {}).items())]
-    proc = subprocess.run(args, input="\n".join(lines) + "\n", capture_output=True,
-                          text=True, check=False)
-    assert proc.returncode == 0, proc.stderr
-    out = proc.stdout.splitlines()
-    rows = np.array(" ".join(r[2:] for r in out[1:]).split(), np.float64)
-    rows = rows.reshape(len(seq["x"]), len(OUTPUTS))
-    return {name: rows[:, k] for k, name in enumerate(OUTPUTS)}
-
-
-@functools.partial(jax.jit, static_argnames="robot")
-def run_ours(params, srands, scans, x, y, th, time_ms, stalled, robot):
-    bearings = jnp.asarray(laser.bearings_deg(robot))
-    mount = jnp.asarray(laser.aria_mount_mm(robot.laser))
-    sonar = jnp.full(len(robot.sonar), 5000.0, jnp.float32)
-
-    def one(srand, *xs):
-        def body(state, cycle):
-            scan, xx, yy, tt, ms, st = cycle
-            obs = Observation(sonar, robot.sonar, xx, yy, tt, ms, st, scan, bearings, mount)
-            new, cmd, rd = LASER.step(params, state, obs)
-            return new, (new.mode, cmd.speed_mm_s, cmd.delta_heading_deg,
-                         new.pid.filtered[0], new.pid.filtered[1], new.pid.i_state[0],
-                         new.pid.i_state[1], new.stall_count, new.obstacle_left,
-                         new.recover_left, new.start_wander_x_mm, new.start_wander_y_mm,
-                         new.wander_distance_mm, rd.left, rd.right, rd.front)
-
-        return jax.lax.scan(body, LASER.init(srand), xs)[1]
-
-    return jax.vmap(one)(srands, scans, x, y, th, time_ms, stalled)
-
-
-def compare(harness, seqs: dict, params: dict, srands, robot) -> dict:
-    f32 = {k: jnp.float32(v) for k, v in params.items()}
-    ours = run_ours(f32, jnp.asarray(srands, jnp.uint32),
-                    *(jnp.asarray(seqs[k], dtype) for k, dtype in (
-                        ("laser", jnp.float32), ("x", jnp.float32), ("y", jnp.float32),
-                        ("th", jnp.float32), ("time", jnp.int32), ("stalled", bool))),
-                    robot=robot)
-    ours = {name: np.asarray(v, np.float64) for name, v in zip(OUTPUTS, ours)}
-    given = None if params == LASER.defaults() else params
-    runs = [run_cpp(harness, {k: v[b] for k, v in seqs.items()}, int(srands[b]), given, robot)
-            for b in range(len(srands))]
-    cpp = {name: np.stack([r[name] for r in runs]) for name in OUTPUTS}
-    mismatches = {}
-    for name in OUTPUTS:
-        a, b = ours[name], cpp[name]
-        same = (a == b) | (np.abs(a - b) <= TOLERANCE.get(name, 0.0))
-        mismatches[name] = int((~same).sum())
-    assert sum(mismatches.values()) == 0, mismatches
-    return ours
+    seqs = {k: np.concatenate([v, v])[:count, :cycles] for k, v in base.items()
+            if k in ("x", "y", "th", "time", "stalled")}
+    seqs["sonar"] = np.full((count, cycles, len(robot.sonar)), 5000)
+    inputs = observations(seqs)
+    inputs["laser_mm"] = np.stack([scene_scans(rng, cycles, robot) for _ in range(count)])
+    return inputs
 
 
 @pytest.mark.parametrize("params", [LASER.defaults(), OTHER], ids=["defaults", "other"])
 def test_laser_matches_its_cpp_twin_cycle_by_cycle(harness, params):
     robot = models.builtin("p3dx-sh-lms200")
-    ours = compare(harness, sequences(robot, 31), params, np.arange(SEQUENCES) + 5, robot)
+    ours = compare(harness, LASER, sequences(robot, 31), params, np.arange(SEQUENCES) + 5,
+                   robot)
+    assert ours["state"].size == SEQUENCES * CYCLES == 20_000
     counts = Counter(ours["state"].astype(int).ravel().tolist())
     assert all(counts[s] >= 100 for s in range(len(STATE_NAMES))), counts
     following = np.isin(ours["state"], [FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT])
@@ -215,6 +128,7 @@ def test_without_a_side_sonar_the_distance_is_from_the_centre(harness):
     JAX controller agree there too, and follow walls."""
     robot = dataclasses.replace(models.builtin("amigo-sh-tim3xx"), sonar=SonarTable(()))
     assert robot.sonar.side(0) is None
-    ours = compare(harness, sequences(robot, 7, 3, 1500), OTHER, np.arange(3) + 2, robot)
+    ours = compare(harness, LASER, sequences(robot, 7, 3, 1500), OTHER, np.arange(3) + 2,
+                   robot)
     following = np.isin(ours["state"], [FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT])
     assert following.sum() > 200

@@ -69,10 +69,10 @@ def with_sonar(robot, table: SonarTable):
     return dataclasses.replace(robot, sonar=table)
 
 
-def compare(harness, controller, seqs: dict, params: dict, srands: np.ndarray,
+def compare(harness, controller, inputs: dict, params: dict, srands: np.ndarray,
             robot=PEOPLEBOT) -> dict:
-    """Every sequence through both sides; no cycle differs; ours, (B, T) by name."""
-    inputs = observations(seqs)
+    """Every sequence of the Observation's fields ``inputs`` ((B, T, ...) each) through
+    both sides; no cycle differs; ours, (B, T) by name."""
     ours = parity.run_jax(controller, robot, params, inputs, srands)
     given = None if params == controller.defaults() else params
     for b in range(len(srands)):
@@ -99,7 +99,7 @@ def test_cpp_defaults_are_the_declared_defaults(harness):
 @pytest.mark.parametrize("params", [ROBUST.defaults(), OTHER], ids=["defaults", "other"])
 def test_robust_matches_its_cpp_twin_cycle_by_cycle(harness, params):
     seqs = with_stalls(random_batch(seed=2024), 7)
-    ours = compare(harness, ROBUST, seqs, params, np.arange(BATCH) + 3)
+    ours = compare(harness, ROBUST, observations(seqs), params, np.arange(BATCH) + 3)
     assert ours["state"].size == BATCH * LENGTH == 100_000
     counts = Counter(ours["state"].astype(int).ravel().tolist())
     assert all(counts[s] >= MIN_COUNT for s in range(len(STATE_NAMES))), counts
@@ -133,7 +133,7 @@ def test_the_twin_finds_its_sonars_by_angle_in_any_robots_table(harness, name):
                for _, _, th in table.units]
     short = {k: v[:6, :1500] for k, v in seqs.items()}
     short["sonar"] = seqs["sonar"][:6, :1500][:, :, nearest]
-    ours = compare(harness, ROBUST, short, OTHER, np.arange(6) + 11,
+    ours = compare(harness, ROBUST, observations(short), OTHER, np.arange(6) + 11,
                    with_sonar(PEOPLEBOT, table))
     following = np.isin(ours["state"], [FOLLOW_WALL_LEFT, FOLLOW_WALL_RIGHT]).sum()
     assert following == 0 if name == "pioneer-lx" else following > 200

@@ -2,9 +2,11 @@
 // here), one cycle per input line, for `mjxbot parity` (mjxbot/parity.py). Usage:
 //   parity_harness SRAND [NAME=VALUE]...
 // glibc's srand(SRAND) before the twin's constructor, then the parameters given. Writes
-// "P <name=value of every parameter>" at once. Then reads stdin: a line per table of the
-// robot ("sonar N x y th ..."), then a line per cycle of named observation fields
-// ("sonar_mm r0 r1 ... x_mm X y_mm Y th_deg TH time_ms T stalled 0|1"); after each cycle
+// "P <name=value of every parameter>" at once. Then reads stdin: a line per fixed field
+// ("sonar N x y th ...": the robot's sonar table; for a twin that reads the laser,
+// "laser_deg N b0 b1 ...": its readings' bearings, and "laser_xy_mm 2 X Y": its mount),
+// then a line per cycle of named observation fields ("sonar_mm r0 r1 ... x_mm X y_mm Y
+// th_deg TH time_ms T stalled 0|1", and "laser_mm r0 r1 ..." with a laser); after each cycle
 // writes "R <state> <vel> <deltaHeading> <left> <right> <front>" and the values of the
 // twin's printState. The twin's own printing goes to stderr, so stdout holds only these
 // lines. A field or table the stand-in does not know is an error (exit 2).
@@ -16,6 +18,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "Aria.h"
 #include "twin.h"
@@ -27,10 +30,38 @@ int fail(const std::string &why) {
     return 2;
 }
 
-// A table line: "sonar N" then x y th of each transducer.
-bool readTable(const std::string &name, std::istringstream &in, ArRobot *robot) {
-    if (name != "sonar") {
+bool isFixed(const std::string &name) {
+    return name == "sonar" || name == "laser_deg" || name == "laser_xy_mm";
+}
+
+// The robot's laser as a fixed field's line sets it: its bearings, or its mount (each
+// reading's position follows the mount).
+bool readLaser(const std::string &name, std::istringstream &in, ArRobot *robot,
+               ArLaser *laser, std::vector<double> *bearings) {
+    int count = 0;
+    in >> count;
+    std::vector<double> values(count > 0 ? count : 0);
+    for (size_t i = 0; i < values.size(); i++) {
+        in >> values[i];
+    }
+    if (!in || count < 1 || (name == "laser_xy_mm" && count != 2)) {
         return false;
+    }
+    if (name == "laser_deg") {
+        *bearings = values;
+    } else {
+        laser->setSensorPosition(values[0], values[1]);
+    }
+    laser->setBearings(*bearings);
+    robot->setLaser(laser);
+    return true;
+}
+
+// A fixed field's line: "sonar N" then x y th of each transducer, or the laser's.
+bool readFixed(const std::string &name, std::istringstream &in, ArRobot *robot,
+               ArLaser *laser, std::vector<double> *bearings) {
+    if (name != "sonar") {
+        return readLaser(name, in, robot, laser, bearings);
     }
     int count = 0;
     in >> count;
@@ -53,6 +84,17 @@ bool readField(const std::string &name, std::istringstream &in, ArRobot *robot,
                 return false;
             }
             robot->setSonarRange(i, range);
+        }
+        return true;
+    }
+    ArLaser *laser = robot->findLaser(1);
+    if (name == "laser_mm" && laser != NULL) {
+        for (size_t i = 0; i < laser->getNumReadings(); i++) {
+            int range;
+            if (!(in >> range)) {
+                return false;
+            }
+            laser->setRange(i, range);
         }
         return true;
     }
@@ -87,6 +129,8 @@ int main(int argc, char **argv) {
     }
     srand(static_cast<unsigned>(strtoul(argv[1], NULL, 10)));
     ArRobot robot;
+    ArLaser laser;  // the robot's, once a laser_deg line gives its bearings
+    std::vector<double> bearings;
     Controller fsm;  // its constructor: its parameters and its first draws
     mjxbot::applyGainsHeader();
     fsm.setRobot(&robot);
@@ -111,9 +155,9 @@ int main(int argc, char **argv) {
         if (name.empty()) {
             continue;
         }
-        if (name == "sonar") {
-            if (!readTable(name, in, &robot)) {
-                return fail("a bad sonar table");
+        if (isFixed(name)) {
+            if (!readFixed(name, in, &robot, &laser, &bearings)) {
+                return fail("a bad " + name + " line");
             }
             continue;
         }
