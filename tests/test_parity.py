@@ -15,6 +15,7 @@ from toolcheck import program_or_skip
 from mjxbot import cli, controllers, parity
 from mjxbot.controllers import Observation
 from mjxbot.robot import models
+from mjxbot.world import laser
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "docs" / "examples" / "p_follower.py"
@@ -31,10 +32,34 @@ def run_parity(capsys, twin_builds, *args) -> tuple[int, list[str], str]:
 def test_every_observation_field_gets_random_values(robot):
     model = models.get(robot)
     cycles = parity.random_cycles(model, 50, 3)
-    assert set(cycles) | set(parity.tables(model)) == set(Observation._fields)
+    fields = set(Observation._fields) - set(parity.LASER_FIELDS)  # a sonar reader's
+    assert set(cycles) | set(parity.tables(model)) == fields
     assert cycles["sonar_mm"].shape == (50, len(model.sonar))
+    check_exact(cycles)
+
+
+@pytest.mark.parametrize("robot", ["p3dx-sh-lms200", "amigo-sh-tim3xx"])
+def test_a_laser_reader_gets_scans_as_wide_as_its_laser(robot):
+    """Every field, the laser's too: a reading per bearing of the robot's laser, within
+    its range, walls seen across the side's readings and misses at its maximum."""
+    model = models.get(robot)
+    cycles = parity.random_cycles(model, 500, 3, reads_laser=True)
+    fixed = parity.tables(model, reads_laser=True)
+    assert set(cycles) | set(fixed) == set(Observation._fields)
+    bearings = laser.bearings_deg(model)
+    np.testing.assert_array_equal(fixed["laser_deg"], bearings)
+    np.testing.assert_array_equal(fixed["laser_xy_mm"], laser.aria_mount_mm(model.laser))
+    scans = cycles["laser_mm"]
+    assert scans.shape == (500, len(bearings))
+    assert scans.min() >= model.laser.min_mm and scans.max() == laser.miss_mm(model.laser)
+    side = scans[:, np.abs(bearings - 90) <= 30]
+    assert ((side < 2000).sum(axis=1) >= 5).mean() > 0.1  # enough for a line fit
+    check_exact(cycles)
+
+
+def check_exact(cycles: dict) -> None:
     for name, values in cycles.items():
-        assert len(values) == 50, name
+        assert len(values) == len(cycles["x_mm"]), name
         assert np.all(np.asarray(values, np.float32) == values), f"{name}: not exact in float32"
 
 
@@ -63,8 +88,9 @@ def test_random_cycles_reach_near_far_sudden_stalled_and_long():
 
 @pytest.mark.parametrize(("controller", "robot"), [
     ("seed", "peoplebot-sh"), ("fixed", "p3dx"), ("robust", "p3dx"),
-    (str(EXAMPLE), "peoplebot-sh"), (str(EXAMPLE), "amigo")],
-    ids=["seed", "fixed-p3dx", "robust-p3dx", "p_follower", "p_follower-amigo"])
+    ("laser", "p3dx-sh-lms200"), (str(EXAMPLE), "peoplebot-sh"), (str(EXAMPLE), "amigo")],
+    ids=["seed", "fixed-p3dx", "robust-p3dx", "laser-p3dx-lms200", "p_follower",
+         "p_follower-amigo"])
 def test_controllers_match_their_twins(capsys, twin_builds, controller, robot):
     program_or_skip("g++", "the C++ twin cannot be compiled")
     code, out, _ = run_parity(capsys, twin_builds, "--controller", controller,
@@ -95,7 +121,11 @@ MUTATIONS = [
     ("wanderAndAvoid.h", "FIND_WALL_DISTANCE 1000", "FIND_WALL_DISTANCE 1001", "seed"),
     ("wanderAndAvoid.cpp", "if (currentDistance > wanderDistance)",
      "if (currentDistance < wanderDistance)", "seed"),
+    ("laserFollow.cpp", "FRONT_DEG = 20", "FRONT_DEG = 21", "laser"),
+    ("laserFollow.cpp", "if (r < FIT_RANGE_MM)", "if (r > FIT_RANGE_MM)", "laser"),
 ]
+# The robot each controller's changes are checked on: one with the sensor it reads.
+MUTATION_ROBOT = {"laser": "p3dx-sh-lms200"}
 
 
 def copy_twin(folder: Path, into: Path) -> None:
@@ -118,7 +148,7 @@ def test_a_one_character_change_to_a_twin_gives_a_first_mismatch(
     original = controllers.get(str(controller))
     twin = original.twin()
     twin_exe(original)
-    robot = models.get("peoplebot-sh")
+    robot = models.get(MUTATION_ROBOT.get(str(controller), "peoplebot-sh"))
     assert parity.check(original, robot, CYCLES, 5, twin_builds).mismatch is None
     copy_twin(twin.folder, tmp_path)
     change_one_character(tmp_path / name, text, changed)
