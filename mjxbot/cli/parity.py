@@ -14,7 +14,8 @@ from mjxbot.cli.flags import EXIT_FAILURE, EXIT_OK
 EXAMPLES = """examples:
   mjxbot parity --controller robust                      # 5000 cycles, seed 1
   mjxbot parity --controller docs/examples/p_follower.py --cycles 5000 --seed 7
-  mjxbot parity --controller seed --robot p3dx           # the P3-DX's 16 sonars"""
+  mjxbot parity --controller seed --robot p3dx           # the P3-DX's 16 sonars
+  mjxbot parity --controller laser --robot p3dx-sh-lms200  # its LMS200's 181 readings"""
 
 
 def add_parser(sub) -> None:
