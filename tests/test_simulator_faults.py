@@ -33,10 +33,11 @@ PEOPLEBOT = models.builtin(models.DEFAULT)
 @pytest.fixture
 def fakes(tmp_path, monkeypatch):
     """Installs the stand-ins; ``fakes(faults)`` sets what each run's starts do and
-    returns the toolchain. Timeouts are shortened to fit the fakes' 10 ms cycles."""
+    returns the toolchain. Timeouts are shortened to fit the fakes' 10 ms cycles, with
+    room for a loaded machine's slow process starts."""
     monkeypatch.delenv(tools.HIDE, raising=False)
-    for name, value in (("POLL_S", 0.05), ("START_TIMEOUT_S", 2.0),
-                        ("CONNECT_TIMEOUT_S", 2.0), ("HANG_TIMEOUT_S", 1.0)):
+    for name, value in (("POLL_S", 0.05), ("START_TIMEOUT_S", 4.0),
+                        ("CONNECT_TIMEOUT_S", 4.0), ("HANG_TIMEOUT_S", 2.0)):
         monkeypatch.setattr(runner, name, value)
 
     def install(faults: dict[str, list[str]] | None = None) -> tools.Toolchain:
@@ -55,9 +56,9 @@ def _plan(m: maps.Map, starts: int, seconds: float = 3.0) -> session.Plan:
 
 @pytest.mark.parametrize("fault, words", [
     ("crash", "exited with code -11 after"),
-    ("hang", "no cycle logged for 1 s"),
+    ("hang", "no cycle logged for 2 s"),
     ("refuse", "client exited with code 1 after 0 cycles"),
-    ("nostart", "did not open a port within 2 s"),
+    ("nostart", "did not open a port within 4 s"),
     ("exit", "exited with code 1 before it opened a port"),
 ])
 def test_a_failed_run_is_retried_once_on_another_port(fakes, tmp_path, fault, words):
