@@ -15,6 +15,8 @@ CONTROL_PERIOD_S = units.ms_to_s(CONTROL_PERIOD_MS)
 CONTROLLER_NAMES = ("seed", "fixed", "robust", "laser")
 # A robot's time in one run of the report's experiments, every command's default episode.
 REPORT_SECONDS = 600.0
+# The longest episode: a run's clock counts int32 milliseconds.
+MAX_SECONDS = 1e6
 # The maps a command runs on when none are given: the three built-in maps of the report.
 DEFAULT_MAPS = ("map1", "map2", "map3")
 
@@ -38,7 +40,10 @@ class PhysicsConfig:
 
 def cycles(seconds: float, field: str = "seconds") -> int:
     """The number of control cycles in ``seconds``; a `SettingError` on ``field`` unless
-    it is a positive multiple of the control period."""
+    it is a positive multiple of the control period, at most `MAX_SECONDS`."""
+    if not 0 < seconds <= MAX_SECONDS:
+        raise SettingError(field, f"{seconds:g} s: must be above 0 and at most "
+                                  f"{MAX_SECONDS:g} s (ARIA's clock, int32 ms, wraps at 24 days)")
     n = round(seconds / CONTROL_PERIOD_S)
     if not n >= 1 or abs(n * CONTROL_PERIOD_S - seconds) > 1e-6:
         raise SettingError(field, f"{seconds:g} s is not a positive multiple of the "

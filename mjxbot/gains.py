@@ -16,14 +16,13 @@ MobileSim, software, device, date, command). Files are written atomically.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from mjxbot import controllers, files
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, clip
 
 SCHEMA = "mjxbot-gains"
 SCHEMA_VERSION = 3
@@ -78,36 +77,27 @@ def check_robot(chosen: GainsFile, robot: str, explicit: bool, source: str | Pat
 def load(path: str | Path) -> GainsFile:
     """Reads and validates a gains file; any problem raises a one-line `InputError`."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such gains file (use 'seed' for the report's gains)",
-                         path) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"cannot read the gains file: {err}", path) from None
-    try:
-        record = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise InputError(f"not valid JSON: {err.msg}", path, err.lineno) from None
+    record = files.read_json(path, "gains file",
+                             missing="no such gains file (use 'seed' for the report's gains)")
     if not isinstance(record, dict):
         raise InputError("a gains file is a JSON object", path)
     if record.get("schema") != SCHEMA:
         raise InputError(f"'schema' must be \"{SCHEMA}\" (is this a gains file?)", path)
     version = record.get("schema_version")
-    if version not in READS_VERSIONS:
-        raise InputError(f"unsupported schema_version {version!r} (this mjxbot reads "
+    if not _whole(version) or version not in READS_VERSIONS:
+        raise InputError(f"unsupported schema_version {_shown(version)} (this mjxbot reads "
                          f"{', '.join(map(str, READS_VERSIONS))})", path)
     name = record.get("controller")
-    if not isinstance(name, str):
+    if not isinstance(name, str) or not name:
         raise InputError(f"'controller' must name a controller ({', '.join(controllers.names())}"
-                         " or a .py file), got {name!r}", path)
+                         f" or a .py file), got {_shown(name)}", path)
     try:
         ctl = controllers.get(name)
     except InputError as err:
         raise InputError(f"'controller': {err}", path) from None
     robot = record.get("robot", ROBOT_BEFORE_VERSION_3 if version < 3 else None)
-    if not isinstance(robot, str) or not robot.strip():
-        raise InputError(f"'robot' must name the robot the gains are for, got {robot!r}",
+    if not isinstance(robot, str) or not robot.strip() or not robot.isprintable():
+        raise InputError(f"'robot' must name the robot the gains are for, got {_shown(robot)}",
                          path)
     values = record.get("gains")
     if not isinstance(values, dict):
@@ -118,9 +108,10 @@ def load(path: str | Path) -> GainsFile:
         if value is None:
             raise InputError(f"gains.{parameter.name} is missing", path)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"gains.{parameter.name} must be a number, got {value!r}", path)
-        if not math.isfinite(value):
-            raise InputError(f"gains.{parameter.name} is not finite ({value})", path)
+            raise InputError(f"gains.{parameter.name} must be a number, got {_shown(value)}",
+                             path)
+        if not math.isfinite(value if isinstance(value, float) else _float(value)):
+            raise InputError(f"gains.{parameter.name} is not finite ({_shown(value)})", path)
         gains[parameter.name] = float(value)
     problem = ctl.check(gains)
     if problem is not None:
@@ -128,9 +119,28 @@ def load(path: str | Path) -> GainsFile:
     unknown = sorted(set(record) - set(FIELDS)) + sorted(
         f"gains.{k}" for k in set(values) - set(ctl.names))
     if unknown:
-        warnings.warn(f"{path}: ignoring unknown field(s) {', '.join(unknown)}",
+        warnings.warn(f"{path}: ignoring unknown field(s) {_shown(', '.join(unknown))}",
                       stacklevel=2)
     return GainsFile(gains, name, record, robot)
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _float(value: int) -> float:
+    """An integer as a float, inf where it is too large for one."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
+def _shown(value) -> str:
+    """A value of the file quoted in a message: one line, cut short."""
+    if _whole(value) and abs(value) >= 10**30:
+        return f"a number of {len(str(abs(value)))} digits"
+    return clip(repr(value), 60)
 
 
 def record(values: dict[str, float], controller: str, robot: str, control_period_ms: int,

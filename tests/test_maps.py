@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from mjxbot import maps, world
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, one_line
 from mjxbot.maps import ariamap, mjxmap
 from mjxbot.robot import models
 
@@ -60,7 +60,7 @@ def expect_error(path: Path | str, line: int | None, *words: str) -> str:
     with pytest.raises(InputError) as info:
         load(path)
     message = str(info.value)
-    where = f"{path}:{line}: " if line is not None else f"{path}: "
+    where = one_line(f"{path}:{line}: " if line is not None else f"{path}: ")
     assert message.startswith(where), message
     assert info.value.line == line, message
     assert len(message.splitlines()) == 1, message
@@ -440,8 +440,9 @@ def _aria_errors():
     for line, new, error_line, words in cases:
         yield pytest.param(edit(lab, line, new), error_line, words, id=f"{line}:{new}")
     yield pytest.param("2D-Map\nLINES\nDATA\n", None, ["no walls"], id="no-walls")
+    # Only zero-length lines: Stage draws nothing, the same world as no lines at all.
     dot = "2D-Map\nLINES\n3000 3000 3000 3000\nDATA\n"
-    yield pytest.param(dot, None, ["outside the map", "no RobotHome"], id="one-dot")
+    yield pytest.param(dot, None, ["the map has no walls or points"], id="one-dot")
     yield pytest.param("", None, ["empty"], id="empty")
     yield pytest.param("\n\n", None, ["empty"], id="blank")
 

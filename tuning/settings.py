@@ -11,13 +11,14 @@ into its flag.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 from mjxbot.tuning import objective as scoring
 
 from mjxbot import config, controllers
 from mjxbot.config import PhysicsConfig
-from mjxbot.errors import InputError, SettingError
+from mjxbot.errors import InputError, SettingError, clip
 from mjxbot.robot import models
 
 OPTIMIZERS = ("es", "cmaes", "grid")
@@ -46,6 +47,12 @@ SCALES: dict[str, dict[str, Any]] = {
 }
 # The settings of the final comparison that take their defaults from the scale.
 EVAL_SIZED = ("eval_robots", "eval_seconds", "eval_target", "eval_time")
+# The most of each count a run may have (memory, and time: more is a typo), and of a seed
+# (JAX's keys take 64-bit seeds).
+LIMITS = {"robots": 2**24, "generations": 10**6, "population": 2**16, "eval_robots": 2**24,
+          "grid_offsets": 64}
+MAX_SEED = 2**63 - 1
+MAX_GRID = 256  # points per axis of the grid: 65536 candidates
 # What a resumed run may change: how long it runs and how it is evaluated at the end.
 RESUMABLE = ("generations", *EVAL_SIZED)
 
@@ -96,9 +103,14 @@ class TuneSettings:
         """Refuses settings that cannot run, with a `SettingError` naming the setting."""
         if not self.maps:
             raise SettingError("maps", "no maps given")
-        for name in ("robots", "generations", "population", "eval_robots", "grid_offsets"):
-            if getattr(self, name) < 1:
-                raise SettingError(name, f"must be at least 1, got {getattr(self, name)}")
+        for name, most in LIMITS.items():
+            if not 1 <= getattr(self, name) <= most:
+                raise SettingError(name, f"must be 1 to {most}, got {getattr(self, name)}")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise SettingError("seed", f"must be 0 to {MAX_SEED}, got {self.seed}")
+        if self.optimizer == "grid" and self.population > MAX_GRID:
+            raise SettingError("population", f"the grid takes 1 to {MAX_GRID} points per "
+                                             f"axis, got {self.population}")
         try:
             lengths = rung_lengths(self.rungs)
         except ValueError as err:
@@ -121,8 +133,10 @@ class TuneSettings:
         if ctl.unfit(robot):
             raise SettingError("robot", ctl.unfit(robot))
         if self.start is not None and set(self.start) != set(ctl.names):
-            raise SettingError("start", f"holds {', '.join(sorted(self.start))}, not the "
-                                        f"{ctl.name} controller's {', '.join(ctl.names)}")
+            raise SettingError("start", f"holds {clip(', '.join(sorted(self.start)))}, not "
+                                        f"the {ctl.name} controller's {', '.join(ctl.names)}")
+        if self.start is not None and ctl.check(self.start) is not None:
+            raise SettingError("start", ctl.check(self.start))
         try:
             scoring.error_terms(self.objective)
         except ValueError as err:
@@ -146,11 +160,62 @@ class TuneSettings:
 
     @classmethod
     def from_json(cls, data: dict) -> TuneSettings:
-        data = dict(data)
-        data["maps"] = tuple(data["maps"])
-        data["weights"] = scoring.Weights(**data["weights"])
-        data["physics"] = PhysicsConfig(**data["physics"])
+        """Settings as `to_json` wrote them; a value of the wrong type is a `SettingError`
+        naming it (a file's settings are checked here, their values by `validate`)."""
+        if not isinstance(data, dict):
+            raise SettingError("settings", "must be an object of the run's settings")
+        known = {f.name for f in dataclasses.fields(cls)}
+        for name in sorted(set(data) - known):
+            raise SettingError(name, "is no setting of a tuning run")
+        data = {name: _typed(name, value, _KINDS[name]) for name, value in data.items()}
+        for part, kind in (("weights", scoring.Weights), ("physics", PhysicsConfig)):
+            if part in data:
+                fields = _PARTS[part]
+                for name in sorted(set(data[part]) - set(fields)):
+                    raise SettingError(f"{part}.{name}", "is no setting of a tuning run")
+                data[part] = kind(**{name: _typed(f"{part}.{name}", value, fields[name])
+                                     for name, value in data[part].items()})
+        if "maps" in data:
+            data["maps"] = tuple(data["maps"])
+        missing = [f.name for f in dataclasses.fields(cls)
+                   if f.name not in data and f.default is dataclasses.MISSING]
+        if missing:
+            raise SettingError(missing[0], "is missing")
         return cls(**data)
+
+
+# The JSON kind of each setting: a whole number, a finite number, text, a flag, a list of
+# names, a parameter -> number object (or null), or an object of named parts.
+_KINDS = {"maps": "names", "robots": "whole", "generations": "whole", "seconds": "number",
+          "optimizer": "text", "population": "whole", "seed": "whole", "controller": "text",
+          "robot": "text", "objective": "text", "relative_error": "flag", "weights": "part",
+          "grid_offsets": "whole", "eval_robots": "whole", "eval_seconds": "number",
+          "eval_target": "number", "eval_time": "number", "physics": "part", "start": "values",
+          "rungs": "text"}
+_PARTS = {"weights": dict.fromkeys(scoring.Weights._fields, "number"),
+          "physics": {f.name: "whole" for f in dataclasses.fields(PhysicsConfig)}}
+
+
+def _typed(name: str, value, kind: str):
+    """``value`` if it is of the JSON ``kind``, else a `SettingError` on ``name``."""
+    def number(v) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(
+            float(v) if isinstance(v, float) or abs(v) < 2**63 else math.inf)
+
+    ok = {"whole": lambda v: isinstance(v, int) and not isinstance(v, bool) and number(v),
+          "number": number, "text": lambda v: isinstance(v, str),
+          "flag": lambda v: isinstance(v, bool),
+          "names": lambda v: isinstance(v, list) and all(isinstance(n, str) for n in v),
+          "values": lambda v: v is None or (isinstance(v, dict) and all(
+              isinstance(k, str) and number(x) for k, x in v.items())),
+          "part": lambda v: isinstance(v, dict)}[kind]
+    if not ok(value):
+        words = {"whole": "a whole number", "number": "a finite number", "text": "text",
+                 "flag": "true or false", "names": "a list of names",
+                 "values": "null or an object of parameters and finite numbers",
+                 "part": "an object"}[kind]
+        raise SettingError(name, f"must be {words}, got {clip(repr(value), 40)}")
+    return value
 
 
 def rung_lengths(rungs: str) -> list[float]:

@@ -25,12 +25,14 @@ import enum
 import hashlib
 import io
 import json
+import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import NamedTuple
 
+import jax
 import numpy as np
 from mjxbot.tuning import objective as scoring
 from mjxbot.tuning import optimizers, space
@@ -39,7 +41,7 @@ from mjxbot.tuning.settings import TuneSettings
 from mjxbot import config, controllers, files, gains, metrics, provenance, sim, stats
 from mjxbot.config import CONTROL_PERIOD_MS
 from mjxbot.controllers import SEED_GAINS
-from mjxbot.errors import InputError, SettingError
+from mjxbot.errors import InputError, SettingError, clip
 from mjxbot.maps import Map
 from mjxbot.maps.raster import RES_M
 from mjxbot.robot import models
@@ -81,33 +83,110 @@ def grid_variants(maps: list[Map], offsets: int, seed: int) -> list[Map]:
             for m in maps for dx, dy in shifts]
 
 
+# The fields of a generation's record that a resumed run reads (its answer, the
+# comparison's fresh seeds, the learning curve).
+_RECORD_NUMBERS = ("best", "median", "estimate", "reference", "estimate_follow_fraction",
+                   "reference_follow_fraction")
+
+
 def read_checkpoint(path: Path) -> dict:
-    """A checkpoint's content, checked; any problem is a one-line `InputError`."""
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("no such checkpoint", path) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"cannot read the checkpoint: {err}", path) from None
-    except json.JSONDecodeError as err:
-        raise InputError(f"not valid JSON: {err.msg}", path, err.lineno) from None
+    """A checkpoint's content, checked as far as a resumed run reads it; any problem is a
+    one-line `InputError` naming the file."""
+    data = files.read_json(path, "checkpoint", missing="no such checkpoint")
     if not isinstance(data, dict) or data.get("schema") != CHECKPOINT_SCHEMA:
         raise InputError(f"not an mjxbot tuning checkpoint (schema must be "
                          f"\"{CHECKPOINT_SCHEMA}\")", path)
-    if data.get("schema_version") != CHECKPOINT_VERSION:
-        raise InputError(f"unsupported checkpoint schema_version "
-                         f"{data.get('schema_version')!r} (this mjxbot writes "
-                         f"{CHECKPOINT_VERSION})", path)
+    version = data.get("schema_version")
+    if isinstance(version, bool) or version != CHECKPOINT_VERSION:
+        raise InputError(f"unsupported checkpoint schema_version {clip(repr(version))} (this "
+                         f"mjxbot writes {CHECKPOINT_VERSION})", path)
+    for key in ("settings", "completed", "state", "history", "outputs"):
+        if key not in data:
+            raise InputError(f"damaged checkpoint: no '{key}'", path)
     try:
         settings = TuneSettings.from_json(data["settings"])
-        int(data["completed"])
-        make_optimizer(settings, space.Space(controllers.get(settings.controller))).load(
-            data["state"])
-        list(data["history"])
-        dict(data["outputs"])
-    except (KeyError, TypeError, ValueError) as err:
-        raise InputError(f"damaged checkpoint: {err!r}", path) from None
+        settings.validate()
+    except InputError as err:  # a SettingError names the setting
+        field = getattr(err, "field", None)
+        raise InputError(f"damaged checkpoint: settings{'.' + field if field else ''}: "
+                         f"{err}", path) from None
+    problem = _damage(data, settings)
+    if problem:
+        raise InputError(f"damaged checkpoint: {problem}", path)
     return data
+
+
+def _damage(data: dict, settings: TuneSettings) -> str | None:
+    """What is wrong with a checkpoint's record of the run beside its settings."""
+    completed, history = data["completed"], data["history"]
+    if not _whole(completed) or not 0 <= completed <= settings.generations:
+        return (f"'completed' must be a whole number of generations, 0 to "
+                f"{settings.generations}, got {clip(repr(completed))}")
+    if not isinstance(history, list) or len(history) < completed:
+        return f"'history' must list the {completed} finished generation(s)"
+    ctl = controllers.get(settings.controller)
+    for k, record in enumerate(history[:completed]):
+        if not isinstance(record, dict):
+            return f"history[{k}] must be an object"
+        numbers = [record.get(name) for name in _RECORD_NUMBERS]
+        if (record.get("generation") != k or not _whole(record.get("generation"))
+                or not _whole(record.get("seed"))
+                or not all(_real(v, finite=False) for v in numbers)):
+            return (f"history[{k}] must hold its generation ({k}), seed and "
+                    f"{', '.join(_RECORD_NUMBERS)}")
+        estimate = record.get("estimate_gains")
+        if not isinstance(estimate, dict) or set(estimate) != set(ctl.names) or not all(
+                _real(v) for v in estimate.values()):
+            return (f"history[{k}].estimate_gains must give the {ctl.name} controller's "
+                    f"{', '.join(ctl.names)} as finite numbers")
+    outputs = data["outputs"]
+    if not isinstance(outputs, dict) or not all(
+            isinstance(outputs.get(k), str) and outputs[k] for k in ("out", "plot")):
+        return "'outputs' must name the files the run writes ('out', 'plot')"
+    commands = data.get("commands", ["mjxbot tune"])
+    if not isinstance(commands, list) or not commands or not all(
+            isinstance(c, str) for c in commands):
+        return "'commands' must list the run's command lines"
+    if not _landscape_ok(data.get("landscape")):
+        return "'landscape' must be null or the grid's p, d and objective"
+    optimizer = make_optimizer(settings, space.Space(ctl))
+    try:
+        state = optimizer.load(data["state"])
+    except (TypeError, ValueError, OverflowError) as err:
+        return f"'state': {clip(str(err), 80)}"
+    leaves = [np.asarray(leaf) for leaf in jax.tree.leaves(state)]
+    if not all(np.isfinite(leaf).all() for leaf in leaves if leaf.dtype.kind == "f"):
+        return "'state' holds numbers that are not finite"
+    if not np.all((optimizer.estimate(state) >= 0.0) & (optimizer.estimate(state) <= 1.0)):
+        return "'state': the optimiser's estimate lies outside the search space"
+    return None
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _real(value, finite: bool = True) -> bool:
+    """A number (not a bool) that a float holds; ``finite``: and finite."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(value) or not finite
+    except OverflowError:  # an integer of hundreds of digits
+        return False
+
+
+def _landscape_ok(landscape) -> bool:
+    if landscape is None:
+        return True
+    if not isinstance(landscape, dict):
+        return False
+    try:
+        p, d, objective = (np.asarray(landscape[k], np.float64) for k in ("p", "d",
+                                                                          "objective"))
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return False
+    return p.ndim == 1 and d.ndim == 1 and objective.shape == (len(p), len(d))
 
 
 def make_optimizer(settings: TuneSettings, searched: space.Space):

@@ -29,7 +29,7 @@ from mjxbot.cli import (
     tune,
 )
 from mjxbot.cli.flags import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, describe, name_flags
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, one_line
 
 # In the order `mjxbot --help` lists them.
 COMMANDS = {"replay": replay, "eval": evaluate, "tune": tune, "export": export,
@@ -51,6 +51,7 @@ def build_parser() -> options.Parser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in COMMANDS.values():
         module.add_parser(sub)
+    parser.commands = sub.choices
     return parser
 
 
@@ -73,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             runtime.start_distributed(os.environ)
             return COMMANDS[args.command].run(args)
         except InputError as err:
-            sys.stderr.write(f"mjxbot {args.command}: error: {describe(err, args)}\n")
+            sys.stderr.write(f"mjxbot {args.command}: error: {one_line(describe(err, args))}\n")
             return EXIT_USAGE
         except KeyboardInterrupt:
             sys.stderr.write(f"mjxbot {args.command}: interrupted\n")
@@ -87,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _warnings_as_lines() -> Iterator[None]:
     """Warnings printed as one line each, ``mjxbot: warning: ...``, for this call only."""
     def show(message, category, filename, lineno, file=None, line=None):
-        sys.stderr.write(f"mjxbot: warning: {name_flags(str(message))}\n")
+        sys.stderr.write(f"mjxbot: warning: {one_line(name_flags(str(message)))}\n")
 
     with warnings.catch_warnings():
         warnings.showwarning = show

@@ -50,8 +50,10 @@ def add_parser(sub) -> None:
     p.add_argument("--mobilesim-seconds", type=options.positive_float, default=30.0,
                    help="real seconds each MobileSim batch runs (default 30)")
     options.add_toolchain(p, "for the MobileSim baseline")
-    p.add_argument("--json", metavar="PATH", help="write all numbers as JSON")
-    p.add_argument("--plot", metavar="PATH.png", help="plot throughput against robots")
+    p.add_argument("--json", metavar="PATH", type=options.output_file,
+                   help="write all numbers as JSON")
+    p.add_argument("--plot", metavar="PATH.png", type=options.output_file,
+                   help="plot throughput against robots")
     options.add_physics(p)
 
 
@@ -61,8 +63,8 @@ def _int_list(text: str, flag: str) -> list[int]:
     except ValueError:
         raise InputError(f"{flag} '{text}' must be whole numbers separated by commas"
                          ) from None
-    if not values or min(values) < 1:
-        raise InputError(f"{flag} '{text}' must list robot counts of at least 1")
+    if not values or min(values) < 1 or max(values) > options.MAX_COUNT:
+        raise InputError(f"{flag} '{text}' must list robot counts of 1 to {options.MAX_COUNT}")
     return values
 
 
@@ -85,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
     loaded = world.load_maps(args.maps, 0, robot, common.map_options(args))
     cfg = sim.SimConfig(physics=common.physics_config(args), robot=robot)
     cycles = config.cycles(args.seconds)
+    if args.baseline_seconds:  # every flag checked before the first measurement
+        config.cycles(args.baseline_seconds, "baseline_seconds")
+    if args.mobilesim_robots.strip() != "0":
+        _int_list(args.mobilesim_robots, "--mobilesim-robots")
     result = {**provenance.stamp(), "command": args.command_line,
               "settings": {"robot": models.spec_of(robot), "maps": [m.name for m in loaded],
                            "seconds_per_run": args.seconds, "repeats": args.repeats,

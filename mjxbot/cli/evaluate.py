@@ -35,26 +35,28 @@ def add_parser(sub) -> None:
     p.add_argument("--starts", choices=("free", "map"), default="free",
                    help="draw start poses from free space or the map's start list")
     options.add_simulation(p)
-    p.add_argument("--json", metavar="PATH", help="write settings and metrics as JSON")
+    p.add_argument("--json", metavar="PATH", type=options.output_file,
+                   help="write settings and metrics as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
     chosen, controller, robot = common.resolve_gains(args)
     loaded = world.load_maps(args.maps, args.seed, robot, common.map_options(args))
     cfg = common.sim_config(args, controller, args.starts, robot)
+    cycles = config.cycles(args.seconds)
     evaluator = evaluate.Evaluator(loaded, cfg, args.robots, args.engine)
     described = common.describe_gains(chosen.gains, controller)
     print(f"eval: {args.robots} {robot.name} robots x {len(loaded)} map(s), "
           f"{args.seconds:g} s each, {controller} controller with {described}, seed {args.seed}, "
           f"{evaluator.engine_name} engine on {provenance.device_description()}", flush=True)
-    with common.cycle_bar(config.cycles(args.seconds), args.robots * len(loaded),
+    with common.cycle_bar(cycles, args.robots * len(loaded),
                           "simulating") as progress:
         per_robot = evaluator.run(evaluate.gain_sets_of([chosen.gains]), args.seconds,
                                   args.seed, progress)
     summaries = summarize(per_robot, loaded)
     print(tables.eval_table(summaries))
     print(tables.eval_intervals_table(summaries))
-    robot_cycles = args.robots * len(loaded) * config.cycles(args.seconds)
+    robot_cycles = args.robots * len(loaded) * cycles
     print(f"{robot_cycles:.3g} robot-cycles in {evaluator.run_s:.1f} s "
           f"({robot_cycles / evaluator.run_s:.3g} robot-cycles/s; compile "
           f"{evaluator.compile_s:.1f} s)")

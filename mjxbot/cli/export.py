@@ -27,7 +27,8 @@ def add_parser(sub) -> None:
                         "(control_toolbox's names: p, i, d, i_clamp_max, i_clamp_min)")
     p.add_argument("--node", default="wall_follower",
                    help="with ros2-params: the node's name (default wall_follower)")
-    p.add_argument("--out", help="output file (default: the gains file's name, .h or .yaml)")
+    p.add_argument("--out", type=options.output_file,
+                   help="output file (default: the gains file's name, .h or .yaml)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,10 +36,12 @@ def run(args: argparse.Namespace) -> int:
     source = Path(args.gains).name
     if args.format == "ros2-params":
         out = Path(args.out or Path(args.gains).with_suffix(".yaml"))
+        options.check_output(out, "--out")
         files.write_text_atomic(out, ros2_params.ros2_params_text(chosen, args.node, source))
         print(f"wrote {out}: ROS 2 parameters of node {args.node}")
         return EXIT_OK
     out = Path(args.out or Path(args.gains).with_suffix(".h"))
+    options.check_output(out, "--out")
     aria_header.write_aria_header(out, chosen, source)
     print(f"wrote {out}")
     return EXIT_OK

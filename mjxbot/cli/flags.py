@@ -36,7 +36,7 @@ SETTING_FLAGS = {
     "weights.coverage_floor": "--coverage-floor",
     "weights.oscillation_mm_per_deg_s": "--oscillation-mm-per-deg-s",
     "physics.contact_slots": "--contact-slots",
-    "baseline_seconds": "--baseline-seconds",
+    "baseline_seconds": "--baseline-seconds", "verify_seconds": "--verify-seconds",
     "engine": "--engine", "aria": "--aria", "mobilesim": "--mobilesim",
     "simulator": "--simulator", "ros_unknown": "--ros-unknown", "node": "--node",
 }

@@ -28,7 +28,7 @@ def add_parser(sub) -> None:
                         "List the built-in maps, or validate map files and describe them.",
                         EXAMPLES)
     p.add_argument("--check", metavar="MAP", nargs="+", help="map names or files to validate")
-    p.add_argument("--plot", metavar="PATH.png",
+    p.add_argument("--plot", metavar="PATH.png", type=options.output_file,
                    help="with --check: draw what the simulation made of the map (one figure "
                         "per map, named after it when there are several)")
     p.add_argument("--export", metavar=("MAP", "FILE.map|FILE.yaml"), nargs=2,
@@ -43,15 +43,19 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     loading = common.map_options(args)
     robot = common.robot(args)
+    names = args.check or ([] if args.export else maps.builtin_names())
+    # Every map named loaded first: a bad one is refused before anything is written.
+    loaded = [m for spec in names for m in world.load_maps(spec, 0, robot, loading)]
     if args.export:
+        for out in rosmap.ros_map_files(args.export[1]) if rosmap.is_ros_map(
+                args.export[1]) else [args.export[1]]:
+            options.check_output(out, "--export")
         export(*args.export, loading, robot)
         if not args.check:
             return EXIT_OK
-    names = args.check or maps.builtin_names()
-    for spec in names:
-        (m,) = world.load_maps(spec, 0, robot, loading)
+    for m in loaded:
         if args.check:
-            check(m, robot, args.plot, several=len(names) > 1)
+            check(m, robot, args.plot, several=len(loaded) > 1)
         else:
             x0, y0, x1, y1 = m.bounds_mm
             print(f"{m.name}: {m.description} ({(x1 - x0) / 1000:.1f} m x "

@@ -63,13 +63,14 @@ def add_parser(sub) -> None:
                         "report)")
     p.add_argument("--robots", type=options.positive_int, default=32,
                    help="mjxbot robots per start for the prediction (default 32)")
-    p.add_argument("--seed", type=options.non_negative_int, default=0,
+    p.add_argument("--seed", type=options.seed_int, default=0,
                    help="seed of the prediction's random draws and of free starts")
     options.add_toolchain(p)
     p.add_argument("--simulator", choices=("auto", "mobilesim", "amrisim"), default="auto",
                    help="which simulator --mobilesim is, and which to look for (default "
                         "auto: told by the executable's name; MobileSim looked for first)")
-    p.add_argument("--logs", metavar="DIR", default="mobilesim-logs",
+    p.add_argument("--logs", metavar="DIR", type=options.output_folder,
+                   default="mobilesim-logs",
                    help="where runs' maps, logs and the built controller go (default "
                         "mobilesim-logs)")
     reuse = p.add_mutually_exclusive_group()
@@ -89,8 +90,9 @@ def add_parser(sub) -> None:
                    help="instead: drive the robot through the motion probe's experiments "
                         "(top speed, ramps, turn rates, stalls against walls at several "
                         "headings) and set MobileSim's figures beside the model's")
-    p.add_argument("--json", metavar="PATH", help="write runs, metrics and comparison")
-    p.add_argument("--plot", metavar="PATH.png",
+    p.add_argument("--json", metavar="PATH", type=options.output_file,
+                   help="write runs, metrics and comparison")
+    p.add_argument("--plot", metavar="PATH.png", type=options.output_file,
                    help="draw MobileSim's true paths beside mjxbot's (C MuJoCo replays)")
     options.add_physics(p)
     options.add_engine(p)
@@ -108,9 +110,11 @@ def run(args: argparse.Namespace) -> int:
         return _probe(toolchain, loaded, args, Path(args.logs), robot)
     chosen, controller, robot = common.resolve_gains(args)
     loaded = world.load_maps(args.maps, args.seed, robot, common.map_options(args))
-    toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
+    config.cycles(args.seconds)  # every flag checked before MobileSim runs in real time
+    physics, engine = common.physics_config(args), engines.resolve(args.engine)
     logs = Path(args.logs)
     plans, folders = _plans(args, loaded, logs, chosen, controller, robot)
+    toolchain = tools.find(args.aria, args.mobilesim, simulator=args.simulator)
     plan, chosen = plans[0], plans[0].chosen
     try:
         done = _run_simulator(args, toolchain, plans, folders)
@@ -122,9 +126,8 @@ def run(args: argparse.Namespace) -> int:
     runs, statuses, _ = done[0]
     _print_faults([s for _, st, _ in done for s in st])
     scores = session.score_runs(plan, runs, statuses)
-    cfg = sim.SimConfig(physics=common.physics_config(args), controller=chosen.controller,
-                        robot=robot, start_mode="map")
-    engine = engines.resolve(args.engine)
+    cfg = sim.SimConfig(physics=physics, controller=chosen.controller, robot=robot,
+                        start_mode="map")
     both = _predict(args, plans, cfg, engine)
     predicted = {k: v[0] for k, v in both.items()}
     baseline_scores = ratios = None

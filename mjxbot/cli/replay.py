@@ -44,8 +44,10 @@ def add_parser(sub) -> None:
                         "free start) as robot ROBOT on map MAP (both counted from 0) of a "
                         "batch with this --seed, as mjxbot eval's report of a lost robot "
                         "gives (default 0,0)")
-    p.add_argument("--plot", metavar="PATH.png", help="draw the traversal")
-    p.add_argument("--json", metavar="PATH", help="write the metrics as JSON")
+    p.add_argument("--plot", metavar="PATH.png", type=options.output_file,
+                   help="draw the traversal")
+    p.add_argument("--json", metavar="PATH", type=options.output_file,
+                   help="write the metrics as JSON")
     p.add_argument("--viewer", action="store_true",
                    help="watch in MuJoCo's viewer (needs a display)")
 

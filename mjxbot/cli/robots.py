@@ -27,7 +27,7 @@ def add_parser(sub) -> None:
         "what --robot takes), or describe the ones named in full.", EXAMPLES)
     p.add_argument("names", nargs="*", metavar="NAME|FILE:NAME",
                    help="models to describe in full (default: list every built-in one)")
-    p.add_argument("--plot", metavar="DIR",
+    p.add_argument("--plot", metavar="DIR", type=options.output_folder,
                    help="write DIR/NAME.png for each model: footprint, collision boxes, "
                         "sonar axes and the laser's field of view")
 
@@ -45,8 +45,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"default: {models.DEFAULT}; --robot NAME takes any of these, or FILE:NAME "
               "for a model of a MobileSim model file")
     if args.plot:
-        folder = Path(args.plot)
-        folder.mkdir(parents=True, exist_ok=True)
+        folder = Path(args.plot)  # made as the first figure is written
         for robot in chosen or [models.builtin(n) for n in models.names()]:
             out = folder / f"{robot.name}.png"
             plots.robot_model(out, robot)

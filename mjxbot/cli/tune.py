@@ -101,7 +101,7 @@ def add_parser(sub) -> None:
     p.add_argument("--rungs", metavar="SxG[,SxG]", help=h["rungs"])
     p.add_argument("--optimizer", choices=tune_settings.OPTIMIZERS, help=h["optimizer"])
     p.add_argument("--population", type=options.positive_int, help=h["population"])
-    p.add_argument("--seed", type=options.non_negative_int, help=h["seed"])
+    p.add_argument("--seed", type=options.seed_int, help=h["seed"])
     options.add_robot(p)
     options.add_controller(p, "seed")
     p.add_argument("--objective", metavar="METRIC[+METRIC]", help=h["objective"])
@@ -119,9 +119,11 @@ def add_parser(sub) -> None:
     p.add_argument("--scale", choices=("auto", "cpu", "gpu"), default="auto",
                    help="default sizes: 'cpu' finishes in minutes on a laptop, 'gpu' uses "
                         "tens of thousands of robots; auto picks by the JAX device")
-    p.add_argument("--out", default="gains.json", help="gains file (default gains.json)")
-    p.add_argument("--checkpoint", help="checkpoint file (default: beside --out)")
-    p.add_argument("--plot", help="learning-curve PNG (default: beside --out)")
+    p.add_argument("--out", type=options.output_file, help="gains file (default gains.json)")
+    p.add_argument("--checkpoint", type=options.output_file,
+                   help="checkpoint file (default: beside --out)")
+    p.add_argument("--plot", type=options.output_file,
+                   help="learning-curve PNG (default: beside --out)")
     p.add_argument("--resume", metavar="CHECKPOINT",
                    help="continue the run saved in this checkpoint")
     _add_verify(p)
@@ -147,7 +149,7 @@ def _add_verify(p: argparse.ArgumentParser) -> None:
     check.add_argument("--verify-repeats", type=options.positive_int, default=2,
                        help="runs per start of --verify, each with its own rand() seed "
                             "(default 2, as mjxbot mobilesim)")
-    check.add_argument("--verify-logs", metavar="DIR",
+    check.add_argument("--verify-logs", metavar="DIR", type=options.output_folder,
                        help="where --verify's MobileSim logs go (default: beside --out)")
     check.add_argument("--verify-fresh", action="store_true",
                        help="run every MobileSim run of --verify again, even where "
@@ -204,6 +206,7 @@ def given(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    config.cycles(args.verify_seconds, "verify_seconds")  # before the search, not after
     tuner = _tuner(args)
     try:
         result = _search(tuner)
@@ -279,7 +282,7 @@ def _tuner(args: argparse.Namespace) -> Tuner:
               + (", then the check in MobileSim" if tuner.verify else ""), flush=True)
         return tuner
     settings = tune_settings.from_given(given(args), scale)
-    out = Path(args.out)
+    out = Path(args.out or "gains.json")
     checkpoint = Path(args.checkpoint or out.with_name(out.stem + ".checkpoint.json"))
     if checkpoint.exists():
         raise InputError(f"a checkpoint is already there: continue it with "

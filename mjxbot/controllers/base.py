@@ -78,6 +78,11 @@ class Parameter:
         return self.search is not None
 
     def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ValueError(f"parameter name {self.name!r} is not a name")
+        numbers = (self.default, *self.valid, *(self.search or ()))
+        if not all(isinstance(v, int | float) and math.isfinite(v) for v in numbers):
+            raise ValueError(f"{self.name}: default, valid and search must be finite numbers")
         low, high = self.valid
         if not low <= self.default <= high:
             raise ValueError(f"{self.name}: default {self.default} outside {self.valid}")

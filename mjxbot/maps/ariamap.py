@@ -48,8 +48,8 @@ def _object_class(fields: list[str]) -> tuple[str, _ObjectClass] | None:
         cls.reflector = False
         if attribute.startswith("Sim.LaserReflect="):
             value = attribute[len("Sim.LaserReflect="):]
-            cls.reflector = value not in ("no", "false") and (int(value) if value.isdigit()
-                                                             else 0) + 1 > 1
+            number = int(value) if value.isascii() and value.isdigit() else 0
+            cls.reflector = value not in ("no", "false") and number + 1 > 1
         cls.obstacle = attribute.lower() in ("sim.obstacle=yes", "sim.obstacle=true")
     return name, cls
 
@@ -81,7 +81,8 @@ def parse_aria_map(text: str, source: str) -> Map:
       ``NAME_LINES``/``NAME_DATA`` otherwise); other sensors' sections are read, checked
       and left out, as MobileSim leaves them out.
     - Every line is a wall, in the file's direction (Stage draws lines by direction), even
-      if zero-length or repeated; every ``DATA`` point is a point obstacle.
+      if zero-length or repeated; every ``DATA`` point is a point obstacle. A map whose
+      only lines have zero length is refused as one with no lines: Stage draws nothing.
     - Start poses: the ``RobotHome`` cairns, else the ``Dock`` cairns, else 0 0 0; the
       first is where MobileSim starts. Their heading is read as radians, as MobileSim
       0.9.8 does.

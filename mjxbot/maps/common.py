@@ -16,7 +16,7 @@ import re
 
 import numpy as np
 
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, clip
 
 MAX_STARTS = 16  # the most start poses a scenario carries
 MAX_COORD_MM = 1.0e6  # 1 km: anything larger is a typo, not a room
@@ -109,7 +109,8 @@ def numbers(fields: list[str], count: int, what: str, source: str, line: int,
 
 def finish(name, description, walls, wall_lines, points, starts, start_lines, source,
            notes) -> Map:
-    if not walls and not points:
+    # A zero-length line (an ARIA map may hold them) is drawn as nothing: no wall either.
+    if not points and all(w[:2] == w[2:] for w in walls):
         raise InputError("the map has no walls or points", source)
     result = Map(name=name, description=description,
                  walls_mm=np.array(walls, dtype=np.float64).reshape(-1, 4),
@@ -125,13 +126,6 @@ def finish(name, description, walls, wall_lines, points, starts, start_lines, so
             raise InputError(f"start {x:g} {y:g} is outside the map (walls span x "
                              f"{x0:g}..{x1:g}, y {y0:g}..{y1:g} mm){why}", source, line)
     return result
-
-
-def clip(text: str, limit: int = 40) -> str:
-    """Text quoted in a message: one line, printable, at most ``limit`` characters."""
-    text = "".join(c if c.isprintable() else " " if c.isspace() else "?"
-                   for c in text)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def shifted(m: Map, dx_mm: float, dy_mm: float) -> Map:

@@ -140,9 +140,14 @@ def rasterize(segments_m: np.ndarray, points_m: np.ndarray,
               bounds_m: tuple[float, float, float, float], res: float = RES_M) -> Raster:
     """Draws a map's lines (W, 4) and points (P, 2), in metres, as Stage does."""
     half = world_half_size(bounds_m, res)
-    per_line = [np.array(line_cells(*seg, half, res), np.int64).reshape(-1, 2)
-                for seg in np.asarray(segments_m, np.float64).reshape(-1, 4)]
-    cells = np.concatenate([*per_line, point_cells(points_m, half, res)])
+    drawn: dict[tuple[float, ...], np.ndarray] = {}  # a line given again marks the same cells
+    per_line = []
+    for seg in np.asarray(segments_m, np.float64).reshape(-1, 4).tolist():
+        key = tuple(seg)
+        if key not in drawn:
+            drawn[key] = np.array(line_cells(*seg, half, res), np.int64).reshape(-1, 2)
+        per_line.append(drawn[key])
+    cells = np.concatenate([*drawn.values(), point_cells(points_m, half, res)])
     x0, y0, x1, y1 = bounds_m
     pad = round(PAD_M / res)
     lo = np.array([cell_index(x0, res), cell_index(y0, res)]) - pad

@@ -44,13 +44,15 @@ import dataclasses
 import io
 import math
 import re
+import reprlib
 import stat
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from mjxbot import files, units
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, clip
 from mjxbot.maps import raster
 from mjxbot.maps.common import Map
 
@@ -116,12 +118,21 @@ def _read_file(path: Path, what: str, limit: int) -> bytes:
         raise InputError(f"cannot read the {what}: {err.strerror or err}", path) from None
 
 
+def _shown(value) -> str:
+    """A YAML value quoted in a message: short, whatever its size or aliases."""
+    return clip(reprlib.repr(value), 40)
+
+
 def _number(value, key: str, source: str, line: int | None) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"{key} must be a number, got {str(value)[:40]!r}", source, line)
-    if not math.isfinite(value):
-        raise InputError(f"{key} must be finite, got {value}", source, line)
-    return float(value)
+        raise InputError(f"{key} must be a number, got {_shown(value)}", source, line)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        number = math.inf
+    if not math.isfinite(number):
+        raise InputError(f"{key} must be finite, got {_shown(value)}", source, line)
+    return number
 
 
 def read_yaml(path: str | Path) -> RosMapInfo:
@@ -143,6 +154,8 @@ def read_yaml(path: str | Path) -> RosMapInfo:
         problem = getattr(err, "problem", None) or "not valid YAML"
         raise InputError(f"not valid YAML: {problem}", source,
                          None if mark is None else mark.line + 1) from None
+    except RecursionError:
+        raise InputError("not valid YAML: nested too deeply", source) from None
     if not isinstance(doc, dict):
         raise InputError("a ROS map YAML is a mapping of keys (image, resolution, origin, "
                          "...)", source)
@@ -165,7 +178,11 @@ def read_yaml(path: str | Path) -> RosMapInfo:
     image = doc["image"]
     if not isinstance(image, str) or not image.strip():
         raise InputError("image must be a file name", source, line("image"))
-    image_path = Path(image.strip()).expanduser()
+    try:
+        image_path = Path(image.strip()).expanduser()
+    except RuntimeError:  # ~user of no such user
+        raise InputError(f"image {_shown(image)}: no such home folder", source,
+                         line("image")) from None
     if not image_path.is_absolute():
         image_path = path.parent / image_path
     defaulted = tuple(k for k in DEFAULTS if k not in doc)
@@ -180,7 +197,8 @@ def read_yaml(path: str | Path) -> RosMapInfo:
                          source, line("origin"))
     negate = values["negate"]
     if isinstance(negate, bool) or negate not in (0, 1):
-        raise InputError(f"negate must be 0 or 1, got {negate!r}", source, line("negate"))
+        raise InputError(f"negate must be 0 or 1, got {_shown(negate)}", source,
+                         line("negate"))
     occ = _number(values["occupied_thresh"], "occupied_thresh", source,
                   line("occupied_thresh"))
     free = _number(values["free_thresh"], "free_thresh", source, line("free_thresh"))
@@ -192,7 +210,7 @@ def read_yaml(path: str | Path) -> RosMapInfo:
                          source, line("free_thresh"))
     mode = values["mode"]
     if mode not in MODES:
-        raise InputError(f"mode must be one of {', '.join(MODES)}, got {str(mode)[:40]!r}",
+        raise InputError(f"mode must be one of {', '.join(MODES)}, got {_shown(mode)}",
                          source, line("mode"))
     return RosMapInfo(image_path, resolution, origin, bool(negate), occ, free, mode,
                       defaulted)
@@ -259,9 +277,11 @@ def read_pgm(data: bytes, source: str) -> Image:
                              f"{len(tokens)} found", source)
         try:
             raw = np.array(tokens[: width * height], dtype=np.int64).reshape(height, width)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise InputError("the ASCII PGM holds a value that is not a whole number",
                              source) from None
+        if raw.min(initial=0) < 0:
+            raise InputError("the ASCII PGM holds a negative value", source)
     if raw.max(initial=0) > maxval:
         raise InputError(f"a pixel is above the header's maximum value {maxval}", source)
     return Image(raw.astype(np.float32) / maxval, None, raw, "pgm")
@@ -271,7 +291,9 @@ def read_png(data: bytes, source: str) -> Image:
     from PIL import Image as PilImage
 
     try:
-        img = PilImage.open(io.BytesIO(data))
+        with warnings.catch_warnings():  # the size is checked here, against MAX_PIXELS
+            warnings.simplefilter("ignore", PilImage.DecompressionBombWarning)
+            img = PilImage.open(io.BytesIO(data))
         width, height = img.size
         if width * height > MAX_PIXELS:
             raise InputError(f"the image has {width} x {height} pixels, more than "
@@ -306,7 +328,11 @@ def read_png(data: bytes, source: str) -> Image:
 
 
 def read_image(path: Path, source_yaml: str, line: int | None) -> Image:
-    if not path.exists():
+    try:
+        there = path.exists()
+    except (OSError, ValueError):  # ValueError: a NUL in the name
+        there = False
+    if not there:
         raise InputError(f"image {path} does not exist", source_yaml, line)
     data = _read_file(path, "map image", MAX_IMAGE_BYTES)
     if data[:8] == b"\x89PNG\r\n\x1a\n":

@@ -29,7 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, warnings_held
 from mjxbot.robot import catalog, model
 from mjxbot.robot.model import AriaParams, LaserSpec, RobotModel, RobotSpec, SonarSpec
 
@@ -747,8 +747,10 @@ def _units(world: _World, fallback: Where) -> tuple[float, float]:
 
 
 def load_model(path: str, name: str) -> RobotModel:
-    """Model ``name`` of the MobileSim model file at ``path`` (see the module)."""
-    return model.build(name, *read_spec(path, name), source=str(path))
+    """Model ``name`` of the MobileSim model file at ``path`` (see the module); its
+    warnings are shown only if it loads."""
+    with warnings_held():
+        return model.build(name, *read_spec(path, name), source=str(path))
 
 
 def read_spec(path: str, name: str) -> tuple[RobotSpec, AriaParams]:

@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbot import maps, units
-from mjxbot.errors import InputError
+from mjxbot.errors import InputError, warnings_held
 from mjxbot.maps import Map, raster
 from mjxbot.robot.model import RobotModel
 from mjxbot.world import planar
@@ -166,8 +166,11 @@ def solids_and_surfaces(grid: raster.Raster, segments_m: np.ndarray
     direction, then the cells no line marked (points) as rectangles. Surfaces: the lines,
     then the point cells more than a cell away from a line's cells in runs (`Surfaces`):
     points along a line, as scanned walls have them, are that line's surface."""
-    runs, parts, seen = [], [np.zeros(0, np.int64)], set()
+    runs, parts, seen, done = [], [np.zeros(0, np.int64)], set(), set()
     for seg, cells in zip(np.asarray(segments_m).reshape(-1, 4), grid.line_cells):
+        if id(cells) in done:  # a line given again (`raster.rasterize`): no cells of its own
+            continue
+        done.add(id(cells))
         cells = np.unique(cells, axis=0)
         keys = _keys(cells)
         # A set, not the cells taken so far searched again for each line: linear in them.
@@ -189,6 +192,7 @@ def solids_and_surfaces(grid: raster.Raster, segments_m: np.ndarray
         [_keys(_unkeys(taken) + np.array([di, dj])) for di in (-1, 0, 1) for dj in (-1, 0, 1)]))
     point_runs = _point_runs(points[~np.isin(_keys(points), near_line)]).reshape(-1, 4)
     segments = np.asarray(segments_m, np.float64).reshape(-1, 4)
+    segments = segments[np.sort(np.unique(segments, axis=0, return_index=True)[1])]  # once each
     surfaces = Surfaces(
         a=np.concatenate([segments[:, :2], (point_runs[:, :2] + 0.5) * res]).astype(np.float32),
         b=np.concatenate([segments[:, 2:], (point_runs[:, 2:] + 0.5) * res]).astype(np.float32),
@@ -375,7 +379,8 @@ def load_maps(spec: str, seed: int, robot: RobotModel,
             return False
         return True
 
-    loaded = maps.load_maps(spec, seed, options, accept=acceptable)
-    for m in loaded:
-        map_geometry(m, robot)
+    with warnings_held():  # a map's notes are shown once every map is known good
+        loaded = maps.load_maps(spec, seed, options, accept=acceptable)
+        for m in loaded:
+            map_geometry(m, robot)
     return loaded
