@@ -76,8 +76,9 @@ def read_bytes(path: str | Path, what: str, limit: int, missing: str | None = No
             kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
             raise InputError(f"is {kind}, not a {what}", path)
         if info.st_size > limit:
+            most = f"{limit // 2**20} MiB" if limit >= 2**20 else f"{limit // 2**10} KiB"
             raise InputError(f"is {info.st_size} bytes, too large for a {what} (at most "
-                             f"{limit // 2**20} MiB)", path)
+                             f"{most})", path)
         with open(path, "rb") as f:
             return f.read(limit + 1)
     except (FileNotFoundError, NotADirectoryError):

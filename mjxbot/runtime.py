@@ -4,6 +4,7 @@ cache (`enable_compilation_cache`) and joining a multi-host run (`start_distribu
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Mapping, MutableMapping
@@ -60,9 +61,16 @@ def compilation_cache_dir(environ: Mapping[str, str], given: str | None = None
     if choice.strip().lower() == CACHE_OFF:
         return None
     if choice:
-        return Path(choice).expanduser()
+        return _expanded(Path(choice))
     base = environ.get("XDG_CACHE_HOME") or str(Path(environ.get("HOME", "~")) / ".cache")
-    return Path(base).expanduser() / "mjxbot" / "jax"
+    return _expanded(Path(base)) / "mjxbot" / "jax"
+
+
+def _expanded(path: Path) -> Path:
+    try:
+        return path.expanduser()
+    except RuntimeError:  # ~user of no such user: refused where the folder is made
+        return path
 
 
 def enable_compilation_cache(folder: Path | None) -> str | None:
@@ -73,12 +81,14 @@ def enable_compilation_cache(folder: Path | None) -> str | None:
     if folder is None:
         return None
     try:
+        if folder.parts and folder.parts[0].startswith("~"):
+            raise OSError(errno.ENOENT, "no such home folder")
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
             pass
-    except OSError as err:
-        return (f"the compilation cache {folder} cannot be written ({err.strerror or err}); "
-                "running without it")
+    except (OSError, ValueError) as err:  # ValueError: a NUL in the name
+        why = getattr(err, "strerror", None) or err
+        return f"the compilation cache {folder} cannot be written ({why}); running without it"
     import jax
 
     jax.config.update("jax_compilation_cache_dir", os.fspath(folder))

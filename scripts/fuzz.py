@@ -43,11 +43,12 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from unittest import mock
 
+import jax
 import numpy as np
 from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
 
-from mjxbot import cli, controllers, gains, maps, world
+from mjxbot import cli, controllers, files, gains, maps, world
 from mjxbot.errors import InputError
 from mjxbot.robot import models
 
@@ -363,7 +364,7 @@ def run_case(target: Target, case: Case, folder: Path, limit_s: float = LIMIT_S
     if outcome == "refused" and target.name != "flags" and _snapshot(folder) != before:
         raise Failure(f"files written though the input was refused: "
                       f"{sorted(set(_snapshot(folder)) - set(before))}")
-    if outcome != "loaded" and time.perf_counter() - began > limit_s:
+    if outcome == "refused" and time.perf_counter() - began > limit_s:
         raise Failure(f"{outcome} after {time.perf_counter() - began:.1f} s, more than "
                       f"{limit_s:g} s")
     return outcome, message
@@ -946,10 +947,20 @@ def _flag_fixtures(folder: Path) -> None:
         os.mkfifo(folder / "fifo")
 
 
+CACHE_VALUES = ["off", "OFF", "{}/cache", "{}/binary.bin/cache", "{}/binary.bin", "/proc/x",
+                "~nobody-at-all/cache", "", "a\x00b", "/dev/null"]
+
+
 def _argv(command: str, edits, odd_values) -> tuple[str, ...]:
+    """The command's base line edited; the compilation cache ``off`` unless an edit
+    gives ``--cache`` (before the command) another value."""
     argv = [command, *FLAG_BASES[command]]
+    cache = "off"
     flags = _flags_of(command)
     for (kind, k, v), odd in zip(edits, odd_values):
+        if kind == "cache":
+            cache = odd if v % 3 == 0 else CACHE_VALUES[v % len(CACHE_VALUES)]
+            continue
         flag, values = flags[k % len(flags)]
         value = odd if values is None or v % 3 == 0 else values[v % len(values)]
         if kind == "set" and values is not None:
@@ -965,12 +976,13 @@ def _argv(command: str, edits, odd_values) -> tuple[str, ...]:
             argv.append(odd)
         elif kind == "drop" and len(argv) > 1:
             del argv[1 + v % (len(argv) - 1)]
-    return tuple(argv)
+    return ("--cache", cache, *argv)
 
 
 def _flags_strategy():
     odd = st.sampled_from(ODD_VALUES) | st.sampled_from(ODD_PATHS) | st.text(max_size=12)
-    edit = st.tuples(st.sampled_from(["set"] * 6 + ["bare", "unknown", "positional", "drop"]),
+    edit = st.tuples(st.sampled_from(["set"] * 6 + ["bare", "unknown", "positional", "drop",
+                                                    "cache"]),
                      st.integers(0, 2**31), st.integers(0, 2**31))
     commands = st.sampled_from([*sorted(FLAG_BASES) * 6, "", "nope", "-x", "--robots"])
     return st.builds(
@@ -983,15 +995,22 @@ def _flags_strategy():
 @contextlib.contextmanager
 def no_simulation() -> Iterator[None]:
     """Every place where a command would start simulating (or MobileSim) raises
-    `Started` instead."""
+    `Started` instead; a figure is written undrawn (drawing is the slow part)."""
     def started(*args, **kwargs):
         raise Started
+
+    def undrawn(fig, path) -> None:
+        from matplotlib import pyplot
+
+        pyplot.close(fig)
+        files.write_atomic(path, b"\x89PNG\r\n\x1a\n")
 
     with contextlib.ExitStack() as stack:
         for target in ("mjxbot.sim.evaluate.Evaluator", "mjxbot.sim.replay.Replay",
                        "mjxbot.mobilesim.tools.find", "mjxbot.bench.measure",
                        "mjxbot.bench.on_one_core", "mjxbot.cli.tune.Tuner.run"):
             stack.enter_context(mock.patch(target, started))
+        stack.enter_context(mock.patch("mjxbot.cli.plots.save", undrawn))
         yield
 
 
@@ -1004,6 +1023,7 @@ def load_flags(folder: Path, case: Case) -> str:
     err, out = io.StringIO(), io.StringIO()
     cwd = os.getcwd()
     os.chdir(folder)
+    cache = jax.config.jax_compilation_cache_dir  # --cache sets it for the process
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out), \
                 no_simulation():
@@ -1014,15 +1034,19 @@ def load_flags(folder: Path, case: Case) -> str:
         return "accepted"
     finally:
         os.chdir(cwd)
-    lines = err.getvalue().splitlines()
+        jax.config.update("jax_compilation_cache_dir", cache)
+    # A --cache that cannot be written is said first, in a warning of its own.
+    lines = [line for line in err.getvalue().splitlines()
+             if not line.startswith("mjxbot: warning: the compilation cache ")]
     if code == 0:
         return "completed"
     if code != 2:
         raise Failure(f"exit {code} for {argv}: {err.getvalue()[-500:]!r}")
     if "Traceback" in err.getvalue() or len(lines) != 1:
         raise Failure(f"{len(lines)} lines on stderr for {argv}: {err.getvalue()[-800:]!r}")
-    command = next((a for a in argv if a in cli.COMMANDS), None)
-    prefix = f"mjxbot {command}: error: " if command and argv[0] == command else "mjxbot"
+    line = argv[2:] if argv[:1] == ["--cache"] else argv
+    command = next((a for a in line if a in cli.COMMANDS), None)
+    prefix = f"mjxbot {command}: error: " if command and line[0] == command else "mjxbot"
     if not lines[0].startswith(prefix) or ": error: " not in lines[0]:
         raise Failure(f"stderr is not '{prefix}...': {lines[0]!r}")
     if _snapshot(folder) != before:

@@ -8,6 +8,7 @@ The long run is ``python scripts/fuzz.py --cases 10000`` (docs/ROBUSTNESS.md).""
 from __future__ import annotations
 
 import json
+import shlex
 import struct
 import tempfile
 import time
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from project_scripts import load_script
 
 from mjxbot.errors import InputError
@@ -100,8 +102,9 @@ def _alias_bomb(levels: int = 9) -> bytes:
     return ROS_YAML + ("\n".join(lines) + f"\nmode: *l{levels - 1}\n").encode()
 
 
-# (parser, case, outcome, words of the message): what each gave before its fix is said
-# in docs/ROBUSTNESS.md.
+# (parser, case, outcome, words of the message): each gave another exception, a message of
+# several lines or naming no file, a warning before its error, or took far too long, before
+# its fix (docs/ROBUSTNESS.md).
 REGRESSIONS = {
     # ARIA .map
     "aria-20000-repeated-lines": ("aria", Case({"m.map": ROOM + b"0 0 4000 0\n" * 20_000},
@@ -116,10 +119,16 @@ REGRESSIONS = {
     "aria-notes-then-a-refusal": ("aria", Case({"m.map": ROOM.replace(b"2000 2000 0",
                                                                       b"100 100 0")}, "m.map"),
                                   "refused", ("overlap a wall",)),
+    "aria-100000-cairns-then-an-error": ("aria", Case({"m.map": ROOM.replace(
+        b"LINES", b'Cairn: Goal 1000 3000 0 "" ICON "goal"\n' * 100_000 + b"LINES")
+        + b"0 0 x 0\n"}, "m.map"), "refused", ("m.map:100008: line: 'x' is not a number",)),
     # ROS map_server
+    "ros-yaml-of-a-megabyte": ("ros", Case({"m.yaml": ROS_YAML + b"negate: 0\n" * 100_000,
+                                            "room.pgm": PGM}, "m.yaml"), "refused",
+                               ("too large for a map YAML file",)),
     "ros-deeply-nested-yaml": ("ros", Case({"m.yaml": ROS_YAML + b"negate: " + b"[" * 2000,
                                             "room.pgm": PGM}, "m.yaml"), "refused",
-                               ("nested too deeply",)),
+                               ("m.yaml:4: not valid YAML",)),
     "ros-threshold-of-400-digits": ("ros", Case({"m.yaml": ROS_YAML + b"free_thresh: "
                                                  + b"9" * 400, "room.pgm": PGM}, "m.yaml"),
                                     "refused", ("free_thresh must be finite",)),
@@ -167,7 +176,12 @@ REGRESSIONS = {
     "checkpoint-state-nan": ("checkpoint", Case({"c.json": _checkpoint(
         state=_nan_state())}, "c.json"), "refused",
         ("'state'",)),
+    "checkpoint-map-name-with-nul": ("checkpoint", Case({"c.json": _checkpoint(
+        settings={"maps": ["map1", "\0"]})}, "c.json"), "refused", ("settings.maps",)),
     # controller files
+    "controller-of-100000-lines": ("controller", Case({"c.py": _controller(
+        init="x = 1\n" * 100_000 + "        return State(jnp.int32(0))")}, "c.py"),
+        "refused", ("too large for a controller file",)),
     "controller-parameters-none": ("controller", Case({"c.py": _controller(
         attributes="    parameters = None\n")}, "c.py"), "refused", ("parameters must be",)),
     "controller-name-a-number": ("controller", Case({"c.py": _controller(
@@ -219,6 +233,15 @@ REGRESSIONS = {
         "{}/out/g.json")), "refused", ("--verify-seconds",)),
     "flags-plot-where-nothing-can-be-written": ("flags", Case({}, argv=(
         "robots", "p3dx", "--plot", "/proc/mjxbot-fuzz/x")), "refused", ("cannot write",)),
+    "flags-tune-grid-offsets": ("flags", Case({}, argv=(
+        "tune", "--maps", "map1", "--robots", "2", "--generations", "1", "--grid-offsets", "2",
+        "--out", "{}/out/g.json")), "accepted", ()),
+    "flags-cache-with-nul": ("flags", Case({}, argv=("--cache", "a\0b", "maps", "--check",
+                                                     "{}/broken.map")), "refused",
+                             ("broken.map:3",)),
+    "flags-cache-in-no-ones-home": ("flags", Case({}, argv=(
+        "--cache", "~nobody-at-all/c", "maps", "--check", "{}/broken.map")), "refused",
+        ("broken.map:3",)),
     "flags-line-break-in-a-value": ("flags", Case({}, argv=("replay", "--map", "a\nb.map")),
                                     "refused", ("a b.map: no such map file",)),
     "flags-gains-a-device": ("flags", Case({}, argv=("export", "--gains", "/dev/zero")),
@@ -245,3 +268,17 @@ def test_zero_length_lines_and_no_lines_are_the_same_world(tmp_path):
         with pytest.raises(InputError) as refused:
             maps.load_map(tmp_path / "m.map")
         assert str(refused.value) == f"{tmp_path / 'm.map'}: the map has no walls or points"
+
+
+@given(st.text(" \t\r\n\"'\\ab#\0\x0b\xa0", max_size=14))
+@settings(max_examples=300, deadline=None, database=None, derandomize=True)
+def test_aria_fields_are_split_as_shlex_splits_them(line):
+    from mjxbot.maps.ariamap import _split
+
+    try:
+        expected = shlex.split(line)
+    except ValueError:
+        with pytest.raises(InputError):
+            _split(line, "m.map", 1)
+    else:
+        assert _split(line, "m.map", 1) == expected

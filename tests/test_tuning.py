@@ -6,6 +6,7 @@ robots, so the whole file compiles the rollout once.
 """
 
 import dataclasses
+import errno
 import json
 import math
 import os
@@ -14,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,7 +31,7 @@ from mjxbot import cli, controllers, files, gains, stats
 from mjxbot.cli import flags as cli_flags
 from mjxbot.cli import tables
 from mjxbot.cli.flags import name_flags
-from mjxbot.errors import SettingError
+from mjxbot.errors import InputError, SettingError
 
 TINY = ["--maps", "map2", "--robots", "2", "--population", "4", "--seconds", "12",
         "--eval-robots", "6", "--eval-seconds", "20", "--eval-time", "0", "--scale", "cpu"]
@@ -552,6 +554,107 @@ def test_atomic_writes_replace_whole_files_with_the_usual_permissions(tmp_path):
     finally:
         os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+class _FullDisk:
+    """A file on a full disk: every write fails with ENOSPC."""
+
+    def __init__(self, f):
+        self._f = f
+
+    def write(self, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._f.close()
+
+
+@pytest.fixture
+def fault(request, monkeypatch):
+    """``fault(folder)``: nothing can be written under ``folder`` any more, as on a full
+    disk (each write fails with ENOSPC) or in a read-only folder (made so by chmod, or,
+    for root, whom chmod does not stop, by refusing to create files there with EACCES).
+    Returns what lifts it; ``fault.reason`` is the error's text."""
+    undo = []
+
+    def under(folder: Path, path) -> bool:
+        return Path(path).resolve().is_relative_to(folder.resolve())
+
+    def lift():
+        while undo:
+            undo.pop()()
+
+    def apply(folder: Path):
+        if request.param == "full":
+            real_fdopen = os.fdopen
+
+            def fdopen(fd, *args, **kwargs):
+                f = real_fdopen(fd, *args, **kwargs)
+                return _FullDisk(f) if under(folder, os.readlink(f"/proc/self/fd/{fd}")) else f
+
+            monkeypatch.setattr(os, "fdopen", fdopen)
+        elif os.geteuid() != 0:
+            folder.chmod(0o555)
+            undo.append(lambda: folder.chmod(0o755))
+        else:
+            real_mkstemp = tempfile.mkstemp
+
+            def mkstemp(*args, dir=None, **kwargs):
+                if dir is not None and under(folder, dir):
+                    raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), dir)
+                return real_mkstemp(*args, dir=dir, **kwargs)
+
+            monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
+        undo.append(monkeypatch.undo)
+        return lift
+
+    apply.reason = os.strerror(errno.ENOSPC if request.param == "full" else errno.EACCES)
+    yield apply
+    lift()
+
+
+@pytest.mark.parametrize("fault", ["full", "read-only"], indirect=True)
+def test_a_write_that_fails_is_one_line_and_keeps_the_file_it_would_replace(tmp_path, fault):
+    path = tmp_path / "g.json"
+    files.write_json_atomic(path, {"old": 1})
+    fault(tmp_path)
+    for write in (lambda: files.write_json_atomic(path, {"new": 2}),
+                  lambda: files.write_atomic(path, b"x" * 10**6)):
+        with pytest.raises(InputError) as refused:
+            write()
+        assert str(refused.value) == f"{path}: cannot write: {fault.reason}"
+    assert json.loads(path.read_text()) == {"old": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["g.json"]  # no temporary left
+
+
+@pytest.mark.parametrize("fault", ["full", "read-only"], indirect=True)
+def test_a_tune_that_cannot_write_stops_in_one_line_and_loses_nothing(tuned, tmp_path, fault,
+                                                                       capsys):
+    """A resumed tune whose folder fills up (or turns read-only): one line, exit 2, the
+    gains file and checkpoint as they were; once it can write again, it resumes."""
+    out, checkpoint = tmp_path / "gains.json", tmp_path / "gains.checkpoint.json"
+    shutil.copy(tuned, out)
+    data = json.loads((tuned.parent / "gains.checkpoint.json").read_text())
+    data["outputs"] = {"out": str(out), "plot": str(tmp_path / "gains.png")}
+    checkpoint.write_text(json.dumps(data))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    lift = fault(tmp_path)
+    capsys.readouterr()
+    assert cli.main(["tune", "--resume", str(checkpoint), "--generations", "4"]) == 2
+    err = capsys.readouterr().err
+    said = [line for line in err.splitlines() if line.startswith("mjxbot")]  # not the bar
+    assert said == [f"mjxbot tune: error: {checkpoint}: cannot write: {fault.reason}"], err
+    assert "Traceback" not in err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    lift()
+    assert cli.main(["tune", "--resume", str(checkpoint), "--generations", "4"]) == 0
+    assert len(json.loads(out.read_text())["tuning"]["history"]) == 4
 
 
 # --- the gain sweep -----------------------------------------------------------------------

@@ -205,13 +205,14 @@ def _typed(name: str, value, kind: str):
     ok = {"whole": lambda v: isinstance(v, int) and not isinstance(v, bool) and number(v),
           "number": number, "text": lambda v: isinstance(v, str),
           "flag": lambda v: isinstance(v, bool),
-          "names": lambda v: isinstance(v, list) and all(isinstance(n, str) for n in v),
+          "names": lambda v: isinstance(v, list) and all(
+              isinstance(n, str) and n.strip() and n.isprintable() for n in v),
           "values": lambda v: v is None or (isinstance(v, dict) and all(
               isinstance(k, str) and number(x) for k, x in v.items())),
           "part": lambda v: isinstance(v, dict)}[kind]
     if not ok(value):
         words = {"whole": "a whole number", "number": "a finite number", "text": "text",
-                 "flag": "true or false", "names": "a list of names",
+                 "flag": "true or false", "names": "a list of names (printable text)",
                  "values": "null or an object of parameters and finite numbers",
                  "part": "an object"}[kind]
         raise SettingError(name, f"must be {words}, got {clip(repr(value), 40)}")

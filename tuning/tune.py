@@ -42,7 +42,7 @@ from mjxbot import config, controllers, files, gains, metrics, provenance, sim, 
 from mjxbot.config import CONTROL_PERIOD_MS
 from mjxbot.controllers import SEED_GAINS
 from mjxbot.errors import InputError, SettingError, clip
-from mjxbot.maps import Map
+from mjxbot.maps import Map, shifted
 from mjxbot.maps.raster import RES_M
 from mjxbot.robot import models
 from mjxbot.sim import evaluate
@@ -79,7 +79,7 @@ def grid_variants(maps: list[Map], offsets: int, seed: int) -> list[Map]:
     rng = np.random.default_rng([seed, 5])
     shifts = [(0.0, 0.0)] + [tuple(rng.uniform(0.0, 1000.0 * RES_M, 2))
                              for _ in range(offsets - 1)]
-    return [m if (dx, dy) == (0.0, 0.0) else maps.shifted(m, dx, dy)
+    return [m if (dx, dy) == (0.0, 0.0) else shifted(m, dx, dy)
             for m in maps for dx, dy in shifts]
 
 

@@ -48,7 +48,7 @@ assert tuple(BUILTIN) == CONTROLLER_NAMES
 # Controllers loaded from files: the file's resolved path -> (its size and time, the
 # controller), reloaded once the file changes.
 _LOADED: dict[Path, tuple[tuple[int, int], Controller]] = {}
-MAX_FILE_BYTES = 16 * 2**20  # a controller file
+MAX_FILE_BYTES = 256 * 2**10  # a controller file: thousands of lines (each traced)
 
 __all__ = [
     "BUILTIN",

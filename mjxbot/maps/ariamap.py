@@ -233,7 +233,15 @@ def _first_sensor_prefix(sources: list[str]) -> str:
     return sources[0]
 
 
+_FIELD = re.compile(r'(?:[^ \t\r\n"]|"[^"]*")+')  # a field, "quoted" parts in it
+
+
 def _split(value: str, source: str, number: int) -> list[str]:
+    """The fields of a line, quoted as by a POSIX shell (as ARIA reads them): shlex's,
+    but without shlex where no ' or \\ makes it needed (a hundred times faster, for maps
+    of many cairns)."""
+    if "'" not in value and "\\" not in value and value.count('"') % 2 == 0:
+        return [field.replace('"', "") for field in _FIELD.findall(value)]
     try:
         return shlex.split(value)
     except ValueError as err:
@@ -246,11 +254,11 @@ def _parse_cairn(value: str, source: str, number: int
     fields = _split(value, source, number)
     if len(fields) < 4:
         raise InputError("Cairn needs a type and x y theta", source, number)
-    pose = numbers(fields[1:4], 3, f"Cairn {clip(fields[0])}", source, number,
-                   "x y theta in mm, mm, deg")
+    kind = fields[0] if len(fields[0]) <= 40 else clip(fields[0])  # (a message is one line)
+    pose = numbers(fields[1:4], 3, f"Cairn {kind}", source, number, "x y theta in mm, mm, deg")
     from_to = None
     if len(fields) >= 11 and all(NUMBER_PATTERN.fullmatch(f) for f in fields[7:11]):
-        from_to = numbers(fields[7:11], 4, f"Cairn {clip(fields[0])} box", source, number,
+        from_to = numbers(fields[7:11], 4, f"Cairn {kind} box", source, number,
                           "x1 y1 x2 y2 in mm")
     return fields[0], pose, from_to, number
 

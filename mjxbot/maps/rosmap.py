@@ -45,7 +45,6 @@ import io
 import math
 import re
 import reprlib
-import stat
 import warnings
 from pathlib import Path
 
@@ -64,6 +63,7 @@ DEFAULTS = {"origin": [0.0, 0.0, 0.0], "negate": 0, "occupied_thresh": 0.65,
 KNOWN_KEYS = ("image", "resolution", *DEFAULTS)
 MAX_PIXELS = 64_000_000  # 8000 x 8000
 MAX_IMAGE_BYTES = 512 * 2**20
+MAX_YAML_BYTES = 64 * 2**10  # a map_server YAML is a few lines
 MAX_POINTS = 4_000_000  # occupied 20 mm cells kept (a wall's surface, not its area)
 MIN_RESOLUTION_M = 1e-3
 MAX_RESOLUTION_M = 10.0
@@ -99,25 +99,6 @@ def _key_line(text: str, key: str) -> int | None:
     return None
 
 
-def _read_file(path: Path, what: str, limit: int) -> bytes:
-    try:
-        info = path.stat()
-    except (FileNotFoundError, NotADirectoryError):
-        raise InputError(f"no such {what}", path) from None
-    except (OSError, ValueError) as err:
-        raise InputError(f"cannot read the {what}: {getattr(err, 'strerror', None) or err}",
-                         path) from None
-    if not stat.S_ISREG(info.st_mode):
-        raise InputError(f"the {what} is not a regular file", path)
-    if info.st_size > limit:
-        raise InputError(f"the {what} is {info.st_size} bytes, more than {limit // 2**20} MiB",
-                         path)
-    try:
-        return path.read_bytes()
-    except OSError as err:
-        raise InputError(f"cannot read the {what}: {err.strerror or err}", path) from None
-
-
 def _shown(value) -> str:
     """A YAML value quoted in a message: short, whatever its size or aliases."""
     return clip(reprlib.repr(value), 40)
@@ -141,14 +122,14 @@ def read_yaml(path: str | Path) -> RosMapInfo:
 
     path = Path(path)
     source = str(path)
-    raw = _read_file(path, "map YAML file", 2**20)
+    raw = files.read_bytes(path, "map YAML file", MAX_YAML_BYTES)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise InputError("is not UTF-8 text", source, raw[: err.start].count(b"\n") + 1
                          ) from None
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         problem = getattr(err, "problem", None) or "not valid YAML"
@@ -334,7 +315,7 @@ def read_image(path: Path, source_yaml: str, line: int | None) -> Image:
         there = False
     if not there:
         raise InputError(f"image {path} does not exist", source_yaml, line)
-    data = _read_file(path, "map image", MAX_IMAGE_BYTES)
+    data = files.read_bytes(path, "map image", MAX_IMAGE_BYTES)
     if data[:8] == b"\x89PNG\r\n\x1a\n":
         return read_png(data, str(path))
     return read_pgm(data, str(path))
