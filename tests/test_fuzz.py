@@ -8,6 +8,7 @@ The long run is ``python scripts/fuzz.py --cases 10000`` (docs/ROBUSTNESS.md).""
 from __future__ import annotations
 
 import json
+import os
 import shlex
 import struct
 import tempfile
@@ -282,3 +283,19 @@ def test_aria_fields_are_split_as_shlex_splits_them(line):
             _split(line, "m.map", 1)
     else:
         assert _split(line, "m.map", 1) == expected
+
+
+@pytest.mark.parametrize("text", ["/", "//"])
+def test_the_root_folder_is_checked_as_an_output_folder_like_any_other(text):
+    import argparse
+
+    from mjxbot.cli import options
+
+    writable = os.access("/", os.W_OK | os.X_OK)
+    if writable:
+        assert options.output_folder(text) == text
+    else:
+        with pytest.raises(argparse.ArgumentTypeError, match="cannot write in /"):
+            options.output_folder(text)
+    with pytest.raises(argparse.ArgumentTypeError, match="is a folder"):
+        options.output_file(text)

@@ -100,7 +100,9 @@ def _writable(text: str, folder: bool) -> str:
     try:
         if path.exists() and path.is_dir() != folder:
             raise argparse.ArgumentTypeError(f"{text} is a {'file' if folder else 'folder'}")
-        parent = next(p for p in path.absolute().parents if p.exists())
+        # The nearest folder there (for a folder, itself if there): where files are made.
+        there = [path.absolute()] if folder else []
+        parent = next(p for p in [*there, *path.absolute().parents, Path("/")] if p.exists())
         writable = parent.is_dir() and os.access(parent, os.W_OK | os.X_OK)
     except OSError as err:
         raise argparse.ArgumentTypeError(f"{text}: {err.strerror or err}") from None
