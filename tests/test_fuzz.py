@@ -124,6 +124,14 @@ REGRESSIONS = {
         b"LINES", b'Cairn: Goal 1000 3000 0 "" ICON "goal"\n' * 100_000 + b"LINES")
         + b"0 0 x 0\n"}, "m.map"), "refused", ("m.map:100008: line: 'x' is not a number",)),
     # ROS map_server
+    "ros-yaml-cut-in-a-key": ("ros", Case({"m.yaml": b"image: room.pgm\nresolution: 0.05\no",
+                                           "room.pgm": PGM}, "m.yaml"), "refused",
+                              ("m.yaml:3: not valid YAML",)),
+    "ros-image-a-folder": ("ros", Case({"m.yaml": ROS_YAML.replace(b"room.pgm", b"."),
+                                        "room.pgm": PGM}, "m.yaml"), "refused",
+                           ("m.yaml:1: image", "is a directory")),
+    "ros-image-name-of-5000-digits": ("ros", Case({"m.yaml": ROS_YAML.replace(
+        b"room.pgm", b"9" * 5000), "room.pgm": PGM}, "m.yaml"), "refused", ("4300 digits",)),
     "ros-yaml-of-a-megabyte": ("ros", Case({"m.yaml": ROS_YAML + b"negate: 0\n" * 100_000,
                                             "room.pgm": PGM}, "m.yaml"), "refused",
                                ("too large for a map YAML file",)),
@@ -299,3 +307,37 @@ def test_the_root_folder_is_checked_as_an_output_folder_like_any_other(text):
             options.output_folder(text)
     with pytest.raises(argparse.ArgumentTypeError, match="is a folder"):
         options.output_file(text)
+
+
+def _whole_command_line_cases(folder: Path) -> dict[str, tuple[list[str], str]]:
+    os.mkfifo(folder / "gains.fifo")
+    (folder / "bomb.yaml").write_bytes(_alias_bomb())
+    (folder / "room.pgm").write_bytes(PGM)
+    (folder / "exits.py").write_bytes(b"import sys\nsys.exit(3)\n")
+    return {
+        "fifo-gains": (["export", "--gains", "gains.fifo"], "gains.fifo: is not a regular file"),
+        "alias-bomb": (["maps", "--check", "bomb.yaml"], "bomb.yaml:"),
+        "controller-exits": (["eval", "--maps", "map1", "--controller", "exits.py"],
+                             "exits.py:2: cannot load the controller: SystemExit"),
+    }
+
+
+@pytest.mark.parametrize("name", ["fifo-gains", "alias-bomb", "controller-exits"])
+def test_the_whole_command_line_refuses_in_one_line_with_exit_2(name, tmp_path):
+    """A few cases through a fresh interpreter, as a user runs them: exit 2, one line on
+    stderr naming the file, no traceback, within seconds."""
+    import subprocess
+    import sys
+
+    argv, words = _whole_command_line_cases(tmp_path)[name]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    began = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "mjxbot.cli", "--cache", "off", *argv],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"mjxbot {argv[0]}: error: "), lines
+    assert words in lines[0], lines
+    assert time.perf_counter() - began < 60
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written

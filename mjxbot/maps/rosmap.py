@@ -133,10 +133,14 @@ def read_yaml(path: str | Path) -> RosMapInfo:
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         problem = getattr(err, "problem", None) or "not valid YAML"
+        # libyaml marks the end of a file without a final line break a line past it.
+        lines = len(re.findall("\r\n|[\r\n\x85\u2028\u2029]", text)) + 1
         raise InputError(f"not valid YAML: {problem}", source,
-                         None if mark is None else mark.line + 1) from None
+                         None if mark is None else min(mark.line + 1, lines)) from None
     except RecursionError:
         raise InputError("not valid YAML: nested too deeply", source) from None
+    except ValueError:  # the one other: an integer of more digits than Python converts
+        raise InputError("not valid YAML: a number of more than 4300 digits", source) from None
     if not isinstance(doc, dict):
         raise InputError("a ROS map YAML is a mapping of keys (image, resolution, origin, "
                          "...)", source)
@@ -315,7 +319,10 @@ def read_image(path: Path, source_yaml: str, line: int | None) -> Image:
         there = False
     if not there:
         raise InputError(f"image {path} does not exist", source_yaml, line)
-    data = files.read_bytes(path, "map image", MAX_IMAGE_BYTES)
+    try:
+        data = files.read_bytes(path, "map image", MAX_IMAGE_BYTES)
+    except InputError as err:  # not an image at all: the YAML's line that names it is wrong
+        raise InputError(f"image {path}: {err.message}", source_yaml, line) from None
     if data[:8] == b"\x89PNG\r\n\x1a\n":
         return read_png(data, str(path))
     return read_pgm(data, str(path))
