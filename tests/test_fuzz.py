@@ -132,6 +132,9 @@ REGRESSIONS = {
                            ("m.yaml:1: image", "is a directory")),
     "ros-image-name-of-5000-digits": ("ros", Case({"m.yaml": ROS_YAML.replace(
         b"room.pgm", b"9" * 5000), "room.pgm": PGM}, "m.yaml"), "refused", ("4300 digits",)),
+    "ros-map-of-cells-of-5-m": ("ros", Case({"m.yaml": ROS_YAML.replace(b"0.05", b"5"),
+                                             "room.pgm": PGM}, "m.yaml"), "refused",
+                                ("m.yaml: spans", "million cells")),
     "ros-yaml-of-a-megabyte": ("ros", Case({"m.yaml": ROS_YAML + b"negate: 0\n" * 100_000,
                                             "room.pgm": PGM}, "m.yaml"), "refused",
                                ("too large for a map YAML file",)),

@@ -172,13 +172,17 @@ def rasterize_map(m: Map) -> Raster:
 def _check_size(m: Map, bounds: tuple[float, float, float, float]) -> None:
     """The map's grid fits in memory (one-line error otherwise)."""
     x0, y0, x1, y1 = bounds
-    width, height = x1 - x0 + 2 * PAD_M, y1 - y0 + 2 * PAD_M
-    cells = (width / RES_M) * (height / RES_M)
+    check_span(x1 - x0, y1 - y0, m.source)
+
+
+def check_span(width_m: float, height_m: float, source: str) -> None:
+    """A map of this extent has a grid that fits in memory (one-line error otherwise)."""
+    cells = ((width_m + 2 * PAD_M) / RES_M) * ((height_m + 2 * PAD_M) / RES_M)
     if cells > MAX_CELLS:
-        raise InputError(f"spans {x1 - x0:.0f} m x {y1 - y0:.0f} m: its "
+        raise InputError(f"spans {width_m:.0f} m x {height_m:.0f} m: its "
                          f"{RES_M * 1000:.0f} mm grid would have "
                          f"{cells / 1e6:.0f} million cells, more than "
-                         f"{MAX_CELLS / 1e6:.0f} million", m.source)
+                         f"{MAX_CELLS / 1e6:.0f} million", source)
 
 
 

@@ -467,6 +467,10 @@ def load_ros_map(path: str | Path, unknown_as: str, turning_radius_m: float) -> 
         raise InputError("the map has no free cell"
                          + (" (unknown cells are walls: try `ros_unknown` free)"
                             if n_unknown else ""), source)
+    # The walls lie around the free cells: refused before a grid too large is drawn.
+    free_i, free_j = np.nonzero(~blocked_xy)
+    raster.check_span((np.ptp(free_i) + 1) * info.resolution,
+                      (np.ptp(free_j) + 1) * info.resolution, source)
     cells = surface_cells(blocked_xy, origin_xy, info.resolution)
     if len(cells) > MAX_POINTS:
         raise InputError(f"the map's walls have {len(cells)} cells of 20 mm on their "
