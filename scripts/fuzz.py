@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import dataclasses
 import io
 import json
@@ -210,6 +211,7 @@ def _paths(value, prefix=()) -> list[tuple]:
 def _edit_json(doc, edit):
     """One structural edit: a value replaced, a key removed or added, a list emptied."""
     kind, where, value = edit
+    value = copy.deepcopy(value)  # (hypothesis may draw one list twice: never a cycle)
     paths = _paths(doc)
     path = paths[where % len(paths)]
     if not path:
@@ -1047,7 +1049,8 @@ def load_flags(folder: Path, case: Case) -> str:
     line = argv[2:] if argv[:1] == ["--cache"] else argv
     command = next((a for a in line if a in cli.COMMANDS), None)
     prefix = f"mjxbot {command}: error: " if command and line[0] == command else "mjxbot"
-    if not lines[0].startswith(prefix) or ": error: " not in lines[0]:
+    # The top-level parser's own refusals (of --cache, say) are "mjxbot: error: ...".
+    if not lines[0].startswith((prefix, "mjxbot: error: ")) or ": error: " not in lines[0]:
         raise Failure(f"stderr is not '{prefix}...': {lines[0]!r}")
     if _snapshot(folder) != before:
         raise Failure(f"files written though the command line was refused ({argv}): "
