@@ -254,6 +254,13 @@ REGRESSIONS = {
     "flags-cache-in-no-ones-home": ("flags", Case({}, argv=(
         "--cache", "~nobody-at-all/c", "maps", "--check", "{}/broken.map")), "refused",
         ("broken.map:3",)),
+    "flags-cache-value-like-a-flag": ("flags", Case({}, argv=("--cache", "-5,3", "maps",
+                                                              "--check", "map1")), "refused",
+                                      ("mjxbot: error: argument --cache",)),
+    "flags-eval-flag-without-its-value": ("flags", Case({}, argv=(
+        "--cache", "off", "eval", "--maps", "{}/empty", "--robots", "2", "--seconds",
+        "{}/broken.py", "--ros-unknown", "--controller", "fixed")), "refused",
+        ("mjxbot eval: error: argument",)),
     "flags-line-break-in-a-value": ("flags", Case({}, argv=("replay", "--map", "a\nb.map")),
                                     "refused", ("a b.map: no such map file",)),
     "flags-gains-a-device": ("flags", Case({}, argv=("export", "--gains", "/dev/zero")),
