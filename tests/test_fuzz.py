@@ -135,6 +135,9 @@ REGRESSIONS = {
     "ros-map-of-cells-of-5-m": ("ros", Case({"m.yaml": ROS_YAML.replace(b"0.05", b"5"),
                                              "room.pgm": PGM}, "m.yaml"), "refused",
                                 ("m.yaml: spans", "million cells")),
+    "ros-pgm-height-of-5000-digits": ("ros", Case({"m.yaml": ROS_YAML, "room.pgm": b"P5\n60 "
+                                                   + b"9" * 5000 + b"\n255\n"}, "m.yaml"),
+                                      "refused", ("room.pgm:2: bad PGM header: the height",)),
     "ros-yaml-of-a-megabyte": ("ros", Case({"m.yaml": ROS_YAML + b"negate: 0\n" * 100_000,
                                             "room.pgm": PGM}, "m.yaml"), "refused",
                                ("too large for a map YAML file",)),

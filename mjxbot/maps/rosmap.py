@@ -223,11 +223,14 @@ def _pgm_header(data: bytes, source: str) -> tuple[str, int, int, int, int]:
     while len(fields) < 3:
         pos = _PNM_TOKEN.match(data, pos).end()
         found = re.compile(rb"\d+").match(data, pos)
+        line = data[:pos].count(b"\n") + 1
+        what = ("width", "height", "maximum value")[len(fields)]
         if found is None:
-            line = data[:pos].count(b"\n") + 1
-            what = ("width", "height", "maximum value")[len(fields)]
             raise InputError(f"bad PGM header: expected the {what}, got "
                              f"{data[pos:pos + 10]!r}", source, line)
+        if len(found.group()) > 18:  # (Python converts no more than 4300 digits)
+            raise InputError(f"bad PGM header: the {what} has {len(found.group())} digits",
+                             source, line)
         fields.append(int(found.group()))
         pos = found.end()
     if pos >= len(data) or not data[pos:pos + 1].isspace():
