@@ -649,11 +649,13 @@ def load_checkpoint_file(folder: Path, case: Case) -> str:
     from mjxbot.tuning import settings as tune_settings
     from mjxbot.tuning.tune import Tuner, read_checkpoint
 
+    from mjxbot.cli import tune as cli_tune
+
     path = folder / case.main
     data = read_checkpoint(path)
     s = tune_settings.resume(tune_settings.TuneSettings.from_json(data["settings"]), {},
                              int(data["completed"]))
-    loaded = world.load_maps(",".join(s.maps), s.seed, models.get(s.robot))
+    loaded = cli_tune.resumed_maps(path, s)
     with mock.patch("mjxbot.sim.evaluate.Evaluator"):  # no simulation
         tuner = Tuner.resumed(data, s, loaded, path, "mjxbot tune --resume", "auto")
         if tuner.history and tuner.optimizer.averages:

@@ -193,6 +193,9 @@ REGRESSIONS = {
         ("'state'",)),
     "checkpoint-map-name-with-nul": ("checkpoint", Case({"c.json": _checkpoint(
         settings={"maps": ["map1", "\0"]})}, "c.json"), "refused", ("settings.maps",)),
+    "checkpoint-map-no-longer-there": ("checkpoint", Case({"c.json": _checkpoint(
+        settings={"maps": ["x.inc:x"]})}, "c.json"), "refused",
+        ("c.json: the run's maps: x.inc:x: no such map",)),
     # controller files
     "controller-of-100000-lines": ("controller", Case({"c.py": _controller(
         init="x = 1\n" * 100_000 + "        return State(jnp.int32(0))")}, "c.py"),

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjxbot import config, controllers, gains, metrics, provenance, world
+from mjxbot import config, controllers, gains, maps, metrics, provenance, world
 from mjxbot.cli import common, options, plots, tables
 from mjxbot.cli.flags import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, describe
 from mjxbot.errors import InputError
@@ -269,8 +269,7 @@ def _tuner(args: argparse.Namespace) -> Tuner:
         settings = tune_settings.resume(
             tune_settings.TuneSettings.from_json(data["settings"]), given(args),
             int(data["completed"]))
-        loaded = world.load_maps(",".join(settings.maps), settings.seed,
-                                 models.get(settings.robot), loading)
+        loaded = resumed_maps(checkpoint, settings, loading)
         tuner = Tuner.resumed(data, settings, loaded, checkpoint, args.command_line,
                               args.engine)
         if args.verify:
@@ -293,6 +292,17 @@ def _tuner(args: argparse.Namespace) -> Tuner:
     tuner = Tuner(settings, loaded, checkpoint, args.command_line, outputs, args.engine)
     tuner.verify = _verify_options(args, out)
     return tuner
+
+
+def resumed_maps(checkpoint: Path, settings: tune_settings.TuneSettings,
+                 loading: maps.LoadOptions | None = None) -> list[maps.Map]:
+    """The maps (for its robot) of a checkpoint's run; one that no longer loads is
+    refused naming the checkpoint too."""
+    try:
+        return world.load_maps(",".join(settings.maps), settings.seed,
+                               models.get(settings.robot), loading)
+    except InputError as err:
+        raise InputError(f"the run's maps: {err}", checkpoint) from None
 
 
 def _search(tuner: Tuner) -> TuneResult:
