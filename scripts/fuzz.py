@@ -141,10 +141,10 @@ def apply(data: bytes, edits, words: tuple[bytes, ...] = ()) -> bytes:
                 match = found[edit[1] % len(found)]
                 value = edit[2] if kind == "number" else words[edit[2] % len(words)]
                 data = data[: match.start()] + value + data[match.end():]
-        elif kind == "repeat":  # a line many times over: an enormous file
+        elif kind == "repeat":  # a line many times over: an enormous file (up to 64 MiB)
             lines = data.split(b"\n")
             i = edit[1] % len(lines)
-            lines[i: i + 1] = [lines[i]] * edit[2]
+            lines[i: i + 1] = [lines[i]] * min(edit[2], 2**26 // (len(lines[i]) + 1) + 1)
             data = b"\n".join(lines)
         elif kind == "encode":
             with contextlib.suppress(UnicodeError):
