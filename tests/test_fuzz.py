@@ -207,6 +207,8 @@ REGRESSIONS = {
     "controller-syntax-warning-then-error": ("controller", Case({"c.py": b"x = (1, 2)(3)\n"},
                                                                 "c.py"), "refused",
                                              ("c.py:1: cannot load the controller: TypeError",)),
+    "controller-syntax-warning-then-a-step-that-fails": ("controller", Case({"c.py": _controller(
+        step="x = 1(2)\n        return state")}, "c.py"), "refused", ("cannot run a cycle",)),
     "controller-system-exit": ("controller", Case({"c.py": b"raise SystemExit(3)\n"}, "c.py"),
                                "refused", ("SystemExit",)),
     "controller-step-raises": ("controller", Case({"c.py": BROKEN_STEP}, "c.py"), "refused",

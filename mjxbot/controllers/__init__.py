@@ -110,21 +110,21 @@ def _load(path: Path) -> Controller:
     module_spec = importlib.util.spec_from_file_location(f"mjxbot_user_{path.stem}", path)
     module = importlib.util.module_from_spec(module_spec)
     sys.modules[module_spec.name] = module  # as an import would (dataclasses look it up)
-    try:
-        with warnings_held():  # e.g. a SyntaxWarning: shown only if the file loads
+    with warnings_held():  # e.g. a SyntaxWarning: shown only if the file loads and runs
+        try:
             exec(compile(source, str(path), "exec", dont_inherit=True), module.__dict__)
-    except (Exception, SystemExit) as err:  # a user's file: any error in it is one line
-        del sys.modules[module_spec.name]
-        raise InputError(f"cannot load the controller: {_why(err)}", path,
-                         _line_in(err, path)) from None
-    found = getattr(module, "CONTROLLER", None)
-    if not isinstance(found, Controller):
-        raise InputError("defines no CONTROLLER (an instance of "
-                         "mjxbot.controllers.Controller)", path)
-    _check(found, path)
-    if found.cpp_sources and found.cpp_dir is None:
-        found.cpp_dir = path.resolve().parent
-    _trace(found, path)
+        except (Exception, SystemExit) as err:  # a user's file: any error in it is one line
+            del sys.modules[module_spec.name]
+            raise InputError(f"cannot load the controller: {_why(err)}", path,
+                             _line_in(err, path)) from None
+        found = getattr(module, "CONTROLLER", None)
+        if not isinstance(found, Controller):
+            raise InputError("defines no CONTROLLER (an instance of "
+                             "mjxbot.controllers.Controller)", path)
+        _check(found, path)
+        if found.cpp_sources and found.cpp_dir is None:
+            found.cpp_dir = path.resolve().parent
+        _trace(found, path)
     return found
 
 
