@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
     options.add_robot(p)
     p.add_argument("--cycles", type=options.positive_int, default=5000,
                    help="random cycles to compare (default 5000)")
-    p.add_argument("--seed", type=options.non_negative_int, default=1,
+    p.add_argument("--seed", type=options.seed_int, default=1,
                    help="seed of the random cycles and of both sides' srand (default 1)")
     p.add_argument("--build", metavar="DIR", default=None,
                    help="where the compiled twin is kept for the next run (default: a "
