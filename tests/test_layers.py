@@ -79,7 +79,7 @@ LAYERS = (
     ("gains",),
     ("export",),
     ("tuning", "mobilesim"),
-    ("bench",),
+    ("bench", "parity"),
     ("cli",),
 )
 LAYER = {name: depth for depth, names in enumerate(LAYERS) for name in names}

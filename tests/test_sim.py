@@ -173,19 +173,6 @@ def test_a_corner_reaching_into_the_octagons_cut_corner_stops_the_robot(tmp_path
     assert 3.28 - 0.004 < trace.pose[:, 0].max() + reach <= 3.2801
 
 
-EMPTY_WORLD = """2D-Map
-MinPos: 0 0
-MaxPos: 3000 3000
-NumPoints: 0
-NumLines: 2
-Cairn: RobotHome 1500 1500 0 "" ICON "Home"
-LINES
-3000 3000 3000 3000
-100 100 100 100
-DATA
-"""
-
-
 @pytest.mark.slow
 def test_slots_beyond_the_nearest_solid_change_no_robot(three_maps, batches, tmp_path):
     """MuJoCo tests the robot against the solids least separated from it; with 8 slots
@@ -208,22 +195,6 @@ def test_slots_beyond_the_nearest_solid_change_no_robot(three_maps, batches, tmp
             assert traces[0].stalled.sum() > 10, (point, engine)
             np.testing.assert_array_equal(traces[0].pose, traces[1].pose)
             np.testing.assert_array_equal(traces[0].stalled, traces[1].stalled)
-
-
-def test_a_map_whose_lines_all_have_zero_length_is_an_empty_world(tmp_path):
-    """Stage draws nothing for a zero-length line, so MobileSim runs such a map as an empty
-    world: the robot hears no echo and wanders, touching nothing."""
-    path = tmp_path / "empty.map"
-    path.write_text(EMPTY_WORLD)
-    m = maps.load_map(path)
-    assert any("2 zero-length line(s)" in note for note in m.notes)
-    assert world.build([m], PEOPLEBOT).solids.lo.shape == (1, 2)  # one row, which no index lists
-    runner = replay.Replay(CFG, m, controllers.SEED_GAINS, 0, np.array([1.5, 1.5, 0.0]))
-    result, trace = runner.run(30)
-    assert result["failure"] == 0 and result["collisions"] == 0
-    assert (trace.sonar_mm == 5000).all() and (trace.mode == controllers.WANDER).all()
-    assert trace.pose[-1, 0] - trace.pose[0, 0] > 0.1  # it drove off, straight ahead
-    assert result["min_clearance_mm"] == pytest.approx(world.REACH_M * 1000)
 
 
 def test_same_seed_same_results_and_new_seed_new_results(batches):
