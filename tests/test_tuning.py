@@ -835,7 +835,9 @@ def test_the_verdict_says_whether_the_final_comparison_settles_it():
     assert better[0] and "better" in better[1] and worse[0] and "worse" in worse[1]
     for unsettled in (stats.Interval(0.9, 0.5, 1.6), stats.Interval(None)):
         conclusive, why = judged(unsettled, 0.25)
-        assert not conclusive and "--eval-time" in why
+        assert not conclusive and "`eval_time`" in why  # the table shows it as its flag
+        from mjxbot.cli import flags
+        assert "raise --eval-time" in flags.name_flags(why)
 
 
 def test_with_verify_the_final_comparison_runs_mobilesims_episode_length():

@@ -254,8 +254,8 @@ def judged(ratio: stats.Interval, target: float) -> tuple[bool, str]:
     if ratio.low is not None and ratio.low > 1.0:
         return True, "conclusive: the tuned gains are worse (the interval lies above 1)"
     return False, ("not conclusive: the interval holds 1 and is wider than "
-                   f"+-{100 * target:g} %, too few robots for the difference; a longer time "
-                   "cap of the final comparison (resuming with it keeps what ran) runs more")
+                   f"+-{100 * target:g} %, too few robots for the difference; for more, "
+                   "raise `eval_time` or resume with it")
 
 
 class TuneResult(NamedTuple):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from mjxbot.cli import flags
 from mjxbot.metrics import registry
 from mjxbot.stats import Interval, Rate
 
@@ -152,7 +153,7 @@ def tune_table(comparison: dict) -> str:
     if sized:
         rows.append(f"stopped by {sized['reason']}")
         if "verdict" in sized:
-            rows.append(sized["verdict"])
+            rows.append(flags.name_flags(sized["verdict"]))
     for name, entry in comparison["maps"].items():
         rows += ratio_block(f"{name} ({entry['seed_gains']['robots']} robots)", entry,
                             ("seed_gains", "tuned"), ("seed", "tuned"))
