@@ -100,6 +100,7 @@ def test_controllers_match_their_twins(capsys, twin_builds, controller, robot):
 
 def test_the_cycles_reach_every_state_of_the_builtin_controllers(twin_exe, twin_builds):
     for controller in (controllers.SEED, controllers.ROBUST):
+        twin_exe(controller)  # compiled here (or skipped without g++), reused by the check
         result = parity.check(controller, models.get("peoplebot-sh"), 1000, 2, twin_builds)
         assert result.mismatch is None
         states = np.bincount(result.jax["state"].astype(int), minlength=6)
