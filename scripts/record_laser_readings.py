@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from record_robot_readings import wall_distance_mm  # scripts/, beside this one
 
 from mjxbot import maps
 from mjxbot.errors import InputError
@@ -38,17 +39,6 @@ SEEDS = {"map1": 301, "map2": 302, "map3": 303, "heldout-office": 304}
 POSES = 25
 CLEAR_MM = 400.0  # from the walls: the largest of the robots (the Pioneer LX) fits
 CANDIDATES = 2000
-
-
-def wall_distance_mm(m: maps.Map, xy: np.ndarray) -> np.ndarray:
-    """Distance (N,) from each point to the nearest wall line or point obstacle."""
-    a, b = m.walls_mm[:, :2], m.walls_mm[:, 2:]
-    d = b - a
-    t = np.clip(((xy[:, None, :] - a) * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-9), 0, 1)
-    dist = np.linalg.norm(xy[:, None, :] - (a + t[..., None] * d), axis=-1).min(axis=1)
-    if len(m.points_mm):
-        dist = np.minimum(dist, np.linalg.norm(xy[:, None] - m.points_mm, axis=-1).min(1))
-    return dist
 
 
 def load_map(name: str) -> maps.Map:
